@@ -57,6 +57,9 @@ class CooperativeFusion:
         self.counts = {"fn_events": 0, "fn_passed": 0, "ghosts": 0, "accepted": 0}
         self.self_health: dict[str, list[int]] = {}  # AV -> [objects tested, tests diverged]
         self.by_size: dict[int, list[int]] = {}
+        self.corrections: dict[str, tuple[float, np.ndarray, np.ndarray]] = {}
+        """AV -> (t_s, xy_m (n,2), vel_mps (n,2)) of the objects it took from the fused map at its
+        last evaluation (fused-only objects and diverged estimates it accepted): its detected FNs."""
         if self.active:
             if self.cfg.enabled:
                 self.radio.subscribe("superframe", self._receive)
@@ -72,17 +75,20 @@ class CooperativeFusion:
             for sender, (t_s, sf) in self.inbox.get(vehicle_id, {}).items()
             if now_s - t_s <= self.cfg.window_s and sender in self.world.index
         ]
-        xy, cov, sensors, senders = [np.zeros((0, 2))], [np.zeros((0, 2, 2))], [np.zeros((0, 2))], []
+        xy, vel, cov = [np.zeros((0, 2))], [np.zeros((0, 2))], [np.zeros((0, 2, 2))]
+        sensors, senders = [np.zeros((0, 2))], []
         for sender, sf in fresh:
             p_xy, p_cov = predict_to(
                 sf.xy_m, sf.vel_mps, sf.cov_m2, (now_s - sf.t_s) + sf.age_s, self.cfg.q_m2ps3
             )
             xy.append(p_xy)
+            vel.append(sf.vel_mps)
             cov.append(p_cov)
             sensors.append(np.repeat([[sf.ref_x_m, sf.ref_y_m]], len(p_xy), axis=0))
             senders += [sender] * len(p_xy)
         return (
             np.concatenate(xy),
+            np.concatenate(vel),
             np.concatenate(cov),
             np.concatenate(sensors),
             np.array(senders, dtype=object),
@@ -107,7 +113,7 @@ class CooperativeFusion:
         w, vid = self.world, self.world.ids[row]
         own_xy = np.array([w.x_m[row], w.y_m[row]])
         local = self.perception.local_map(vid)
-        r_xy, r_cov, r_sensor, r_sender = self._received(vid, now_s)
+        r_xy, r_vel, r_cov, r_sensor, r_sender = self._received(vid, now_s)
         # the region both agents can see (thesis 4.1): within range of the receiver and of its sender;
         # and not the receiver itself (others track it; an AV knows where it is)
         keep = (np.hypot(*(r_xy - own_xy).T) <= grading.RANGE_M) & (
@@ -121,7 +127,13 @@ class CooperativeFusion:
             w.width_m[row : row + 1],
         )[:, 0]
         keep &= own_box > grading.TOLERANCE_M
-        r_xy, r_cov, r_sensor, r_sender = r_xy[keep], r_cov[keep], r_sensor[keep], r_sender[keep]
+        r_xy, r_vel, r_cov, r_sensor, r_sender = (
+            r_xy[keep],
+            r_vel[keep],
+            r_cov[keep],
+            r_sensor[keep],
+            r_sender[keep],
+        )
         assoc = associate(local.xy_m, r_xy, metric=self.cfg.metric, sensor_xy=own_xy)
         l_range, l_var = to_range(local.xy_m, local.cov_m2, own_xy)
         o_range, o_var = to_range(r_xy, r_cov, own_xy)
@@ -142,6 +154,7 @@ class CooperativeFusion:
         )
         self._record_self_health(vid, d)
         final_xy, final_cov = self._final_map(assoc, d, local, r_xy, r_cov, weight)
+        self._keep_corrections(now_s, vid, assoc, d, final_xy, r_vel)
         self._grade(now_s, row, vid, own_xy, local, assoc, d, final_xy, final_cov, len(set(r_sender)))
 
     def _record_self_health(self, vid: str, d) -> None:
@@ -171,6 +184,37 @@ class CooperativeFusion:
         accept = np.flatnonzero(d.code == Decision.DIVERGED_ACCEPT_FUSED)
         xy[accept], cov[accept] = f_xy[accept], f_cov[accept]
         return xy, cov
+
+    def _keep_corrections(self, now_s, vid, assoc, d, final_xy, r_vel) -> None:
+        """The objects accepted from the fused map, with the mean velocity their senders reported."""
+        took = np.flatnonzero((d.code == Decision.FUSED_ONLY) | (d.code == Decision.DIVERGED_ACCEPT_FUSED))
+        counts = np.bincount(assoc.group_of_other, minlength=assoc.n_groups)[took]
+        vel = (
+            np.column_stack(
+                [
+                    np.bincount(assoc.group_of_other, r_vel[:, k], minlength=assoc.n_groups)[took]
+                    for k in (0, 1)
+                ]
+            )
+            / np.maximum(counts, 1)[:, None]
+        )
+        self.corrections[vid] = (now_s, final_xy[took], vel.reshape(-1, 2))
+
+    def perceived(self, vehicle_id: str, now_s: float):
+        """What an AV believes is around it now: (xy_m (n,2), vel_mps (n,2), from_fusion (n,) bool).
+
+        Its confirmed local tracks, plus the objects it took from the fused map at its last evaluation
+        (its detected FNs) predicted at constant velocity to now while younger than fusion.window_s.
+        """
+        local = self.perception.local_map(vehicle_id) if self.perception else None
+        l_xy = local.xy_m if local is not None else np.zeros((0, 2))
+        l_vel = local.vel_mps if local is not None else np.zeros((0, 2))
+        t_s, c_xy, c_vel = self.corrections.get(vehicle_id, (now_s, np.zeros((0, 2)), np.zeros((0, 2))))
+        if now_s - t_s > self.cfg.window_s:
+            c_xy, c_vel = c_xy[:0], c_vel[:0]
+        xy = np.concatenate((l_xy, c_xy + c_vel * (now_s - t_s)))
+        vel = np.concatenate((l_vel, c_vel))
+        return xy, vel, np.arange(len(xy)) >= len(l_xy)
 
     def _grade(self, now_s, row, vid, own_xy, local, assoc, d, final_xy, final_cov, interaction_size) -> None:
         w = self.world
