@@ -5,14 +5,16 @@ other: the candidate range of the default models is larger), each with its own p
 by the kernel's phased BSM schedule as in a run. Frames go through the EDCA MAC and the medium,
 so each transmission costs one MAC access event, one start and one end evaluation over all
 candidates. Reported: candidate links
-evaluated per wall-clock second (target >= 2 million, issue 3), next to bare SUMO stepping of
-lane-change setting 3 measured in the same run (steps per second), for scale.
+evaluated per wall-clock second (target >= 2 million, issue 3) and per second of this process's CPU
+time (less sensitive to other load on the machine, whose 1-minute load average is reported too), next
+to bare SUMO stepping of lane-change setting 3 measured in the same run (steps per second), for scale.
 
     .venv/bin/python benchmarks/medium_throughput.py [--vehicles 200] [--seconds 5]
 """
 
 import argparse
 import json
+import os
 import sys
 import tempfile
 import time
@@ -78,15 +80,18 @@ def run(n: int, seconds: float) -> dict:
             mac.enqueue(Frame(message, int(i), "cch", "AC_VO", 170, now_s))
 
     bsm.subscribe(send)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     kernel.run(until=seconds)
-    wall_s = time.perf_counter() - start
+    wall_s, cpu_s = time.perf_counter() - start, time.process_time() - cpu
     return {
         "vehicles": n,
         "sim_s": seconds,
         "wall_s": round(wall_s, 3),
+        "cpu_s": round(cpu_s, 3),
         "links": medium.links_evaluated,
         "links_per_s": round(medium.links_evaluated / wall_s),
+        "links_per_cpu_s": round(medium.links_evaluated / cpu_s),
+        "load_average_1min": round(os.getloadavg()[0], 2),
     }
 
 

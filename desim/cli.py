@@ -97,6 +97,13 @@ def _parser() -> argparse.ArgumentParser:
         "target", help="a budget TOML (e.g. scenarios/studies/latency_thesis.toml) or a run folder"
     )
     latency.add_argument("--out", type=Path, help="output folder (default: runs/latency-<name>)")
+    report = sub.add_parser(
+        "report",
+        help="report.md, report.html and figures of a run folder, a sweep folder or a folder of them",
+        description="thesis Tables 2-4 side by side, interaction sensitivity, baseline, radio, latency",
+    )
+    report.add_argument("folder", type=Path, help="a run folder, a sweep folder, or a folder of them")
+    report.add_argument("--out", type=Path, help="output folder (default: FOLDER itself)")
     return parser
 
 
@@ -235,6 +242,16 @@ def _cmd_latency(args, console: Console) -> int:
     return 0
 
 
+def _cmd_report(args, console: Console) -> int:
+    from analysis.report import write_report
+
+    paths = write_report(args.folder, args.out)
+    console.print(
+        f"wrote {paths['md']}, {paths['html']} and {len(paths) - 2} figures", highlight=False, soft_wrap=True
+    )
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     console = Console(stderr=False)
     try:
@@ -245,6 +262,7 @@ def main(argv: list[str] | None = None) -> int:
             "radio": _cmd_radio,
             "latency": _cmd_latency,
             "sweep": _cmd_sweep,
+            "report": _cmd_report,
         }
         return commands[args.command](args, console)
     except DesimError as exc:

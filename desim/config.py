@@ -249,6 +249,8 @@ class RadioSection(Section):
     certificate_bytes: int = Field(160, ge=0, le=2000)
     congestion_control: bool = False
     """SAE J2945/1 rate (from density) and power (from channel busy percentage) control."""
+    simulated_bsms: bool = False
+    """Thesis 6.2.2: AVs also send BSMs for the non-connected vehicles they track (simulated BSMs)."""
     cellular: CellularSection = CellularSection()
     router: RouterSection = RouterSection()
     rsus: list[RsuSection] = []
@@ -271,6 +273,10 @@ class PerceptionSection(Section):
     bad_beam_dropout: float = Field(0.01, ge=0.0, le=1.0)
     bad_object_miss: float = Field(0.05, ge=0.0, le=1.0)
     """Probability that a bad sensor misses a whole vehicle in a frame (unverified)."""
+    bsm_labels: bool = False
+    """Thesis 4.1: received BSMs label the tracks of connected vehicles and correct their velocity
+    (desim.perception.pipeline). Off by default: every received BSM must then be decoded (~5 % of a
+    lane-change setting-1 run) and on settings 1 it changed ghosts by -1..+2 and passes by 0..1."""
 
 
 class FusionSection(Section):
@@ -290,6 +296,13 @@ class FusionSection(Section):
     """Thesis 7 (future work): weight each contributor's precision by its sensor health, the share of
     its own evaluations whose test did not diverge (floor 0.1); the weight would travel with its
     superframe (not encoded yet: desim reads the sender's own running record)."""
+    combinatorial: bool = False
+    """Thesis 7 (future work): judge case c on the subset of contributors that agrees best with the local
+    reading (desim.fusion.decisions.decide_combinatorial, at most 4 per object: 15 subsets), so a
+    majority of bad contributors cannot pull the fused estimate off; the map is fused from that subset."""
+    self_gate_m: float = Field(2.5, ge=0.0, le=50.0)
+    """A received object within this distance of the receiver's own box is the receiver itself and is
+    dropped (it knows its pose, thesis 4.1.2); default: the association gate (desim.fusion.association)."""
     evaluation_delay_s: float = Field(0.1, ge=0.0, lt=1.0)
     """An AV evaluates this long after its superframe instant (default: one LIDAR frame later, after
     that frame's SUMO step and tracking), so the superframes sent at that instant (on the air and at
@@ -308,6 +321,43 @@ class OutputSection(Section):
     """Record every kernel event in a `trace` table."""
 
 
+class ControlSection(Section):
+    """AVs drive on their perceived world (desim.control): IDM following, MOBIL-safe lane changes, yields."""
+
+    enabled: bool = True
+    """On: AVs follow their own perception (SUMO's safety checks off for them, so a missed vehicle can be
+    hit). Off: AVs stay under SUMO's models like every other vehicle. Needs perception.enabled."""
+    takeover_delay_s: float = Field(0.3, ge=0.0, le=60.0)
+    """SUMO drives an AV this long after departure: tracks are confirmed after 3 hits (0.3 s at 10 Hz)."""
+    accel_mps2: float | None = Field(None, gt=0.0, le=20.0)
+    """IDM maximum acceleration a; unset: the vehicle type's accel (SUMO vType)."""
+    decel_mps2: float | None = Field(None, gt=0.0, le=20.0)
+    """IDM comfortable deceleration b; unset: the vehicle type's decel."""
+    time_headway_s: float | None = Field(None, gt=0.0, le=10.0)
+    """IDM desired time headway T; unset: the vehicle type's tau."""
+    min_gap_m: float | None = Field(None, ge=0.0, le=50.0)
+    """IDM jam distance s0; unset: the vehicle type's minGap."""
+    idm_delta: float = Field(4.0, gt=0.0, le=20.0)  # Treiber, Hennecke & Helbing 2000: delta = 4
+    safe_decel_mps2: float = Field(4.0, gt=0.0, le=20.0)  # MOBIL b_safe (Kesting et al. 2007): 4 m/s^2
+    object_margin_m: float = Field(1.0, ge=0.0, le=10.0)
+    """Added beyond a perceived point when measuring gaps: a LIDAR centroid lies on the visible face of a
+    vehicle, not at its end (assumption; half a passenger car's length is 2.5 m)."""
+    side_margin_m: float = Field(6.0, ge=0.0, le=20.0)
+    """The same for objects in the lane beside, whose flank the LIDAR sees: half the longest vehicle type
+    (a 12 m bus, scenarios/vtypes.add.xml), as a perceived object carries no length."""
+    lane_change_threshold_mps2: float = Field(0.1, ge=0.0, le=10.0)  # MOBIL Delta a_th (Kesting et al. 2007)
+    keep_right_bias_mps2: float = Field(0.3, ge=0.0, le=10.0)  # MOBIL Delta a_bias, keep right (ibid.)
+    lane_change_hold_s: float = Field(1.0, gt=0.0, le=30.0)
+    """After a lane change request no new lateral decision for this long (changeLane duration; assumption)."""
+    yield_radius_m: float = Field(120.0, gt=0.0, le=1000.0)  # thesis 4.1: the LIDAR range, 120 m
+    """At a stop-controlled junction, perceived objects within this distance of its centre are considered."""
+    yield_window_s: float = Field(6.5, ge=0.0, le=60.0)
+    """Yield to an object that reaches the junction area within this time (HCM 2000 Exh. 17-5: base critical
+    headway of a minor-street through movement, 6.5 s)."""
+    approach_speed_mps: float = Field(0.5, ge=0.0, le=10.0)
+    """An object approaches the junction if it closes in faster than this (below: standing; assumption)."""
+
+
 class ScenarioConfig(Section):
     scenario: ScenarioSection
     simulation: SimulationSection = SimulationSection()
@@ -320,6 +370,7 @@ class ScenarioConfig(Section):
     perception: PerceptionSection = PerceptionSection()
     fusion: FusionSection = FusionSection()
     truth: TruthSection = TruthSection()
+    control: ControlSection = ControlSection()
     output: OutputSection = OutputSection()
 
 

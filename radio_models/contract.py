@@ -4,7 +4,10 @@ Checked: constructible with defaults; pickle round trip equal and giving equal o
 same rng seed -> same outputs; path loss non-decreasing in distance (two_ray_interference only beyond
 the critical distance 4 ht hr / lambda, past its last two-ray minimum [Sommer & Dressler 2011]: its
 oscillation below is physical); fading mean 1 (Monte Carlo, 4 standard errors); reception monotone
-in power and SINR; latency samples >= 0 and consistent with `quantile_s`.
+in power and SINR; latency samples >= 0 and consistent with `quantile_s`; fading gains come in a new
+array (the medium writes into it). Optional declarations and fast paths agree with the general call:
+a path loss declared `finite` never gives inf, a shadowing model's `sample_links_db` draws what
+`sample_db` draws, a reception model's `min_power_dbm` decides as `received` without interference.
 """
 
 import inspect
@@ -57,6 +60,8 @@ def _check_pathloss(model) -> None:
     loss = _outputs(model, 0)[0]
     _expect(loss.shape == DISTANCES_M.shape, f"{model.name}: loss_db shape {loss.shape} is not the input's")
     _expect(not np.isnan(loss).any(), f"{model.name}: loss_db gives NaN")
+    if getattr(model, "finite", False):
+        _expect(np.isfinite(loss).all(), f"{model.name}: declared finite but loss_db gives inf")
     _expect(model.loss_db(0.5) == model.loss_db(1.0), f"{model.name}: distances below 1 m are not clamped")
     d = DISTANCES_M.ravel()
     if model.name == "two_ray_interference":
@@ -69,12 +74,17 @@ def _check_shadowing(model) -> None:
     value = _outputs(model, 0)[0]
     _expect(value.shape == (len(_scene()[0]),), f"{model.name}: sample_db shape {value.shape} != (n,)")
     _expect(np.isfinite(value).all(), f"{model.name}: sample_db not finite")
+    if hasattr(model, "sample_links_db"):
+        links = model.sample_links_db(len(_scene()[0]), np.random.default_rng(0))
+        _expect(np.array_equal(links, value), f"{model.name}: sample_links_db differs from sample_db")
 
 
 def _check_fading(model) -> None:
     gain, m = _outputs(model, 0)
     _expect(gain.shape == m.shape == DISTANCES_M.shape, f"{model.name}: sample_gain or m has the wrong shape")
     _expect(np.all(gain >= 0.0), f"{model.name}: negative power gain")
+    again = model.sample_gain(DISTANCES_M, np.random.default_rng(0))
+    _expect(not np.shares_memory(gain, again), f"{model.name}: sample_gain does not return a new array")
     rng = np.random.default_rng(1)
     for d in (10.0, 100.0, 300.0, 1000.0):
         g = model.sample_gain(np.full(N_MONTE_CARLO, d), rng)
@@ -87,6 +97,13 @@ def _check_reception(model) -> None:
         _expect(ok.dtype == bool and ok.shape == (33, 46), f"{model.name}: received is not a (33, 46) bool")
         monotone = np.all(ok[1:, :] >= ok[:-1, :]) and np.all(ok[:, 1:] >= ok[:, :-1])
         _expect(monotone, f"{model.name}: more power or SINR loses a frame")
+    if hasattr(model, "min_power_dbm"):
+        power = np.random.default_rng(3).uniform(-120.0, -40.0, 2000)
+        for noise_dbm in (-104.0, -99.0, -95.5):
+            for rate in RATES_MBPS:
+                alone = model.received(power, power - noise_dbm, rate)
+                least = model.min_power_dbm(noise_dbm, rate)
+                _expect(np.array_equal(alone, power >= least), f"{model.name}: min_power_dbm disagrees")
 
 
 def _check_latency(model) -> None:

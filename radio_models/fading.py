@@ -84,6 +84,16 @@ class Nakagami(Derived):
             return rng.gamma(m, 1.0 / m)
         if not bounds:
             return rng.gamma(shapes[0], 1.0 / shapes[0], d.shape)
+        if len(bounds) == 1:  # the usual near / far split: the same draws as the general loop below
+            near = d < bounds[0]
+            n = np.count_nonzero(near)
+            if n == 0 or n == d.size:
+                m = shapes[0] if n else shapes[1]
+                return rng.gamma(m, 1.0 / m, d.shape)
+            gain = np.empty(d.shape)
+            gain[near] = rng.gamma(shapes[0], 1.0 / shapes[0], n)
+            gain[~near] = rng.gamma(shapes[1], 1.0 / shapes[1], d.size - n)
+            return gain
         gain = np.empty(d.shape)
         below_previous = None
         for bound, m in zip(bounds, shapes, strict=False):

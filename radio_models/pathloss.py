@@ -9,6 +9,7 @@ so a call costs only the array operations on the distances.
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import ClassVar
 
 import numpy as np
 
@@ -20,7 +21,7 @@ SPEED_OF_LIGHT_M_S = 299_792_458.0
 MIN_DISTANCE_M = 1.0
 
 _MIN_DISTANCE = constant(MIN_DISTANCE_M)
-_ONE, _TEN = constant(1.0), constant(10.0)
+_ONE, _TWO, _TEN = constant(1.0), constant(2.0), constant(10.0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -33,6 +34,8 @@ class PathLoss(Derived):
     """Vehicle antenna height h = 1.5 m [REFERENCE Propagation, WINNER+ B1]."""
     rx_height_m: float = 1.5
     """Vehicle antenna height h = 1.5 m [REFERENCE Propagation, WINNER+ B1]."""
+    finite: ClassVar[bool] = True
+    """loss_db is finite at every distance (False: it may be +inf, out of range)."""
 
     def __post_init__(self) -> None:
         check_real("frequency_hz", self.frequency_hz, 0.0, strict=True)
@@ -75,6 +78,7 @@ class UnitDisk(PathLoss):
     """0 dB up to range_m, +inf beyond (range 300 m: issue 3 default, unverified)."""
 
     range_m: float = 300.0
+    finite: ClassVar[bool] = False
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -172,25 +176,24 @@ class TwoRayInterference(PathLoss):
         )
 
     def _loss_db(self, d):
-        if np.ndim(d) == 0:
+        if d.ndim == 0:
             return self._loss_db(np.reshape(d, 1))[0]
         gap2, h_sum2, h_sum, eps_minus_1, eps_h_sum2, phase_per_m, free_space2 = self._terms
-        # every temporary is fresh, so each step writes into a buffer it no longer needs
+        # |1 + G e^(i phi)|^2 = 1 + G (2 cos phi + G); every temporary is fresh, so each step writes into
+        # a buffer it no longer needs
         d2 = d * d
         d_ref = np.sqrt(np.add(d2, h_sum2))
         d_dir = d if gap2 is None else np.sqrt(d2 + gap2)
         r = np.multiply(eps_minus_1, d2)
-        np.sqrt(np.add(r, eps_h_sum2, out=r), out=r)
+        np.sqrt(np.add(r, eps_h_sum2, r), r)
         denominator = np.add(h_sum, r)
-        gamma = np.divide(np.subtract(h_sum, r, out=r), denominator, out=r)  # G
-        phi = np.multiply(np.subtract(d_dir, d_ref, out=d_ref), phase_per_m, out=d_ref)
-        real = np.add(
-            np.multiply(np.cos(phi, out=denominator), gamma, out=denominator), _ONE, out=denominator
-        )
-        imag = np.multiply(np.sin(phi, out=phi), gamma, out=phi)
-        interference = np.add(np.square(real, out=real), np.square(imag, out=imag), out=real)
-        loss = np.divide(np.multiply(d2, free_space2, out=d2), interference, out=d2)
-        return np.multiply(np.log10(loss, out=loss), _TEN, out=loss)
+        gamma = np.divide(np.subtract(h_sum, r, r), denominator, r)  # G
+        phi = np.multiply(np.subtract(d_dir, d_ref, d_ref), phase_per_m, d_ref)
+        interference = np.multiply(np.cos(phi, phi), _TWO, phi)
+        np.add(interference, gamma, interference)
+        np.add(np.multiply(interference, gamma, interference), _ONE, interference)
+        loss = np.divide(np.multiply(d2, free_space2, d2), interference, d2)
+        return np.multiply(np.log10(loss, loss), _TEN, loss)
 
 
 @register("pathloss", "tgpp_highway_los")

@@ -1,4 +1,8 @@
-"""Reception decisions: `received(rx_power_dbm, sinr_db, rate_mbps)` -> bool array (broadcasting)."""
+"""Reception decisions: `received(rx_power_dbm, sinr_db, rate_mbps)` -> bool array (broadcasting).
+
+Optional `min_power_dbm(noise_dbm, rate_mbps)`: the least power received without interference, so that
+received(p, p - noise) == (p >= min_power_dbm) (the medium then decides by one comparison).
+"""
 
 from dataclasses import dataclass
 from functools import cached_property
@@ -20,6 +24,10 @@ class Sensitivity:
 
     def __post_init__(self) -> None:
         check_real("sensitivity_dbm", self.sensitivity_dbm)
+
+    def min_power_dbm(self, noise_dbm: float, rate_mbps) -> float:
+        """Least power received without interference: the sensitivity."""
+        return float(self.sensitivity_dbm)
 
     def received(self, rx_power_dbm, sinr_db, rate_mbps) -> np.ndarray:
         power = np.asarray(rx_power_dbm)
@@ -61,6 +69,10 @@ class Sinr(Derived):
         if threshold is not None:
             return threshold
         return np.asarray(self.thresholds_db)[rate_index(rate_mbps)]
+
+    def min_power_dbm(self, noise_dbm: float, rate_mbps) -> float:
+        """Least power received without interference (SINR = SNR): max(sensitivity, noise + threshold)."""
+        return max(float(self.sensitivity_dbm), float(noise_dbm + self.threshold_db(rate_mbps)))
 
     def received(self, rx_power_dbm, sinr_db, rate_mbps) -> np.ndarray:
         return (np.asarray(rx_power_dbm) >= self.sensitivity_dbm) & (

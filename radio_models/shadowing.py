@@ -1,4 +1,7 @@
-"""Shadowing models: `sample_db(tx_xy_m, rx_xy_m, rng)` -> extra loss in dB per link, and vehicle blockage."""
+"""Shadowing models: `sample_db(tx_xy_m, rx_xy_m, rng)` -> extra loss in dB per link, and vehicle blockage.
+
+Models that do not depend on positions also offer `sample_links_db(n, rng)`, the same draws for n links.
+"""
 
 import numbers
 from dataclasses import dataclass
@@ -24,6 +27,10 @@ class NoShadowing:
     def sample_db(self, tx_xy_m, rx_xy_m, rng: np.random.Generator) -> np.ndarray:
         return np.zeros(np.shape(tx_xy_m)[:-1])
 
+    def sample_links_db(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """`sample_db` for n links (positions are not used)."""
+        return np.zeros(n)
+
 
 @register("shadowing", "lognormal")
 @dataclass(frozen=True, kw_only=True)
@@ -37,6 +44,10 @@ class Lognormal:
 
     def sample_db(self, tx_xy_m, rx_xy_m, rng: np.random.Generator) -> np.ndarray:
         return rng.normal(0.0, self.sigma_db, size=np.shape(tx_xy_m)[:-1])
+
+    def sample_links_db(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """`sample_db` for n links (positions are not used): the same draws."""
+        return rng.normal(0.0, self.sigma_db, size=n)
 
 
 @register("shadowing", "correlated_lognormal")

@@ -17,6 +17,7 @@ import tomli_w
 
 from desim import __version__
 from desim.config import ScenarioConfig
+from desim.control.loop import AutonomousControl
 from desim.errors import ConfigError
 from desim.fleet import Fleet
 from desim.fusion.loop import CooperativeFusion
@@ -67,6 +68,7 @@ BUILTIN_COMPONENTS: tuple[Component, ...] = (
     Perception,
     RadioLayer,
     CooperativeFusion,
+    AutonomousControl,
 )
 
 

@@ -69,6 +69,8 @@ def _within_gates(metric, range_a, range_b, range_gate_m) -> np.ndarray:
 def _cluster(features, ranges, boxsize, gate, metric, range_gate_m) -> tuple[np.ndarray, int]:
     """Component labels of points linked when within the gates of each other."""
     n = len(features)
+    if n < 2:  # nothing to link (most evaluations): skip building a tree and a graph
+        return np.arange(n), n
     links = cKDTree(features, boxsize=boxsize).query_pairs(gate, output_type="ndarray").reshape(-1, 2)
     links = links[_within_gates(metric, ranges[links[:, 0]], ranges[links[:, 1]], range_gate_m)]
     graph = coo_matrix((np.ones(len(links)), (links[:, 0], links[:, 1])), shape=(n, n))

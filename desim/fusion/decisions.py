@@ -166,3 +166,58 @@ def combinatorial_compare(
         score=np.where(found, statistic[r, pick], np.nan),
         converged=converged[r, pick] & found,
     )
+
+
+def decide_combinatorial(
+    assoc: Association,
+    local_mean,
+    local_var,
+    other_mean,
+    other_var,
+    other_weight=None,
+    method="mdt",
+    max_contributors: int = MAX_CONTRIBUTORS,
+    **options,
+) -> tuple[Decisions, np.ndarray]:
+    """`decide` with case c judged on the best subset of contributors (`combinatorial_compare`, thesis §7).
+
+    Cases a and b as in `decide`. For each local object with contributors, its (at most
+    `max_contributors`, lowest variance first) received points are the contributors; the subset that
+    agrees best with the local reading is compared: converges -> keep local; else the lower-variance
+    of local and that subset's fusion. Returns the decisions and a weight per received point (its
+    health weight, 0 where it is outside its object's chosen subset) for fusing the 2-D map the same way.
+    """
+    base = decide(assoc, local_mean, local_var, other_mean, other_var, other_weight, method, **options)
+    lm, lv = np.asarray(local_mean, float).reshape(-1), np.asarray(local_var, float).reshape(-1)
+    om, ov = np.asarray(other_mean, float).reshape(-1), np.asarray(other_var, float).reshape(-1)
+    g = assoc.group_of_other
+    w = np.ones(len(g)) if other_weight is None else np.broadcast_to(np.asarray(other_weight, float), g.shape)
+    point_weight = w.copy()
+    on_local = np.flatnonzero(g < assoc.n_local)
+    if not len(on_local):
+        return base, point_weight
+    order = on_local[np.lexsort((ov[on_local], g[on_local]))]  # by object, lowest variance first
+    objects, first, count = np.unique(g[order], return_index=True, return_counts=True)
+    rank = np.arange(len(order)) - np.repeat(first, count)
+    slot = rank < max_contributors
+    point_weight[order[~slot]] = 0.0
+    order, rank = order[slot], rank[slot]
+    row = np.searchsorted(objects, g[order])
+    k = int(rank.max()) + 1
+    cm, cv, cw = np.zeros((len(objects), k)), np.full((len(objects), k), np.inf), np.ones((len(objects), k))
+    cm[row, rank], cv[row, rank], cw[row, rank] = om[order], ov[order], w[order]
+    comb = combinatorial_compare(lm[objects], lv[objects], cm, cv, cw, method, max_contributors, **options)
+    point_weight[order] *= comb.subset[row, rank]
+    better = comb.var < lv[objects]
+    code, mean, var = base.code.copy(), base.mean.copy(), base.var.copy()
+    mean[objects], var[objects] = lm[objects], lv[objects]
+    code[objects] = np.where(
+        comb.converged,
+        Decision.CONVERGED,
+        np.where(better, Decision.DIVERGED_ACCEPT_FUSED, Decision.DIVERGED_KEEP_LOCAL),
+    )
+    accept = objects[~comb.converged & better]
+    mean[accept], var[accept] = comb.mean[~comb.converged & better], comb.var[~comb.converged & better]
+    fused_mean, fused_var, score = base.fused_mean.copy(), base.fused_var.copy(), base.score.copy()
+    fused_mean[objects], fused_var[objects], score[objects] = comb.mean, comb.var, comb.score
+    return Decisions(code, mean, var, fused_mean, fused_var, score), point_weight

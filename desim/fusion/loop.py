@@ -6,12 +6,20 @@ see (thesis 4.1), associate them with the local confirmed tracks (kNN, thesis 3.
 object (precision weighting) and decide cases a/b/c with the chosen test (thesis 3.2, 3.2.4) on the
 distance from the AV. SUMO's truth then grades the evaluation (desim.truth.grading): FN events,
 passed/failed, ghosts, interaction size; rows go to `detections`, per-AV counts to `health`.
+
+A received object within fusion.self_gate_m of the receiver's own box is the receiver itself (other
+AVs track it) and is dropped. Summary: `fn_events`, `fn_passed`, `fn_failed`, `success_pct` count
+the local misses some contributing AV's LIDAR saw (`seen_by_avs >= 1`, the thesis's FN events,
+desim.truth.grading); `fn_events_all`, `fn_passed_all`, `success_all_pct` count every local miss;
+`interaction_sensitivity` maps `seen_by_avs` to the share of local misses passed.
+`interaction_size` (detections) stays the number of AVs that contributed points to the evaluation.
 """
 
 import numpy as np
 import pyarrow as pa
 
 from desim.fusion import Decision, associate, decide, fuse_2d, predict_to, to_range
+from desim.fusion.decisions import decide_combinatorial
 from desim.kernel.env import Priority
 from desim.truth import grading
 
@@ -29,6 +37,8 @@ DETECTIONS_SCHEMA = {
     "score": pa.float64(),
     "decision": pa.string(),
     "interaction_size": pa.int32(),
+    "covering_avs": pa.int32(),
+    "seen_by_avs": pa.int32(),
     "verdict": pa.string(),
 }
 HEALTH_SCHEMA = {
@@ -54,15 +64,21 @@ class CooperativeFusion:
         self.detections = ctx.recorder.table("detections", DETECTIONS_SCHEMA)
         self.health = ctx.recorder.table("health", HEALTH_SCHEMA)
         self.inbox: dict[str, dict[str, tuple[float, object]]] = {}
-        self.counts = {"fn_events": 0, "fn_passed": 0, "ghosts": 0, "accepted": 0}
+        self.counts = {"fn_events": 0, "fn_passed": 0, "fn_covered": 0, "fn_covered_passed": 0, "ghosts": 0}
+        self.counts["accepted"] = 0
+        self._fresh_refs = np.zeros((0, 2))
+        self._fresh_seen: list[set[str]] = []
+        self.combinatorial_tests = 0  # case-c objects judged on contributor subsets (fusion.combinatorial)
         self.self_health: dict[str, list[int]] = {}  # AV -> [objects tested, tests diverged]
         self.by_size: dict[int, list[int]] = {}
         self.corrections: dict[str, tuple[float, np.ndarray, np.ndarray]] = {}
         """AV -> (t_s, xy_m (n,2), vel_mps (n,2)) of the objects it took from the fused map at its
         last evaluation (fused-only objects and diverged estimates it accepted): its detected FNs."""
         if self.active:
-            if self.cfg.enabled:
-                self.radio.subscribe("superframe", self._receive)
+            if self.perception.cfg.bsm_labels:
+                self.radio.subscribe("bsm", self.perception.receive_bsm)
+            # without sharing (the baseline) superframes are still received, only to grade the same events
+            self.radio.subscribe("superframe", self._receive)
             ctx.schedules["superframe"].subscribe(self._evaluate)
 
     def _receive(self, receiver_id: str, message, t_s: float) -> None:
@@ -77,6 +93,8 @@ class CooperativeFusion:
         ]
         xy, vel, cov = [np.zeros((0, 2))], [np.zeros((0, 2))], [np.zeros((0, 2, 2))]
         sensors, senders = [np.zeros((0, 2))], []
+        self._fresh_refs = np.array([[sf.ref_x_m, sf.ref_y_m] for _, sf in fresh]).reshape(-1, 2)
+        self._fresh_seen = [self.perception.seen_by(sender, sf.t_s) for sender, sf in fresh]
         for sender, sf in fresh:
             p_xy, p_cov = predict_to(
                 sf.xy_m, sf.vel_mps, sf.cov_m2, (now_s - sf.t_s) + sf.age_s, self.cfg.q_m2ps3
@@ -114,6 +132,14 @@ class CooperativeFusion:
         own_xy = np.array([w.x_m[row], w.y_m[row]])
         local = self.perception.local_map(vid)
         r_xy, r_vel, r_cov, r_sensor, r_sender = self._received(vid, now_s)
+        if not self.cfg.enabled:  # the baseline: nothing received is used
+            r_xy, r_vel, r_cov, r_sensor, r_sender = (
+                r_xy[:0],
+                r_vel[:0],
+                r_cov[:0],
+                r_sensor[:0],
+                r_sender[:0],
+            )
         # the region both agents can see (thesis 4.1): within range of the receiver and of its sender;
         # and not the receiver itself (others track it; an AV knows where it is)
         keep = (np.hypot(*(r_xy - own_xy).T) <= grading.RANGE_M) & (
@@ -126,7 +152,7 @@ class CooperativeFusion:
             w.length_m[row : row + 1],
             w.width_m[row : row + 1],
         )[:, 0]
-        keep &= own_box > grading.TOLERANCE_M
+        keep &= own_box > self.cfg.self_gate_m
         r_xy, r_vel, r_cov, r_sensor, r_sender = (
             r_xy[keep],
             r_vel[keep],
@@ -138,20 +164,20 @@ class CooperativeFusion:
         l_range, l_var = to_range(local.xy_m, local.cov_m2, own_xy)
         o_range, o_var = to_range(r_xy, r_cov, own_xy)
         weight = self._weights(r_sender) if self.cfg.health_weighted else None
-        d = decide(
-            assoc,
-            l_range,
-            l_var,
-            o_range,
-            o_var,
-            other_weight=weight,
-            method=self.cfg.test,
-            **(
-                {"tolerance": self.cfg.tolerance, "threshold": self.cfg.threshold}
-                if self.cfg.test == "mdt"
-                else {}
-            ),
+        options = (
+            {"tolerance": self.cfg.tolerance, "threshold": self.cfg.threshold}
+            if self.cfg.test == "mdt"
+            else {}
         )
+        if self.cfg.combinatorial:
+            d, weight = decide_combinatorial(
+                assoc, l_range, l_var, o_range, o_var, weight, self.cfg.test, **options
+            )
+            self.combinatorial_tests += int(np.isfinite(d.score).sum())
+        else:
+            d = decide(
+                assoc, l_range, l_var, o_range, o_var, other_weight=weight, method=self.cfg.test, **options
+            )
         self._record_self_health(vid, d)
         final_xy, final_cov = self._final_map(assoc, d, local, r_xy, r_cov, weight)
         self._keep_corrections(now_s, vid, assoc, d, final_xy, r_vel)
@@ -247,8 +273,14 @@ class CooperativeFusion:
         self.counts["accepted"] += len(accepted)
         visible = self.perception.visible(vid)
         nearest = np.argmin(final_dist, axis=0) if len(final_xy) else np.zeros(len(truth), int)
+        refs = self._fresh_refs  # superframes that reached the AV: their senders' positions
+        covering = (
+            np.hypot(w.x_m[truth][:, None] - refs[None, :, 0], w.y_m[truth][:, None] - refs[None, :, 1])
+            <= grading.RANGE_M
+        ).sum(axis=1)
         for j in np.flatnonzero(fn):
             target = w.ids[truth[j]]
+            seen_by = sum(target in seen for seen in self._fresh_seen)
             verdict = "passed" if passed[j] else "failed"
             code = int(d.code[nearest[j]]) if len(final_xy) else -1
             self.detections.append(
@@ -265,13 +297,17 @@ class CooperativeFusion:
                 score=float(d.score[nearest[j]]) if len(final_xy) else np.nan,
                 decision=Decision(code).name.lower() if code >= 0 else "none",
                 interaction_size=interaction_size,
+                covering_avs=int(covering[j]),
+                seen_by_avs=seen_by,
                 verdict=verdict,
             )
             self.counts["fn_events"] += 1
             self.counts["fn_passed"] += int(passed[j])
-            self.by_size.setdefault(interaction_size, [0, 0])
-            self.by_size[interaction_size][0] += int(passed[j])
-            self.by_size[interaction_size][1] += 1
+            self.counts["fn_covered"] += int(seen_by > 0)
+            self.counts["fn_covered_passed"] += int(passed[j] and seen_by > 0)
+            self.by_size.setdefault(seen_by, [0, 0])
+            self.by_size[seen_by][0] += int(passed[j])
+            self.by_size[seen_by][1] += 1
         self.health.append(
             t_s=now_s,
             av=vid,
@@ -286,17 +322,26 @@ class CooperativeFusion:
         )
 
     def summary(self) -> dict[str, object]:
+        """FN keys: `fn_*` and `success_pct` count covered events (thesis 3.2 step 4, 4.1.1, 5: an FN is
+        judged where another AV's superframe covers the vehicle); `*_all` count every event."""
         c = self.counts
-        failed = c["fn_events"] - c["fn_passed"]
+
+        def pct(part, whole):
+            return round(100.0 * part / whole, 3) if whole else None
+
         return {
-            "fn_events": c["fn_events"],
-            "fn_passed": c["fn_passed"],
-            "fn_failed": failed,
-            "success_pct": round(100.0 * c["fn_passed"] / c["fn_events"], 3) if c["fn_events"] else None,
+            "fn_events": c["fn_covered"],
+            "fn_passed": c["fn_covered_passed"],
+            "fn_failed": c["fn_covered"] - c["fn_covered_passed"],
+            "success_pct": pct(c["fn_covered_passed"], c["fn_covered"]),
+            "fn_events_all": c["fn_events"],
+            "fn_passed_all": c["fn_passed"],
+            "success_all_pct": pct(c["fn_passed"], c["fn_events"]),
             "ghosts": c["ghosts"],
             "overestimate_pct": round(100.0 * c["ghosts"] / c["accepted"], 3) if c["accepted"] else None,
             "interaction_sensitivity": {
                 str(k): round(p / n, 4) for k, (p, n) in sorted(self.by_size.items())
             },
             "fusion_evaluations": self.health.rows,
+            "combinatorial_tests": self.combinatorial_tests,
         }

@@ -29,8 +29,8 @@ class DeviceTable:
         """Incremented when a device is added or leaves (listener caches check it)."""
         self._rows_version = -1
         self._rows = np.zeros(0, dtype=np.int64)
-        self._kin_key: tuple | None = None
-        self._kin = np.zeros((6, 0))
+        self._motion_key: tuple | None = None
+        self._motion: Motion | None = None
 
     @property
     def n(self) -> int:
@@ -71,35 +71,60 @@ class DeviceTable:
             self._rows_version = self.world.version
         return self._rows
 
-    def _kinematics(self) -> np.ndarray:
-        """(6, n): x, y, cos h, sin h, speed, accel of every device at the World's last step (cached)."""
+    def motion(self, devices: np.ndarray | None = None) -> "Motion":
+        """Motion of the given devices (default: all) over the World's current step (all: cached)."""
         key = (self.world.version, self.world.t_s, self.n)
-        if self._kin_key != key:
-            w, rows = self.world, self.world_rows()
-            moving = rows >= 0
-            r = rows[moving]
-            kin = np.zeros((6, self.n))
-            kin[0], kin[1] = self.fixed_xy_m[:, 0], self.fixed_xy_m[:, 1]
-            heading = w.heading_rad[r]
-            kin[:, moving] = (
-                w.x_m[r],
-                w.y_m[r],
-                np.cos(heading),
-                np.sin(heading),
-                w.speed_mps[r],
-                w.accel_mps2[r],
-            )
-            self._kin, self._kin_key = kin, key
-        return self._kin
+        if devices is None and self._motion_key == key:
+            return self._motion
+        w, rows = self.world, self.world_rows()
+        if devices is not None:
+            rows = rows[devices]
+        moving = rows >= 0
+        r = rows[moving]
+        fixed = self.fixed_xy_m if devices is None else self.fixed_xy_m[devices]
+        z = fixed[:, 0] + 1j * fixed[:, 1]
+        z[moving] = w.x_m[r] + 1j * w.y_m[r]
+        speed, accel, heading = np.zeros((3, len(rows)))
+        speed[moving], accel[moving], heading[moving] = w.speed_mps[r], w.accel_mps2[r], w.heading_rad[r]
+        motion = Motion(w.t_s, z, speed, accel, heading)
+        if devices is None:
+            self._motion, self._motion_key = motion, key
+        return motion
 
     def positions_m(self, t_s: float, devices: np.ndarray | None = None) -> np.ndarray:
         """(k, 2) positions of the given devices (default: all) at t_s: vehicles extrapolated from the
         last step at constant acceleration (a braking vehicle stops, as World.position_at), RSUs fixed."""
-        kin = self._kinematics() if devices is None else self._kinematics()[:, devices]
-        x, y, cos_h, sin_h, v, a = kin
-        dt_s = max(t_s - self.world.t_s, 0.0)
-        travel_m = v * dt_s + 0.5 * dt_s * dt_s * a
-        stops = v + a * dt_s < 0.0
-        if stops.any():
-            travel_m[stops] = v[stops] ** 2 / (2.0 * -a[stops])
-        return np.column_stack((x + travel_m * cos_h, y + travel_m * sin_h))
+        return as_xy(self.motion(devices).at(t_s))
+
+
+def as_xy(z: np.ndarray) -> np.ndarray:
+    """(k, 2) x, y view of complex positions x + iy."""
+    return np.ascontiguousarray(z).view(np.float64).reshape(-1, 2)
+
+
+class Motion:
+    """Positions z(t) = z0 + v tau + a tau^2 / 2 along the heading (complex x + iy), tau = min(t - t_step,
+    stop time): constant acceleration from the last World step, a braking vehicle stops (as
+    World.position_at)."""
+
+    __slots__ = ("t0_s", "z0_m", "v", "half_a", "stop_s", "first_stop_s")
+
+    def __init__(self, t0_s: float, z0_m: np.ndarray, speed_mps, accel_mps2, heading_rad):
+        direction = np.cos(heading_rad) + 1j * np.sin(heading_rad)
+        self.t0_s, self.z0_m = t0_s, z0_m
+        self.v = direction * speed_mps
+        self.half_a = direction * (0.5 * accel_mps2) if np.any(accel_mps2) else None
+        braking = accel_mps2 < 0.0
+        self.stop_s = np.full(len(speed_mps), np.inf)
+        self.stop_s[braking] = np.maximum(speed_mps[braking], 0.0) / -accel_mps2[braking]
+        self.first_stop_s = float(self.stop_s.min(initial=np.inf))
+
+    def at(self, t_s: float) -> np.ndarray:
+        """(k,) complex positions x + iy at t_s (not before the step)."""
+        dt_s = max(t_s - self.t0_s, 0.0)
+        if self.half_a is None:  # constant speeds
+            return self.v * dt_s + self.z0_m
+        if dt_s <= self.first_stop_s:  # nobody has stopped yet: one scalar time for all
+            return (self.half_a * dt_s + self.v) * dt_s + self.z0_m
+        tau_s = np.minimum(dt_s, self.stop_s)
+        return (self.half_a * tau_s + self.v) * tau_s + self.z0_m

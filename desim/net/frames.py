@@ -44,6 +44,13 @@ class Message:
     resolution: str = "full"  # "low" for the DSRC copy of a split message (thesis 6.1.3)
     decoded: object = field(default=None, repr=False)
     decode_failed: bool = False
+    simulated_for: str = ""
+    """A simulated BSM (thesis 6.2.2): "<sender>/track<id>", the tracked vehicle it reports; "" if real."""
+
+    @property
+    def simulated(self) -> bool:
+        """Whether this is a simulated BSM, sent by an AV on behalf of a non-connected vehicle it tracks."""
+        return bool(self.simulated_for)
 
 
 @dataclass

@@ -10,6 +10,12 @@ transmitting on that radio), channel_interval (an alternating receiver was tuned
 1609.4), fading (fails with fading), collision (fails only because of interference), else
 delivered. Receivers beyond the channel's candidate range are not evaluated; their power is
 treated as negligible (the default range keeps everything down to 6 dB below the noise floor).
+
+Cost: the listeners of each channel and their motion (complex x + iy, velocity, acceleration) are
+cached per World step, so a frame costs one extrapolation to its start instant (the same constant-
+acceleration formula as World.position_at); position-free shadowing (`sample_links_db`) needs no
+coordinates; a reception model offering `min_power_dbm` decides mean and faded power by one
+comparison each; busy time is a plain addition when no other frame is on the air.
 """
 
 from dataclasses import dataclass
@@ -19,25 +25,31 @@ import numpy as np
 import radio_models
 from desim.config import ChannelSection
 from desim.kernel.env import Kernel, Priority
-from desim.net.devices import ALTERNATING, DeviceTable
+from desim.net.devices import ALTERNATING, DeviceTable, as_xy
 from desim.net.frames import (
     BELOW_SENSITIVITY,
     CHANNEL_INTERVAL,
     COLLISION,
-    DELIVERED,
     FADING,
     HALF_DUPLEX,
     OUT_OF_RANGE,
     Frame,
 )
 from radio_models import wave1609
-from radio_models.phy80211p import dbm_to_mw, mw_to_dbm, thermal_noise_dbm
+from radio_models.derived import constant
+from radio_models.phy80211p import dbm_to_mw, thermal_noise_dbm
 from radio_models.shadowing import count_blockers
 
 SPEED_OF_LIGHT_MPS = 299_792_458.0
+DB_TO_NEPER = constant(np.log(10.0) / 10.0)
+"""exp(P * ln 10 / 10) = 10^(P / 10): dBm to mW."""
+TEN = constant(10.0)
+MIN_GAIN = constant(1e-30)
+"""Fading gains are floored here before taking dB (-300 dB)."""
+_FADING, _COLLISION = np.int8(FADING), np.int8(COLLISION)
 
 
-@dataclass
+@dataclass(slots=True)
 class Transmission:
     """One frame on the air and what every candidate receiver got of it."""
 
@@ -46,12 +58,26 @@ class Transmission:
     channel: "Channel"
     t_start_s: float
     t_end_s: float
-    candidates: np.ndarray  # device indices
+    candidates: np.ndarray  # device indices, ascending
     distance_m: np.ndarray
     mean_rx_dbm: np.ndarray  # path loss and shadowing, no fading
     rx_dbm: np.ndarray  # with fading
     power_mw: np.ndarray  # dense over devices (0 where not a candidate), for interference
-    end_event: object = None  # the kernel event at t_end_s (the MAC hooks its next access on it)
+    any_alternating: bool = True  # whether a candidate may be a 1609.4 alternating device
+    end_event: object = None  # the kernel event at t_end_s
+
+
+class Listeners:
+    """The devices with a radio for one channel and their motion over the current World step."""
+
+    __slots__ = ("key", "index", "slot", "motion", "any_alternating")
+
+    def __init__(self, key: tuple, devices: DeviceTable, index: np.ndarray):
+        self.key, self.index = key, index
+        self.slot = dict(zip(index.tolist(), range(len(index)), strict=True))
+        """device index -> position in `index`."""
+        self.motion = devices.motion(index)
+        self.any_alternating = bool((devices.access[index] == ALTERNATING).any())
 
 
 class Channel:
@@ -63,7 +89,11 @@ class Channel:
         self.pathloss = radio_models.create(
             cfg.pathloss.type, **{"frequency_hz": frequency_hz, **cfg.pathloss.params}
         )
+        self.may_be_out_of_range = not getattr(self.pathloss, "finite", False)
+        """Whether the path loss can be infinite (receivers out of range)."""
         self.shadowing = cfg.shadowing.build()
+        self.position_free_shadowing = getattr(self.shadowing, "sample_links_db", None)
+        """sample_links_db(n, rng) of a shadowing model that needs no positions (the same draws)."""
         self.fading = cfg.fading.build()
         self.reception = cfg.reception.build()
         self.blockage = radio_models.create("vehicle_blockage") if cfg.vehicle_blockage else None
@@ -71,12 +101,17 @@ class Channel:
         self.noise_mw = dbm_to_mw(self.noise_dbm)
         self.cca_mw = dbm_to_mw(cfg.cca_threshold_dbm)
         self.sensitivity_dbm = getattr(self.reception, "sensitivity_dbm", -92.0)
+        least = getattr(self.reception, "min_power_dbm", None)
+        self.min_power_dbm = None if least is None else constant(least(self.noise_dbm, cfg.rate_mbps))
+        """Least power received without interference, if the reception model gives it."""
         self.candidate_range_m = cfg.candidate_range_m or self._default_candidate_range_m()
         self.recent: list[Transmission] = []
         """Frames that may still overlap a frame on the air (ended less than max_duration_s ago)."""
         self.max_duration_s = 0.0
         self.busy_s = np.zeros(0)
         self.busy_until_s = np.zeros(0)
+        self.air_until_s = 0.0
+        """Latest end of a frame put on the air."""
         self.device_power_dbm = np.zeros(0)
         """Per-device transmit power on this channel; NaN: the configured tx_power_dbm (RSUs and
         J2945/1 power control set their own)."""
@@ -110,53 +145,86 @@ class Medium:
         self.kernel, self.devices, self.channels, self.on_end = kernel, devices, channels, on_end
         self.links_evaluated = 0
         self._next_tx_id = 0
-        self._listeners: dict[str, tuple[int, np.ndarray]] = {}
+        self._listeners: dict[str, Listeners] = {}
+
+    def listening(self, channel: Channel) -> Listeners:
+        """Devices present with a radio for this channel (the CCH: every device), cached per device
+        table version and World step."""
+        d, w = self.devices, self.devices.world
+        key = (d.version, w.version, w.t_s)
+        cached = self._listeners.get(channel.kind)
+        if cached is None or cached.key != key:
+            mask = d.present & d.has_sch if channel.kind == "sch" else d.present
+            cached = self._listeners[channel.kind] = Listeners(key, d, np.flatnonzero(mask))
+        return cached
 
     def listeners(self, channel: Channel) -> np.ndarray:
-        """Devices present with a radio for this channel (the CCH: every device), cached per version."""
-        cached = self._listeners.get(channel.kind)
-        if cached is None or cached[0] != self.devices.version:
-            d = self.devices
-            mask = d.present & d.has_sch if channel.kind == "sch" else d.present
-            cached = self._listeners[channel.kind] = (d.version, np.flatnonzero(mask))
-        return cached[1]
+        """Device indices of `listening(channel)`."""
+        return self.listening(channel).index
 
     def start(self, frame: Frame, duration_s: float) -> Transmission:
         """Put a frame on the air now: evaluate every candidate receiver; its end is one event."""
         channel = self.channels[frame.channel]
-        now = self.kernel.now
-        devices = self.devices
+        now, sender, devices = self.kernel.now, frame.device, self.devices
         channel.ensure_devices(devices.n)
-        listeners = self.listeners(channel)
-        xy_all = devices.positions_m(now)
-        tx_xy, xy = xy_all[frame.device], xy_all[listeners]
-        distance_m = np.hypot(xy[:, 0] - tx_xy[0], xy[:, 1] - tx_xy[1])
-        near = (distance_m <= channel.candidate_range_m) & (listeners != frame.device)
-        cand, distance_m, rx_xy = listeners[near], distance_m[near], xy[near]
-        power_dbm = channel.device_power_dbm[frame.device]
-        if np.isnan(power_dbm):
+        listening = self.listening(channel)
+        z = listening.motion.at(now)  # positions x + iy of the listeners
+        slot = listening.slot.get(sender)
+        tx_z = z[slot] if slot is not None else devices.motion(np.array([sender])).at(now)[0]
+        distance_m = np.abs(np.subtract(z, tx_z, z))  # hypot
+        near = distance_m <= channel.candidate_range_m
+        if slot is not None:
+            near[slot] = False
+        near = near.nonzero()[0]
+        cand, distance_m = listening.index.take(near), distance_m.take(near)
+        power_dbm = channel.device_power_dbm[sender]
+        if power_dbm != power_dbm:  # NaN: the channel's configured power
             power_dbm = channel.cfg.tx_power_dbm
-        tx_xy_n = np.empty_like(rx_xy)
-        tx_xy_n[:] = tx_xy
-        mean_rx_dbm = power_dbm - channel.pathloss.loss_db(distance_m)
-        mean_rx_dbm -= channel.shadowing.sample_db(tx_xy_n, rx_xy, channel.rng)
-        if channel.blockage is not None and len(cand):
-            mean_rx_dbm -= self._blockage_db(channel, frame.device, cand, tx_xy_n, rx_xy)
-        gain = channel.fading.sample_gain(distance_m, channel.rng)
-        rx_dbm = mean_rx_dbm + 10.0 * np.log10(np.maximum(gain, 1e-30))
+        mean_rx_dbm = channel.pathloss.loss_db(distance_m)
+        np.subtract(power_dbm, mean_rx_dbm, mean_rx_dbm)
+        if channel.position_free_shadowing is not None and channel.blockage is None:
+            mean_rx_dbm -= channel.position_free_shadowing(len(cand), channel.rng)
+        else:
+            rx_xy = as_xy(np.add(z.take(near), tx_z))  # z now holds the offsets from the sender
+            tx_xy_n = np.empty_like(rx_xy)
+            tx_xy_n[:] = (tx_z.real, tx_z.imag)
+            mean_rx_dbm -= channel.shadowing.sample_db(tx_xy_n, rx_xy, channel.rng)
+            if channel.blockage is not None and len(cand):
+                mean_rx_dbm -= self._blockage_db(channel, sender, cand, tx_xy_n, rx_xy)
+        # rx_dbm = mean + 10 log10(gain), in the gain's buffer
+        rx_dbm = channel.fading.sample_gain(distance_m, channel.rng)
+        np.maximum(rx_dbm, MIN_GAIN, out=rx_dbm)
+        np.log10(rx_dbm, rx_dbm)
+        np.multiply(rx_dbm, TEN, rx_dbm)
+        np.add(rx_dbm, mean_rx_dbm, rx_dbm)
+        rx_mw = np.multiply(rx_dbm, DB_TO_NEPER)
+        np.exp(rx_mw, rx_mw)  # 10^(P / 10) mW
         power_mw = np.zeros(devices.n)
-        power_mw[cand] = dbm_to_mw(rx_dbm)
+        power_mw[cand] = rx_mw
         t_end_s = now + duration_s
         tx = Transmission(
-            self._next_tx_id, frame, channel, now, t_end_s, cand, distance_m, mean_rx_dbm, rx_dbm, power_mw
+            self._next_tx_id,
+            frame,
+            channel,
+            now,
+            t_end_s,
+            cand,
+            distance_m,
+            mean_rx_dbm,
+            rx_dbm,
+            power_mw,
+            listening.any_alternating,
         )
         self._next_tx_id += 1
         self.links_evaluated += len(cand)
-        self._account_busy(channel, tx)
-        channel.max_duration_s = max(channel.max_duration_s, duration_s)
+        self._account_busy(channel, tx, (power_mw >= channel.cca_mw).nonzero()[0])
+        if duration_s > channel.max_duration_s:
+            channel.max_duration_s = duration_s
         horizon_s = now - channel.max_duration_s
-        channel.recent = [o for o in channel.recent if o.t_end_s > horizon_s]
-        channel.recent.append(tx)
+        recent = channel.recent
+        if recent and recent[0].t_end_s <= horizon_s:
+            channel.recent = recent = [o for o in recent if o.t_end_s > horizon_s]
+        recent.append(tx)
         tx.end_event = self.kernel.at(t_end_s, Priority.DELIVER, "dsrc.end")
         tx.end_event.callbacks.append(lambda _e: self._end(tx))
         return tx
@@ -176,80 +244,105 @@ class Medium:
         )
         return channel.blockage.sample_db(tx_xy_n, rx_xy, channel.rng, blockers)
 
-    def _account_busy(self, channel: Channel, tx: Transmission) -> None:
+    @staticmethod
+    def _account_busy(channel: Channel, tx: Transmission, sensed: np.ndarray) -> None:
         """Channel busy time per device (exact union of sensed frames, in start order)."""
-        sensed = tx.candidates[tx.rx_dbm >= channel.cfg.cca_threshold_dbm]
-        until = channel.busy_until_s[sensed]
-        channel.busy_s[sensed] += np.maximum(tx.t_end_s - np.maximum(tx.t_start_s, until), 0.0)
-        channel.busy_until_s[sensed] = np.maximum(until, tx.t_end_s)
+        t_start_s, t_end_s = tx.t_start_s, tx.t_end_s
+        busy_until_s = channel.busy_until_s
+        if channel.air_until_s <= t_start_s:  # nothing else on the air: no device is busy past the start
+            channel.busy_s[sensed] += t_end_s - t_start_s
+            busy_until_s[sensed] = t_end_s
+        else:
+            until = busy_until_s[sensed]
+            later = np.maximum(until, t_end_s)
+            # newly busy: from max(start, until) to max(end, until) (0 if it was busy past the end)
+            channel.busy_s[sensed] += later - np.maximum(until, t_start_s)
+            busy_until_s[sensed] = later
         sender = tx.frame.device  # the sender is busy too
-        channel.busy_s[sender] += max(tx.t_end_s - max(tx.t_start_s, channel.busy_until_s[sender]), 0.0)
-        channel.busy_until_s[sender] = max(channel.busy_until_s[sender], tx.t_end_s)
+        until = busy_until_s[sender]
+        channel.busy_s[sender] += max(t_end_s - max(t_start_s, until), 0.0)
+        busy_until_s[sender] = max(until, t_end_s)
+        if t_end_s > channel.air_until_s:
+            channel.air_until_s = t_end_s
 
     def sensed_busy_until_s(self, device: int, channel_kind: str) -> float:
         """Latest end of a frame on the air that the device senses above its CCA threshold (or sends)."""
         channel = self.channels[channel_kind]
-        now = self.kernel.now
-        ends = [
-            o.t_end_s
-            for o in channel.recent
-            if o.t_end_s > now
-            and (
-                o.frame.device == device
-                or (device < len(o.power_mw) and o.power_mw[device] >= channel.cca_mw)
-            )
-        ]
-        return max(ends, default=now)
+        now, cca_mw = self.kernel.now, channel.cca_mw
+        latest_s = now
+        for o in channel.recent:
+            if o.t_end_s > latest_s and (
+                o.frame.device == device or (device < len(o.power_mw) and o.power_mw[device] >= cca_mw)
+            ):
+                latest_s = o.t_end_s
+        return latest_s
 
     def _end(self, tx: Transmission) -> None:
         channel, cand = tx.channel, tx.candidates
-        overlapping = channel.overlapping(tx.t_start_s, tx.t_end_s, exclude=tx)
+        t_start_s, t_end_s = tx.t_start_s, tx.t_end_s
+        overlapping = [
+            o for o in channel.recent if o is not tx and o.t_start_s < t_end_s and o.t_end_s > t_start_s
+        ]
         if overlapping:
-            interference_mw = np.zeros(len(cand))
+            interference_mw = np.full(len(cand), channel.noise_mw)
             for o in overlapping:
-                inside = cand < len(o.power_mw)
-                interference_mw[inside] += o.power_mw[cand[inside]]
-            sinr_db = tx.rx_dbm - mw_to_dbm(channel.noise_mw + interference_mw)
+                if len(cand) and cand[-1] < len(o.power_mw):
+                    interference_mw += o.power_mw[cand]
+                else:  # devices added after o started: o had no power there
+                    inside = cand < len(o.power_mw)
+                    interference_mw[inside] += o.power_mw[cand[inside]]
+            sinr_db = tx.rx_dbm - 10.0 * np.log10(interference_mw)  # > 0: the noise is in
         else:
             sinr_db = tx.rx_dbm - channel.noise_dbm  # no other frame on the air: SINR = SNR
         outcome = self._decide(tx, overlapping, sinr_db)
-        arrival_s = tx.t_end_s + tx.distance_m / SPEED_OF_LIGHT_MPS
+        arrival_s = np.divide(tx.distance_m, SPEED_OF_LIGHT_MPS)
+        arrival_s += t_end_s
         self.on_end(tx, outcome, arrival_s, sinr_db)
 
     def _decide(self, tx: Transmission, overlapping: list[Transmission], sinr_db: np.ndarray) -> np.ndarray:
         """Outcome code per candidate (see the module docstring for the order of causes)."""
         channel, cand = tx.channel, tx.candidates
         n = len(cand)
-        # one call of the reception model for: mean power alone, faded power alone, faded with interference
-        # (the last only when other frames overlapped: without interference it equals the second)
-        parts = 3 if overlapping else 2
-        power = np.concatenate((tx.mean_rx_dbm, tx.rx_dbm, tx.rx_dbm)[:parts])
-        ratio = np.concatenate(
-            (tx.mean_rx_dbm - channel.noise_dbm, tx.rx_dbm - channel.noise_dbm, sinr_db)[:parts]
-        )
-        ok = channel.reception.received(power, ratio, channel.cfg.rate_mbps)
-        outcome = np.full(n, DELIVERED, dtype=np.int8)
-        if overlapping:
-            outcome[~ok[2 * n :]] = COLLISION
-        outcome[~ok[n : 2 * n]] = FADING
-        alternating = self.devices.access[cand] == ALTERNATING
-        if alternating.any() and not wave1609.listening(
+        least_dbm = channel.min_power_dbm
+        if least_dbm is not None:  # without interference the reception model is one power threshold
+            fails_mean, fails_faded = tx.mean_rx_dbm < least_dbm, tx.rx_dbm < least_dbm
+            fails_sinr = None
+            if overlapping:
+                fails_sinr = ~channel.reception.received(tx.rx_dbm, sinr_db, channel.cfg.rate_mbps)
+        else:  # one call of the model for mean power alone, faded power alone, faded with interference
+            parts = (tx.mean_rx_dbm, tx.rx_dbm, tx.rx_dbm)[: 3 if overlapping else 2]
+            noise_dbm = channel.noise_dbm
+            ratios = (tx.mean_rx_dbm - noise_dbm, tx.rx_dbm - noise_dbm, sinr_db)[: len(parts)]
+            fails = ~channel.reception.received(
+                np.concatenate(parts), np.concatenate(ratios), channel.cfg.rate_mbps
+            )
+            fails_mean, fails_faded = fails[:n], fails[n : 2 * n]
+            fails_sinr = fails[2 * n :] if overlapping else None
+        # the causes from the lowest precedence up, each overriding the ones before (DELIVERED is 0)
+        if fails_sinr is None:
+            outcome = np.multiply(fails_faded.view(np.int8), _FADING)
+        else:
+            outcome = np.multiply(fails_sinr.view(np.int8), _COLLISION)
+            outcome[fails_faded] = FADING
+        alternating = None
+        if tx.any_alternating:
+            alternating = self.devices.access[cand] == ALTERNATING
+            if not alternating.any():
+                alternating = None
+        if alternating is not None and not wave1609.listening(
             tx.t_start_s, tx.t_end_s, channel.kind, "alternating"
         ):
             outcome[alternating] = CHANNEL_INTERVAL
-        same = [o.frame.device for o in overlapping]
-        other = []
-        if alternating.any():
-            other = [
-                o.frame.device
-                for ch in self.channels.values()
-                if ch is not channel
-                for o in ch.overlapping(tx.t_start_s, tx.t_end_s)
-            ]
-        for device in same:  # a few frames at most: comparisons beat np.isin
-            outcome[cand == device] = HALF_DUPLEX
-        for device in other:
-            outcome[(cand == device) & alternating] = HALF_DUPLEX
-        outcome[~ok[:n]] = BELOW_SENSITIVITY
-        outcome[~np.isfinite(tx.mean_rx_dbm)] = OUT_OF_RANGE
+        for o in overlapping:  # a few frames at most; the candidates are in ascending order
+            i = cand.searchsorted(o.frame.device)
+            if i < n and cand[i] == o.frame.device:
+                outcome[i] = HALF_DUPLEX
+        if alternating is not None:
+            for ch in self.channels.values():
+                if ch is not channel:
+                    for o in ch.overlapping(tx.t_start_s, tx.t_end_s):
+                        outcome[(cand == o.frame.device) & alternating] = HALF_DUPLEX
+        outcome[fails_mean] = BELOW_SENSITIVITY
+        if channel.may_be_out_of_range:
+            outcome[~np.isfinite(tx.mean_rx_dbm)] = OUT_OF_RANGE
         return outcome

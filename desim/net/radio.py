@@ -6,6 +6,10 @@ lists) on the service channel at the `superframe` schedule, each through the rou
 Applications (fusion, issue 4) subscribe with `radio.subscribe(cls, handler)` and only ever see
 what was delivered and accepted: handler(receiver_id, message, t_s), message.decoded holding the
 decoded payload. RSUs rebroadcast what they receive (RSU -> OBU) and/or forward it to the cloud.
+
+With radio.simulated_bsms (thesis 6.2.2), each AV at its BSM instant also sends, on the same path as
+its own BSM, a simulated BSM for every confirmed track of its perception that is neither itself nor
+near a vehicle whose real BSM it received lately; `message.simulated` tells handlers which is which.
 """
 
 import itertools
@@ -28,8 +32,19 @@ from desim.net.zones import Zones
 from desim.perception.oracle import OracleObjects
 from desim.roles import Role
 from desim.sumo.demand import net_file_of
+from desim.truth.grading import box_distance_m
 
 CLASS_CHANNEL = {"bsm": "cch", "superframe": "sch"}
+SIMULATED_BSM_HEARD_S = 0.3
+"""A vehicle whose real BSM an AV received this recently is connected (three 10 Hz BSM periods, as
+desim.perception.pipeline.BSM_MAX_AGE_S: design choice)."""
+SIMULATED_BSM_GATE_M = 2.5
+"""A track this close to the box of such a vehicle (or of the AV) is that vehicle: the tracker's
+metre-level error plus the BSM's age (design choice, unverified)."""
+SIMULATED_BSM_MAX_TRACK_AGE_S = 0.3
+"""Tracks measured within the last three LIDAR frames (10 Hz, thesis 4.1): design choice."""
+SIMULATED_BSM_MIN_SPEED_MPS = 0.5
+"""Below this the estimated velocity gives no heading: J2735 "unavailable" (design choice, unverified)."""
 MODES = {"continuous": CONTINUOUS, "alternating": ALTERNATING}
 NO_GEO_REFERENCE = "!"
 
@@ -98,6 +113,13 @@ class RadioLayer:
                 channel.device_power_dbm[device] = rsu.tx_power_dbm
         ctx.stepper.departure_hooks.append(self._on_departure)
         ctx.stepper.arrival_hooks.append(lambda vid, t_s: self.devices.remove(vid, t_s))
+        self.tracker = None
+        self._heard: dict[str, dict[int, tuple]] = {}  # AV -> TemporaryID -> (t, x, y, speed, heading, L, W)
+        if cfg.simulated_bsms:
+            self.tracker = next(
+                (p for p in ctx.parts if getattr(p, "enabled", False) and hasattr(p, "local_map")), None
+            )
+            self.subscribe("bsm", self._heard_real_bsm)
         ctx.schedules["bsm"].subscribe(self._send_bsms)
         ctx.schedules["superframe"].subscribe(self._send_superframes)
 
@@ -152,6 +174,80 @@ class RadioLayer:
         for i, vid in enumerate(ids):
             message = Message(next(self._msg_ids), "bsm", vid, now, messages.encode_bsm(fields, i))
             self._route(message, self.devices.index[vid], int(rows[i]))
+        if self.tracker is not None:
+            for row in rows[w.role[rows] == int(Role.AV)]:
+                self._send_simulated_bsms(now, int(row))
+
+    def _heard_real_bsm(self, receiver_id: str, message: Message, t_s: float) -> None:
+        """Handler: the latest real BSM of each vehicle an AV received (those vehicles are connected)."""
+        d = message.decoded
+        if message.simulated or d is None or "x_m" not in d:
+            return
+        row = self.world.index.get(receiver_id)
+        if row is not None and self.world.role[row] == int(Role.AV):
+            self._heard.setdefault(receiver_id, {})[d["id"]] = (
+                d["t_s"],
+                d["x_m"],
+                d["y_m"],
+                d["speed_mps"],
+                d["heading_rad"],
+                d["length_m"],
+                d["width_m"],
+            )
+
+    def _simulated_targets(self, now: float, row: int):
+        """(track ids, xy, velocity) predicted to now of the AV's confirmed tracks that lie farther than
+        SIMULATED_BSM_GATE_M from the AV's own box and from the box of every vehicle whose real BSM it
+        received within SIMULATED_BSM_HEARD_S (predicted to now at its speed): thesis 6.2.2."""
+        w, av = self.world, self.world.ids[row]
+        tracks = self.tracker.local_map(av)
+        t_tracks_s = getattr(getattr(self.tracker, "tracks", None), "t_s", None)
+        dt_s = 0.0 if t_tracks_s is None else max(now - t_tracks_s, 0.0)
+        xy = tracks.xy_m + tracks.vel_mps * dt_s
+        keep = tracks.age_s + dt_s <= SIMULATED_BSM_MAX_TRACK_AGE_S
+        boxes = [(now, w.x_m[row], w.y_m[row], 0.0, w.heading_rad[row], w.length_m[row], w.width_m[row])]
+        boxes += [v for v in self._heard.get(av, {}).values() if now - v[0] <= SIMULATED_BSM_HEARD_S]
+        t, x, y, speed, heading, length, width = np.array(boxes, dtype=float).T
+        known = np.isfinite(np.column_stack((x, y, speed, heading))).all(axis=1)
+        if keep.any() and known.any():
+            t, x, y, speed, heading = t[known], x[known], y[known], speed[known], heading[known]
+            age_s = now - t
+            centres = np.column_stack(
+                (x + speed * np.cos(heading) * age_s, y + speed * np.sin(heading) * age_s)
+            )
+            gap_m = box_distance_m(xy, centres, heading, length[known], width[known])
+            keep &= gap_m.min(axis=1) > SIMULATED_BSM_GATE_M
+        return tracks.track_ids[keep], xy[keep], tracks.vel_mps[keep]
+
+    def _send_simulated_bsms(self, now: float, row: int) -> None:
+        """BSM Part 1 for each non-connected vehicle the AV tracks: position, speed and heading from the
+        estimate, the rest "unavailable"; TemporaryID from "<AV>/track<id>" (thesis 6.2.2)."""
+        track_ids, xy, vel = self._simulated_targets(now, row)
+        if not len(track_ids):
+            return
+        av = self.world.ids[row]
+        names = [f"{av}/track{int(t)}" for t in track_ids]
+        speed = np.hypot(vel[:, 0], vel[:, 1])
+        heading = np.where(speed >= SIMULATED_BSM_MIN_SPEED_MPS, np.arctan2(vel[:, 1], vel[:, 0]), np.nan)
+        unknown = np.full(len(names), np.nan)
+        fields = messages.bsm_fields(
+            names,
+            xy[:, 0],
+            xy[:, 1],
+            heading,
+            speed,
+            unknown,
+            unknown,
+            unknown,
+            now,
+            np.array([self._next_count(v) for v in names]),
+            self._geo(),
+        )
+        device = self.devices.index[av]
+        for i, name in enumerate(names):
+            payload = messages.encode_bsm(fields, i)
+            message = Message(next(self._msg_ids), "bsm", av, now, payload, simulated_for=name)
+            self._route(message, device, row)
 
     def _send_superframes(self, now: float, rows: np.ndarray) -> None:
         for row in rows:
@@ -188,6 +284,7 @@ class RadioLayer:
                         message.t_gen_s,
                         payload,
                         resolution="low",
+                        simulated_for=message.simulated_for,
                     ),
                     device,
                 )

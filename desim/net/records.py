@@ -6,6 +6,11 @@ receiver ("" on tx rows), resolution (full/low), t_gen_s, t_start_s, t_arrival_s
 delivered), payload_bytes, frame_bytes, distance_m, rx_power_dbm, sinr_db, outcome, latency_s.
 latency: per hop of every delivered message: msg_id, path, receiver ("" for hops before the
 receivers part), hop (access, airtime, propagation, host, uplink, cloud, cloud_to_cloud, downlink), latency_s.
+messages.simulated marks simulated BSMs (thesis 6.2.2: cls "bsm", sent by an AV for a vehicle it tracks).
+
+Summary: bsm_tx, bsm_rx, pdr_cch and latency_cch_* count real BSMs only, cellular_tx / cellular_rx real
+messages only; simulated_bsm_tx / simulated_bsm_rx count the simulated BSMs sent / delivered on DSRC.
+The rx_<outcome> counts are over every candidate reception of every message, simulated ones included.
 """
 
 import numpy as np
@@ -33,6 +38,7 @@ MESSAGES_SCHEMA = {
     "outcome": pa.string(),
     "latency_s": pa.float64(),
     "relay": pa.string(),
+    "simulated": pa.bool_(),
 }
 LATENCY_SCHEMA = {
     "msg_id": pa.int64(),
@@ -44,6 +50,11 @@ LATENCY_SCHEMA = {
 OUTCOME_NAMES = np.array(OUTCOMES, dtype=object)
 
 
+def kind_of(message) -> str:
+    """Counting class of a message: its class, or "simulated_bsm" for a simulated BSM."""
+    return "simulated_bsm" if message.simulated else message.cls
+
+
 class RadioRecords:
     """Writes the tables and keeps the counters the summary needs."""
 
@@ -52,10 +63,7 @@ class RadioRecords:
         self.messages = recorder.table("messages", MESSAGES_SCHEMA)
         self.latency = recorder.table("latency", LATENCY_SCHEMA)
         self.tx = {
-            ("bsm", "dsrc"): 0,
-            ("superframe", "dsrc"): 0,
-            ("bsm", "cellular"): 0,
-            ("superframe", "cellular"): 0,
+            (cls, path): 0 for cls in ("bsm", "superframe", "simulated_bsm") for path in ("dsrc", "cellular")
         }
         self.rx_delivered = dict.fromkeys(self.tx, 0)
         self.rx_candidates = dict.fromkeys(self.tx, 0)
@@ -68,7 +76,7 @@ class RadioRecords:
     ) -> None:
         """One transmission (`relay`: the RSU that rebroadcast it, else "")."""
         if not relay:
-            self.tx[(message.cls, path)] += 1
+            self.tx[(kind_of(message), path)] += 1
         self.messages.append(
             msg_id=message.msg_id,
             cls=message.cls,
@@ -89,6 +97,7 @@ class RadioRecords:
             outcome=outcome,
             latency_s=None,
             relay=relay,
+            simulated=message.simulated,
         )
 
     def receptions(
@@ -116,7 +125,7 @@ class RadioRecords:
         latency_s = np.where(delivered, arrival_s - message.t_gen_s, np.nan)
         np.add.at(self.outcome_counts, outcome, 1)
         if not relay:
-            key = (message.cls, path)
+            key = (kind_of(message), path)
             self.rx_candidates[key] += n
             self.rx_delivered[key] += int(delivered.sum())
             self.latencies_s[key].append(latency_s[delivered])
@@ -145,6 +154,7 @@ class RadioRecords:
             outcome=OUTCOME_NAMES[outcome].tolist(),
             latency_s=latency_s,
             relay=relay,
+            simulated=message.simulated,
         )
 
     def receiver_hops(self, message, path, receivers: list[str], hops: dict[str, np.ndarray]) -> None:
@@ -183,5 +193,7 @@ class RadioRecords:
             "cellular_tx": sum(self.tx[k] for k in cell),
             "cellular_rx": sum(self.rx_delivered[k] for k in cell),
             "latency_cellular_p50_ms": quantile_ms(cell, 0.5),
+            "simulated_bsm_tx": self.tx[("simulated_bsm", "dsrc")],
+            "simulated_bsm_rx": self.rx_delivered[("simulated_bsm", "dsrc")],
             **{f"rx_{name}": int(count) for name, count in zip(OUTCOMES, self.outcome_counts, strict=True)},
         }

@@ -4,9 +4,10 @@ Policies: "dsrc"; "cellular"; "both" (the same message on both paths, redundancy
 (a low-resolution copy over DSRC, the full message over cellular: the receiver acts on the
 first and corrects on the second; for BSMs, which have nothing to reduce, split = both).
 A sender inside a DSRC dead zone sends its DSRC copies over cellular instead when
-dead_zone_fallback is on. At each receiver a copy is accepted only if it is newer than the
-last accepted message of that sender and class, or is the full-resolution correction of the
-low-resolution copy of the same generation (6.1.1: stale messages dropped by timestamp).
+dead_zone_fallback is on. At each receiver a copy is accepted only if it is newer than the last
+accepted message of that sender and class (for a simulated BSM: of the vehicle it reports), or is
+the full-resolution correction of the low-resolution copy of the same generation (6.1.1: stale
+messages dropped by timestamp).
 """
 
 import numpy as np
@@ -17,11 +18,13 @@ RESOLUTION_CODE = {"low": 1, "full": 2}
 
 
 class StaleFilter:
-    """Last accepted generation time and resolution per (receiver, sender) device pair, per class."""
+    """Last accepted generation time and resolution per (receiver, sender) device pair, per class;
+    simulated BSMs per (receiver, tracked vehicle they report), as an AV sends several at once."""
 
     def __init__(self):
         self._t_gen: dict[str, np.ndarray] = {}
         self._res: dict[str, np.ndarray] = {}
+        self._keyed: dict[str, dict[int, tuple[float, int]]] = {}
 
     def _grow(self, cls: str, n: int) -> None:
         t, r = self._t_gen.get(cls), self._res.get(cls)
@@ -43,6 +46,18 @@ class StaleFilter:
         accepted = receivers[ok]
         self._t_gen[cls][accepted, sender] = t_gen_s
         self._res[cls][accepted, sender] = code
+        return ok
+
+    def accept_keyed(self, key: str, receivers: np.ndarray, t_gen_s: float, resolution: str) -> np.ndarray:
+        """`accept` for a sender named by a key (a simulated BSM's tracked vehicle)."""
+        last = self._keyed.setdefault(key, {})
+        code = RESOLUTION_CODE[resolution]
+        ok = np.zeros(len(receivers), dtype=bool)
+        for i, receiver in enumerate(receivers.tolist()):
+            t, r = last.get(receiver, (-np.inf, 0))
+            if t_gen_s > t or (t_gen_s == t and code > r):
+                ok[i] = True
+                last[receiver] = (t_gen_s, code)
         return ok
 
 
@@ -78,6 +93,9 @@ def filter_delivered(
         outcome[delivered] = DECODE_ERROR
         return outcome
     idx = np.flatnonzero(delivered)
-    ok = stale.accept(message.cls, sender, receivers[idx], message.t_gen_s, message.resolution)
+    if message.simulated:
+        ok = stale.accept_keyed(message.simulated_for, receivers[idx], message.t_gen_s, message.resolution)
+    else:
+        ok = stale.accept(message.cls, sender, receivers[idx], message.t_gen_s, message.resolution)
     outcome[idx[~ok]] = STALE
     return outcome

@@ -103,3 +103,17 @@ def update(
     K = PHt @ inv2(Hxy @ PHt[:, :2] + R)  # S = H P H^T + R
     P_post = P - K @ transposed(PHt)  # (I - K H) P
     return x + np.einsum("kij,kj->ki", K, residual(z, h)), 0.5 * (P_post + transposed(P_post))
+
+
+def update_velocity(
+    x: np.ndarray, P: np.ndarray, v_mps: np.ndarray, R_v: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Linear Kalman update of x (k,4), P (k,4,4) with a measured velocity v_mps (k,2), covariance R_v.
+
+    H = [0 I]: a connected vehicle's own speed and heading from its BSM (thesis 4.1: BSMs "correct
+    and associate particular clusters"). Position moves too, through the position-velocity covariance.
+    """
+    PHt = P[:, :, 2:]  # P H^T
+    K = PHt @ inv2(P[:, 2:, 2:] + R_v)
+    P_post = P - K @ transposed(PHt)
+    return x + np.einsum("kij,kj->ki", K, v_mps - x[:, 2:]), 0.5 * (P_post + transposed(P_post))

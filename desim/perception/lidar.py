@@ -119,7 +119,8 @@ def scan(
     ends = np.cumsum(count)
     cuts = np.searchsorted(ends, np.arange(CHUNK_TRIPLES, ends[-1] if len(ends) else 0, CHUNK_TRIPLES))
     hits = []
-    for lo, hi in zip(np.r_[0, cuts], np.r_[cuts, len(count)], strict=True):
+    bounds = np.concatenate(([0], cuts, [len(count)]))  # np.r_ costs more than the chunk's maths here
+    for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
         c = count[lo:hi]
         pair = np.repeat(np.arange(lo, hi), c)
         beam = (np.arange(len(pair)) + np.repeat(first[lo:hi] - (np.cumsum(c) - c), c)) % beams

@@ -5,15 +5,36 @@ hit) -> noise (bad sensors: 4x the variance, dropouts, whole-vehicle misses) -> 
 (sequential compatible nearest neighbour, thesis 3.2.1) -> one batched EKF step over every
 track of every AV (thesis 3.2.2). `superframe(row, t_s)` gives an AV's confirmed tracks as the
 superframe the radio layer sends (thesis 4.1: every 10 frames).
+
+BSM labels (thesis 4.1: connected vehicles' BSMs let an AV "correct and associate particular clusters
+with the corresponding connected vehicles"): `receive_bsm` keeps each AV's latest received BSM per
+vehicle (simulated BSMs alike). At each superframe, every confirmed track lying within LABEL_GATE_M
+of the box a fresh BSM reports (predicted to now at its speed; one track per BSM, nearest first) is
+labelled with that vehicle's TemporaryID and updated with its BSM velocity (a Kalman update,
+`ekf.update_velocity`). A LIDAR centroid gives position well but velocity poorly for new or
+close-range tracks; the corrected velocity is what receivers predict superframe objects with.
+The label is not sent: the superframe's ObjectType has no "connected" value (superframe_subset.asn).
 """
 
 import numpy as np
 
 from desim.messages import Superframe
 from desim.perception import lidar, noise, segmentation
-from desim.perception.ekf import wrap_rad
+from desim.perception.ekf import SIGMA_ACCEL_MPS2, wrap_rad
 from desim.perception.objects import superframe_of
-from desim.perception.tracking import Measurements, TrackTable
+from desim.perception.tracking import Measurements, TrackTable, greedy_assign
+from desim.truth.grading import box_distance_m, largest_sigma_m
+
+BSM_MAX_AGE_S = 0.3
+"""Design choice: a BSM labels tracks for three BSM periods (10 Hz, SAE J2945/1), two lost in a row."""
+LABEL_GATE_M = 1.0
+"""Track to reported box: below the 1.4 m between 1.8 m wide cars in 3.2 m lanes (segmentation.GAP_M)."""
+SIGMA_BSM_VEL_MPS = SIGMA_ACCEL_MPS2 * BSM_MAX_AGE_S
+"""A BSM's velocity, up to BSM_MAX_AGE_S old, at the tracker's acceleration sigma: 0.6 m/s per axis."""
+SEND_MAX_SIGMA_V_MPS = 1.0
+"""Design choice: a track goes into the superframe once its velocity sigma (largest axis) is at most
+1 m/s. The superframe carries no velocity covariance (superframe_subset.asn), and receivers predict
+objects up to fusion.window_s (1.5 s) ahead with the sent velocity: 1 m/s keeps that within 1.5 m."""
 
 
 class Perception:
@@ -28,6 +49,10 @@ class Perception:
         self._last_frame: tuple[dict[str, int], np.ndarray, list[str]] = ({}, np.zeros((0, 0), int), [])
         self.frames = 0
         self.measurements = 0
+        self.bsms: dict[str, dict[int, tuple]] = {}  # AV -> TemporaryID -> (t, x, y, speed, heading, L, W)
+        self.labelled = 0
+        self.sent = 0
+        self.seen_at_superframe: dict[str, tuple[float, set[str]]] = {}
         if self.enabled:
             ctx.schedules["sensing"].subscribe(self.sense)
 
@@ -94,13 +119,62 @@ class Perception:
         i = index.get(vehicle_id)
         return set() if i is None else {ids[b] for b in np.unique(labels[i]) if b >= 0}
 
+    def seen_by(self, vehicle_id: str, t_s: float) -> set[str]:
+        """Vehicles the AV's LIDAR hit in the frame of its superframe of t_s (ground truth; else empty)."""
+        t_seen, seen = self.seen_at_superframe.get(vehicle_id, (None, set()))
+        return seen if t_seen is not None and abs(t_seen - t_s) < 1e-6 else set()
+
     def local_map(self, vehicle_id: str):
         """The confirmed tracks of an AV (tracking.Gaussians), empty if it has not sensed yet."""
         return self.tracks.confirmed(self.owner.get(vehicle_id, -1))
 
+    def receive_bsm(self, receiver_id: str, message, t_s: float) -> None:
+        """RadioLayer handler: keep the latest BSM of each vehicle an AV heard (simulated BSMs alike)."""
+        d = message.decoded
+        if receiver_id in self.owner and d is not None and "x_m" in d:
+            self.bsms.setdefault(receiver_id, {})[d["id"]] = (
+                d["t_s"],
+                d["x_m"],
+                d["y_m"],
+                d["speed_mps"],
+                d["heading_rad"],
+                d["length_m"],
+                d["width_m"],
+            )
+
+    def label_tracks(self, vehicle_id: str, now_s: float) -> int:
+        """Label the AV's confirmed tracks with the fresh BSMs it holds and correct their velocity."""
+        heard = self.bsms.get(vehicle_id)
+        rows = self.tracks.confirmed_rows(self.owner.get(vehicle_id, -1))
+        if not heard or not len(rows):
+            return 0
+        ids = np.fromiter(heard.keys(), np.int64, len(heard))
+        b = np.array(list(heard.values()), dtype=float).reshape(-1, 7)
+        dt_s = now_s - b[:, 0]
+        fresh = (dt_s <= BSM_MAX_AGE_S) & np.isfinite(b).all(axis=1)
+        if not fresh.any():
+            return 0
+        ids, b, dt_s = ids[fresh], b[fresh], dt_s[fresh]
+        vel = b[:, 3:4] * np.column_stack((np.cos(b[:, 4]), np.sin(b[:, 4])))
+        centres = b[:, 1:3] + vel * dt_s[:, None]
+        d = box_distance_m(self.tracks.x[rows, :2], centres, b[:, 4], b[:, 5], b[:, 6])
+        t, m = np.nonzero(d <= LABEL_GATE_M)
+        t, m = greedy_assign(t, m, d[t, m])
+        if len(t):
+            R_v = np.broadcast_to(np.eye(2) * SIGMA_BSM_VEL_MPS**2, (len(t), 2, 2))
+            self.tracks.correct_velocity(rows[t], ids[m], vel[m], R_v)
+        return len(t)
+
     def superframe(self, row: int, t_s: float) -> Superframe:
         w = self.world
+        if self.cfg.bsm_labels:
+            self.labelled += self.label_tracks(w.ids[row], t_s)
+        self.seen_at_superframe[w.ids[row]] = (t_s, self.visible(w.ids[row]))
         g = self.local_map(w.ids[row])
+        P_v = self.tracks.P[self.tracks.confirmed_rows(self.owner.get(w.ids[row], -1)), 2:, 2:]
+        known = largest_sigma_m(P_v) <= SEND_MAX_SIGMA_V_MPS
+        g = type(g)(*(a[known] for a in g))
+        self.sent += len(g.xy_m)
         return superframe_of(w, row, t_s, g.track_ids, g.xy_m, g.vel_mps, g.cov_m2, g.age_s)
 
     def summary(self) -> dict[str, int]:
@@ -108,4 +182,6 @@ class Perception:
             "lidar_frames": self.frames,
             "lidar_clusters": self.measurements,
             "tracks_open": len(self.tracks.x),
+            "superframe_objects": self.sent,
+            "superframe_objects_bsm_labelled": self.labelled,
         }

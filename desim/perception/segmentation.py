@@ -15,9 +15,14 @@ beam merges ~1 % but splits ~11 % when a third of the sensors are bad (1 % beam 
 
 Each cluster gives a measurement in the sensor frame: range and bearing (counter-clockwise from the
 sensor's heading) of the centroid of its points, and a (range, bearing) covariance
-diag(sigma_r^2, extent^2 / 12 + sigma_a^2): the sensor's range variance (not averaged over the
-points, which lie on different surfaces), and a bearing uniform over the cluster's angular extent
-(from the first to the last point, plus one beam) plus the angle noise. All sensors at once.
+diag(sigma_r^2 + depth^2 / 12, extent^2 / 12 + sigma_a^2): the sensor's range variance (not averaged
+over the points, which lie on different surfaces) plus a range uniform over the cluster's radial depth
+(nearest to farthest point), and a bearing uniform over its angular extent (first to last point, plus
+one beam) plus the angle noise. The depth term treats range like bearing: where on the vehicle the
+centroid falls moves with the aspect (a side seen at grazing incidence is metres deep), and with the
+sensor's 3 cm alone the tracker gated those moves out, lost the track and bore a duplicate (lane-change
+setting 1 seed 1: 30 % of superframe objects were duplicates of one vehicle, 22 % of tracks younger
+than 6 scans; with the term 17 % and 8 %). All sensors at once.
 """
 
 from dataclasses import dataclass
@@ -114,7 +119,10 @@ def segment(
     sigma_r_m = np.broadcast_to(np.asarray(range_sigma_m, dtype=float), (n,))[c_sensor]
     sigma_a_rad = np.broadcast_to(np.asarray(angle_sigma_rad, dtype=float), (n,))[c_sensor]
     cov = np.zeros((k, 2, 2))
-    cov[:, 0, 0] = sigma_r_m**2
+    r_lo_m, r_hi_m = np.full(k, np.inf), np.full(k, -np.inf)
+    np.minimum.at(r_lo_m, cid, r_m)
+    np.maximum.at(r_hi_m, cid, r_m)
+    cov[:, 0, 0] = sigma_r_m**2 + (r_hi_m - r_lo_m) ** 2 / 12
     cov[:, 1, 1] = (hi_rad - lo_rad + step_rad) ** 2 / 12 + sigma_a_rad**2
 
     label = np.full(k, -1, dtype=np.int64)

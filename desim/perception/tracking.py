@@ -59,6 +59,8 @@ def greedy_assign(track: np.ndarray, meas: np.ndarray, cost: np.ndarray) -> tupl
     """One-to-one pairs, cheapest first; vectorised in rounds whose winners a sequential greedy takes too."""
     order = np.argsort(cost, kind="stable")
     track, meas = track[order], meas[order]
+    if len(np.unique(track)) == len(track) and len(np.unique(meas)) == len(meas):
+        return track, meas  # no contention: every pair wins (the usual case)
     won_t, won_m = [], []
     while len(track):
         first_t, first_m = np.zeros(len(track), bool), np.zeros(len(track), bool)
@@ -72,7 +74,16 @@ def greedy_assign(track: np.ndarray, meas: np.ndarray, cost: np.ndarray) -> tupl
     return np.concatenate([np.zeros(0, int), *won_t]), np.concatenate([np.zeros(0, int), *won_m])
 
 
-_COLUMNS = ("owner", "track_id", "x", "P", "hits", "misses", "age_s")  # TrackTable's per-track arrays
+_COLUMNS = (
+    "owner",
+    "track_id",
+    "x",
+    "P",
+    "hits",
+    "misses",
+    "age_s",
+    "label",
+)  # TrackTable's per-track arrays
 
 
 class TrackTable:
@@ -88,6 +99,7 @@ class TrackTable:
         self.hits = np.zeros(0, int)  # measurements associated, birth included
         self.misses = np.zeros(0, int)  # consecutive scans without one
         self.age_s = np.zeros(0)  # time since the last measurement
+        self.label = np.zeros(0, np.int64)  # BSM TemporaryID of the connected vehicle tracked, -1 unknown
         self._next_id = 0
 
     @property
@@ -133,13 +145,28 @@ class TrackTable:
             self.x[sel, :2], self.P[sel, :2, :2], self.x[sel, 2:], self.track_id[sel], self.age_s[sel]
         )
 
+    def confirmed_rows(self, owner: int) -> np.ndarray:
+        """Table rows of the confirmed tracks of AV `owner`, in the order `confirmed(owner)` gives them."""
+        return np.flatnonzero((self.owner == owner) & self.is_confirmed)
+
+    def correct_velocity(
+        self, rows: np.ndarray, label: np.ndarray, v_mps: np.ndarray, R_v: np.ndarray
+    ) -> None:
+        """Label tracks with the connected vehicle they follow and update them with its BSM velocity."""
+        self.x[rows], self.P[rows] = ekf.update_velocity(self.x[rows], self.P[rows], v_mps, R_v)
+        self.label[rows] = label
+
     def _keep(self, keep: np.ndarray) -> None:
         """Drop the tracks where keep is False."""
+        if keep.all():
+            return
         for name in _COLUMNS:
             setattr(self, name, getattr(self, name)[keep])
 
     def _birth(self, owner: np.ndarray, z: np.ndarray, R: np.ndarray, sensor_xy_m: np.ndarray) -> None:
         """New tentative tracks at the measured points: position covariance J R J^T, velocity 0 +- sigma."""
+        if not len(z):
+            return
         n, r, c, s = len(z), z[:, 0], np.cos(z[:, 1]), np.sin(z[:, 1])
         J = np.stack((np.column_stack((c, -r * s)), np.column_stack((s, r * c))), axis=1)  # d(x, y)/d(r, b)
         P = np.zeros((n, 4, 4))
@@ -148,6 +175,6 @@ class TrackTable:
         x = np.column_stack((sensor_xy_m + r[:, None] * np.column_stack((c, s)), np.zeros((n, 2))))
         ids = self._next_id + np.arange(n)
         self._next_id += n
-        new = (owner, ids, x, P, np.ones(n, int), np.zeros(n, int), np.zeros(n))
+        new = (owner, ids, x, P, np.ones(n, int), np.zeros(n, int), np.zeros(n), np.full(n, -1, np.int64))
         for name, value in zip(_COLUMNS, new, strict=True):
             setattr(self, name, np.concatenate((getattr(self, name), value)))

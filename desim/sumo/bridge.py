@@ -39,6 +39,14 @@ SIM_VARS = (
 STOP_RUNNER_SPEED_MODE = 0b100111
 """TraCI speed mode: keep safe speed and accel/decel limits, ignore right of way and stop signs (bit 3 off)
 and drive across the junction regardless (bit 5) [sumo.dlr.de/docs/TraCI/Change_Vehicle_State.html]."""
+AV_SPEED_MODE = 0b100000
+"""TraCI speed mode of a controlled AV: no safe speed, no accel/decel bounds, no right of way, no red-light
+braking (bits 0-4 off), foes inside a junction disregarded (bit 5): the commanded speed is applied as it is
+[sumo.dlr.de/docs/TraCI/Change_Vehicle_State.html]. desim.control bounds the acceleration itself."""
+AV_LANE_CHANGE_MODE = 0
+"""TraCI lane change mode of a controlled AV: no change of SUMO's own (bits 0-7 off); changeLane
+requests are executed without regard to other vehicles (bits 8-9 = 0)
+[sumo.dlr.de/docs/TraCI/Change_Vehicle_State.html]."""
 
 
 @dataclass
@@ -166,6 +174,63 @@ class SumoBridge:
     def run_stop_signs(self, vehicle_id: str) -> None:
         """Make a vehicle ignore right of way and stop signs (thesis 4.2.2: some vehicles run the stop)."""
         libsumo.vehicle.setSpeedMode(vehicle_id, STOP_RUNNER_SPEED_MODE)
+
+    def take_over(self, vehicle_id: str) -> None:
+        """Hand a vehicle's speed and lane choice to desim: SUMO's own safety checks and lane changes off."""
+        libsumo.vehicle.setSpeedMode(vehicle_id, AV_SPEED_MODE)
+        libsumo.vehicle.setLaneChangeMode(vehicle_id, AV_LANE_CHANGE_MODE)
+
+    def driver_params(self, vehicle_id: str) -> dict[str, float]:
+        """The vehicle's car-following parameters as SUMO holds them (from its vehicle type)."""
+        v = libsumo.vehicle
+        return {
+            "accel_mps2": v.getAccel(vehicle_id),
+            "decel_mps2": v.getDecel(vehicle_id),
+            "emergency_decel_mps2": v.getEmergencyDecel(vehicle_id),
+            "tau_s": v.getTau(vehicle_id),
+            "min_gap_m": v.getMinGap(vehicle_id),
+            "max_speed_mps": v.getMaxSpeed(vehicle_id),
+            "speed_factor": v.getSpeedFactor(vehicle_id),
+        }
+
+    def set_speeds(self, vehicle_ids: list[str], speeds_mps: np.ndarray) -> None:
+        """Command each vehicle's speed (held until the next command)."""
+        set_speed = libsumo.vehicle.setSpeed
+        for vid, speed in zip(vehicle_ids, speeds_mps.tolist(), strict=True):
+            set_speed(vid, speed)
+
+    def change_lane(self, vehicle_id: str, lane_index: int, duration_s: float) -> None:
+        """Request a change to lane `lane_index` of the current edge, kept for duration_s."""
+        libsumo.vehicle.changeLane(vehicle_id, int(lane_index), duration_s)
+
+    def best_lanes(self, vehicle_id: str) -> dict[int, tuple[int, float]]:
+        """Per lane index of the vehicle's edge: (lanes to change for the route: > 0 left, < 0 right; metres
+        from the lane's start that can be driven on it without changing), from SUMO's best lanes."""
+        return {
+            int(entry[0].rsplit("_", 1)[1]): (int(entry[3]), float(entry[1]))
+            for entry in libsumo.vehicle.getBestLanes(vehicle_id)
+        }
+
+    def lane_info(self, lane_id: str) -> dict[str, object]:
+        """Static facts of a lane: width, length, speed limit, lanes of its edge, and whether its links
+        require a stop (all-way stop 'w' or stop sign 's'); then the junction ahead's centre and radius."""
+        lane = libsumo.lane
+        states = {link[5] for link in lane.getLinks(lane_id)}
+        info = {
+            "width_m": lane.getWidth(lane_id),
+            "length_m": lane.getLength(lane_id),
+            "max_speed_mps": lane.getMaxSpeed(lane_id),
+            "lanes": libsumo.edge.getLaneNumber(lane.getEdgeID(lane_id)),
+            "stop": bool(states & {"w", "s"}) and not lane_id.startswith(":"),
+            "junction_xy_m": (np.nan, np.nan),
+            "junction_radius_m": 0.0,
+        }
+        if info["stop"]:
+            shape = np.array(libsumo.junction.getShape(libsumo.edge.getToJunction(lane.getEdgeID(lane_id))))
+            centre = shape.mean(axis=0)
+            info["junction_xy_m"] = (float(centre[0]), float(centre[1]))
+            info["junction_radius_m"] = float(np.hypot(*(shape - centre).T).max())
+        return info
 
     def close(self) -> None:
         """Stop SUMO (safe to call twice)."""

@@ -39,20 +39,26 @@ def test_a_blind_av_recovers_the_vehicles_others_share_only_when_their_superfram
     assert len(events) > 0 and (events.kind == "missed").all()  # its own map is empty
     recovered = events[events.verdict == "passed"]
     assert len(recovered) > 0 and (recovered.decision == "fused_only").all()  # case a: accepted from others
-    assert (recovered.interaction_size >= 1).all()
+    assert (recovered.interaction_size >= 1).all() and (recovered.covering_avs >= 1).all()
     # the same run, but the service channel delivers nothing: the misses stay misses
     summary_dropped, dropped, _ = bad_av_events(tmp_path, "dropped", DROP_ALL_SUPERFRAMES)
     assert summary_dropped["superframe_rx"] == 0 and len(dropped) > 0
     assert (dropped.verdict == "failed").all() and (dropped.interaction_size == 0).all()
+    # nobody's superframe covers them: recorded, but not FN events of success_pct (thesis 5 definition)
+    assert (dropped.seen_by_avs == 0).all() and (dropped.covering_avs == 0).all()
+    assert summary_dropped["fn_events"] == 0 and summary_dropped["success_pct"] is None
+    assert summary_dropped["fn_events_all"] >= len(dropped) and summary_dropped["success_all_pct"] == 0
 
 
 def test_sharing_disabled_is_the_baseline(tmp_path):
     summary, events, _ = bad_av_events(tmp_path, "baseline", "fusion.enabled=false")
     assert (
-        summary["fn_events"] > 0
-        and summary["fn_passed"] == 0
-        and summary["success_pct"] == pytest.approx(0.0)
+        summary["fn_events_all"] > 0
+        and summary["fn_passed_all"] == 0
+        and summary["success_all_pct"] == pytest.approx(0.0)
     )
+    # superframes still arrive (only to grade): the same events count, and none passes
+    assert summary["fn_events"] > 0 and summary["fn_passed"] == 0 and summary["success_pct"] == 0.0
     assert (events.verdict == "failed").all()
 
 
@@ -64,6 +70,17 @@ def test_health_weighted_fusion_runs_end_to_end(tmp_path):
     health = pq.read_table(tmp_path / "weighted" / "health.parquet").to_pandas()
     assert set(health[health.bad_sensor].av) == bad  # the health record knows the bad sensor
     assert (health[health.av.isin(bad)].local_objects == 0).all()  # it misses every vehicle
+
+
+def test_combinatorial_comparison_is_used_in_a_real_run(tmp_path):
+    summary, events, _ = bad_av_events(
+        tmp_path, "combinatorial", "fusion.combinatorial=true", "perception.bsm_labels=true"
+    )
+    plain, _, _ = bad_av_events(tmp_path, "plain")
+    assert summary["combinatorial_tests"] > 0 and plain["combinatorial_tests"] == 0
+    # the AVs' BSMs label their tracks of each other (off by default)
+    assert summary["superframe_objects_bsm_labelled"] > 0 and plain["superframe_objects_bsm_labelled"] == 0
+    assert len(events) > 0 and (events[events.verdict == "passed"].decision == "fused_only").all()
 
 
 def test_health_weights_follow_the_share_of_diverged_tests():

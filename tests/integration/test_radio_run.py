@@ -6,6 +6,8 @@ import pytest
 
 from desim.config import load_scenario
 from desim.experiment.run import run_one
+from desim.roles import Role
+from desim.truth.grading import box_distance_m
 
 RADIO_KEYS = [
     "bsm_tx",
@@ -70,6 +72,7 @@ def test_default_radio_records_and_summary(tmp_path):
     assert np.allclose(delivered.latency_s, delivered.t_arrival_s - delivered.t_gen_s)
     assert 0.0 <= summary["pdr_cch"] <= 1.0 and 0.0 < summary["cbr_cch_mean"] < 1.0
     assert summary["latency_cch_p50_ms"] <= summary["latency_cch_p99_ms"]
+    assert summary["simulated_bsm_tx"] == 0 and not m.simulated.any()  # simulated BSMs are off by default
     # BSMs: ~10 per second per connected vehicle (AVs included) in the network
     vehicles = pq.read_table(tmp_path / "run/vehicles.parquet").to_pandas()
     connected = vehicles[vehicles.role.isin(["av", "connected"])]
@@ -156,3 +159,53 @@ def test_rsu_rebroadcasts_once_and_forwards_to_the_cloud(tmp_path):
     assert summary["cellular_tx"] > 0  # the backhaul path to the cloud
     rx = m[(m.event == "rx") & (m.relay == "rsu0")]
     assert len(rx) > 0 and set(rx.outcome) <= OUTCOMES
+
+
+class SimulatedBsmProbe:
+    """An application: for each delivered simulated BSM, the distance from its decoded position to the
+    nearest vehicle box (other than the sender) in SUMO's World at the send time."""
+
+    def __init__(self, ctx):
+        self.world, self.got, self.real = ctx.world, [], 0
+        radio = next(p for p in ctx.parts if type(p).__name__ == "RadioLayer")
+        radio.subscribe("bsm", self.on_bsm)
+
+    def on_bsm(self, receiver, message, t_s):
+        if not message.simulated:
+            self.real += 1
+            return
+        w, d = self.world, message.decoded
+        xy = w.position_at(message.t_gen_s)
+        gap = box_distance_m(np.array([[d["x_m"], d["y_m"]]]), xy, w.heading_rad, w.length_m, w.width_m)[0]
+        gap[w.index[message.sender_id]] = np.inf
+        nearest = int(np.argmin(gap))
+        self.got.append((message.sender_id, float(gap[nearest]), int(w.role[nearest]), d))
+
+
+def test_simulated_bsms_are_sent_by_avs_for_the_non_connected_vehicles_they_track(tmp_path):
+    probes = []
+    summary, m = run(
+        tmp_path,
+        "radio.simulated_bsms=true",
+        "simulation.duration_s=80",
+        components=(lambda ctx: probes.append(SimulatedBsmProbe(ctx)) or probes[-1],),
+    )
+    vehicles = pq.read_table(tmp_path / "run/vehicles.parquet").to_pandas().set_index("vehicle_id")
+    tx = m[m.event == "tx"]
+    sim_tx = tx[tx.simulated]
+    assert len(sim_tx) == summary["simulated_bsm_tx"] > 0
+    assert (sim_tx.cls == "bsm").all() and (sim_tx.channel == 178).all()
+    assert set(vehicles.role[sim_tx.sender]) == {"av"}  # only AVs send them
+    # the real-BSM keys count real BSMs only
+    assert summary["bsm_tx"] == ((tx.cls == "bsm") & ~tx.simulated & (tx.path == "dsrc")).sum()
+    rx = m[(m.event == "rx") & m.simulated]
+    assert summary["simulated_bsm_rx"] == (rx.outcome == "delivered").sum() > 0
+    # handlers see them marked, with what was delivered
+    got = probes[0].got
+    assert len(got) == summary["simulated_bsm_rx"] and probes[0].real == summary["bsm_rx"]
+    gap_m = np.array([g for _, g, _, _ in got])
+    # the estimate lies on (or next to) a real vehicle, and that vehicle is a non-connected one
+    assert np.median(gap_m) <= 1.0 and np.mean(gap_m <= 3.0) >= 0.95
+    assert np.mean([role == Role.LEGACY for _, _, role, _ in got]) >= 0.9
+    d = got[0][3]
+    assert np.isnan(d["accel_mps2"]) and d["length_m"] == 0.0 and d["width_m"] == 0.0  # "unavailable"

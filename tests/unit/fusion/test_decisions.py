@@ -88,3 +88,35 @@ def test_combinatorial_compare_rows_absent_contributors_and_limits():
     assert ks.subset.tolist() == [[True, False, False]]
     with pytest.raises(ValueError, match="max_contributors=4"):
         combinatorial_compare([0.0], [1.0], np.zeros((1, 5)), np.ones((1, 5)))
+
+
+def test_combinatorial_decision_resists_a_majority_of_bad_contributors():
+    from desim.fusion.decisions import decide_combinatorial
+
+    # one local vehicle at range 50 m (variance 0.1); three reports on it: two bad ones at 55 m with
+    # variance 0.05 and a good one at 50.01 m with variance 0.1
+    assoc = associate([[50.0, 0.0]], [[51.0, 0.0], [51.2, 0.0], [50.01, 0.0]])
+    args = (assoc, [50.0], [0.1], [55.0, 55.0, 50.01], [0.05, 0.05, 0.1])
+    plain = decide(*args)
+    # everyone fused: precision 20 + 20 + 10 = 50, mean (20 * 55 + 20 * 55 + 10 * 50.01) / 50 = 54.002,
+    # variance 0.02 < 0.1: the test fails and the bad majority wins
+    assert plain.code[0] == Decision.DIVERGED_ACCEPT_FUSED
+    assert plain.mean[0] == pytest.approx(54.002) and plain.var[0] == pytest.approx(0.02)
+    comb, weight = decide_combinatorial(*args)
+    # the subset {good}: N(50, 0.1) vs N(50.01, 0.1) converges (score 100): keep local
+    assert comb.code[0] == Decision.CONVERGED and comb.mean[0] == 50.0 and comb.var[0] == 0.1
+    assert comb.fused_mean[0] == pytest.approx(50.01) and comb.score[0] == 100
+    assert weight.tolist() == [0.0, 0.0, 1.0]  # the 2-D map is fused from the chosen subset only
+
+
+def test_combinatorial_decision_keeps_cases_a_and_b():
+    from desim.fusion.decisions import decide_combinatorial
+
+    comb, weight = decide_combinatorial(
+        associate(LOCAL_XY, OTHER_XY), LOCAL_MEAN, LOCAL_VAR, OTHER_MEAN, OTHER_VAR
+    )
+    plain = _decide()
+    assert comb.code[[1, 4]].tolist() == [Decision.LOCAL_ONLY, Decision.FUSED_ONLY]
+    assert comb.mean[4] == pytest.approx(plain.mean[4]) and weight[[3, 4]].tolist() == [1.0, 1.0]
+    # one contributor per local object: its only subset is itself, as in the plain decision
+    assert comb.code.tolist() == plain.code.tolist()

@@ -102,3 +102,19 @@ def test_filter_delivered_marks_stale_and_decode_errors():
     from desim.net.frames import DECODE_ERROR
 
     assert filter_delivered(outcome, bad, broken, f, 0, np.array([1, 2])).tolist() == [DECODE_ERROR] * 2
+
+
+def test_simulated_bsms_of_one_sender_are_filtered_per_vehicle_they_report():
+    f = StaleFilter()
+    outcome = np.array([DELIVERED, DELIVERED], dtype=np.int8)
+    rx = np.array([1, 2])
+    real = Message(1, "bsm", "av", 1.0, b"r")
+    one = Message(2, "bsm", "av", 1.0, b"s", simulated_for="av/track3")
+    other = Message(3, "bsm", "av", 1.0, b"s", simulated_for="av/track4")
+    assert not real.simulated and one.simulated
+    for message in (real, one, other):  # same sender, same instant: all three are new
+        assert filter_delivered(outcome, message, lambda b: b, f, 0, rx).tolist() == [DELIVERED] * 2
+    again = Message(2, "bsm", "av", 1.0, b"s", simulated_for="av/track3")  # the copy by the other path
+    assert filter_delivered(outcome, again, lambda b: b, f, 0, rx).tolist() == [STALE] * 2
+    later = Message(4, "bsm", "av", 1.1, b"s", simulated_for="av/track3")
+    assert filter_delivered(outcome[:1], later, lambda b: b, f, 0, rx[:1]).tolist() == [DELIVERED]

@@ -116,8 +116,17 @@ def test_counts_per_sensor_and_per_sensor_sigmas():
     clusters = segment(ranges, range_sigma_m=sigma_m, angle_sigma_rad=sigma_rad, hit_labels=labels)
     np.testing.assert_array_equal(np.bincount(clusters.sensor, minlength=3), [2, 3, 0])
     np.testing.assert_array_equal(clusters.label, [3, 4, 5, 6, 7])
-    np.testing.assert_allclose(clusters.cov[:, 0, 0], sigma_m[clusters.sensor] ** 2)
+    assert (clusters.cov[:, 0, 0] >= sigma_m[clusters.sensor] ** 2).all()  # plus the radial depth term
     assert (clusters.cov[:, 0, 1] == 0).all() and (clusters.cov[:, 1, 0] == 0).all()
+
+
+def test_range_variance_adds_the_clusters_radial_depth_uniformly():
+    ranges = np.full((1, BEAMS), np.inf)
+    ranges[0, 10:15] = [20.3, 20.1, 20.0, 20.1, 20.3]  # depth 0.3 m
+    ranges[0, 100:104] = 30.0  # a flat face square to the beams: depth 0
+    clusters = segment(ranges, range_sigma_m=0.03)
+    # sigma_r^2 + depth^2 / 12: 0.0009 + 0.09 / 12 = 0.0084, and 0.0009
+    np.testing.assert_allclose(clusters.cov[:, 0, 0], [0.0084, 0.0009])
 
 
 def test_wraparound_merge_uses_the_nearest_last_cluster_only():

@@ -167,3 +167,35 @@ def test_step_back_in_time_is_refused():
     table.step(1.0, no_measurements())
     with pytest.raises(ValueError, match="before"):
         table.step(0.9, no_measurements())
+
+
+def test_bsm_velocity_update_without_cross_covariance_moves_only_the_velocity():
+    x = np.zeros((1, 4))
+    P = np.diag([1.0, 1.0, 4.0, 4.0])[None]
+    x_post, P_post = ekf.update_velocity(x, P, np.array([[10.0, 0.0]]), np.eye(2)[None])
+    # gain 4 / (4 + 1) = 0.8 per velocity axis; no position-velocity covariance: position unchanged
+    np.testing.assert_allclose(x_post[0], [0.0, 0.0, 8.0, 0.0])
+    np.testing.assert_allclose(P_post[0], np.diag([1.0, 1.0, 0.8, 0.8]))
+
+
+def test_bsm_velocity_update_moves_position_through_the_cross_covariance():
+    P = np.array([[1.0, 0, 0.5, 0], [0, 1.0, 0, 0.5], [0.5, 0, 1.0, 0], [0, 0.5, 0, 1.0]])[None]
+    x_post, P_post = ekf.update_velocity(np.zeros((1, 4)), P, np.array([[2.0, 0.0]]), np.eye(2)[None])
+    # S = 1 + 1 = 2: K_x = 0.5 / 2 = 0.25, K_v = 1 / 2 = 0.5; innovation 2 on vx
+    np.testing.assert_allclose(x_post[0], [0.5, 0.0, 1.0, 0.0])
+    # P_xx = 1 - 0.25 * 0.5 = 0.875, P_xv = 0.5 - 0.25 * 1 = 0.25, P_vv = 1 - 0.5 * 1 = 0.5
+    np.testing.assert_allclose(P_post[0, 0, [0, 2]], [0.875, 0.25])
+    np.testing.assert_allclose(P_post[0, 2, [0, 2]], [0.25, 0.5])
+
+
+def test_correct_velocity_labels_the_rows():
+    table = TrackTable()
+    table._birth(
+        np.array([0, 0]),
+        np.array([[10.0, 0.0], [20.0, 0.0]]),
+        np.tile(np.eye(2) * 1e-4, (2, 1, 1)),
+        np.zeros((2, 2)),
+    )
+    assert table.label.tolist() == [-1, -1]
+    table.correct_velocity(np.array([1]), np.array([77]), np.array([[5.0, 0.0]]), np.eye(2)[None])
+    assert table.label.tolist() == [-1, 77] and table.x[1, 2] > 0 and table.x[0, 2] == 0

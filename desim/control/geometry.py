@@ -1,0 +1,41 @@
+"""Perceived objects in each AV's own frame, all AVs at once: lane corridors, nearest objects, conflicts."""
+
+import numpy as np
+
+
+def to_vehicle_frame(owner, xy_m, vel_mps, own_xy_m, own_heading_rad):
+    """Objects (n, 2) of AVs `owner` (n,) -> (dx ahead, dy to the left, speed along the AV's heading)."""
+    d = xy_m - own_xy_m[owner]
+    c, s = np.cos(own_heading_rad[owner]), np.sin(own_heading_rad[owner])
+    dx = d[:, 0] * c + d[:, 1] * s
+    dy = -d[:, 0] * s + d[:, 1] * c
+    return dx, dy, vel_mps[:, 0] * c + vel_mps[:, 1] * s
+
+
+def nearest_per_owner(owner, key, mask, n_owners):
+    """Index of the object with the smallest key per owner among `mask`, -1 where an owner has none."""
+    out = np.full(n_owners, -1, dtype=int)
+    idx = np.flatnonzero(mask)
+    if idx.size:
+        order = idx[np.lexsort((key[idx], owner[idx]))]
+        owners, first = np.unique(owner[order], return_index=True)
+        out[owners] = order[first]
+    return out
+
+
+def approaching_conflict(
+    xy_m, vel_mps, centre_xy_m, conflict_radius_m, search_radius_m, window_s, min_speed_mps
+):
+    """Objects that are in the conflict area or will reach it within window_s (element-wise).
+
+    The conflict area is a disc of conflict_radius_m around the junction centre; an object within
+    search_radius_m counts if it is inside it, or closes in faster than min_speed_mps and its time to
+    reach the disc, (r - conflict radius) / closing speed, is at most window_s.
+    """
+    d = xy_m - centre_xy_m
+    r = np.hypot(d[:, 0], d[:, 1])
+    closing = -(vel_mps[:, 0] * d[:, 0] + vel_mps[:, 1] * d[:, 1]) / np.maximum(r, 1e-9)
+    inside = r <= conflict_radius_m
+    with np.errstate(divide="ignore", invalid="ignore"):
+        soon = (closing > min_speed_mps) & ((r - conflict_radius_m) / closing <= window_s)
+    return (r <= search_radius_m) & (inside | soon)

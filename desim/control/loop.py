@@ -1,0 +1,453 @@
+"""AVs drive on their own perceived world (issue 4), every AV at once at each LIDAR frame.
+
+At each frame of the `sensing` schedule (10 Hz, right after Perception updated the tracks; with the
+default 0.1 s step that is every SUMO step), for every AV under control:
+- what it perceives: its confirmed local tracks plus the objects it took from the fused map at its last
+  evaluation (its detected FNs), predicted to now: exactly CooperativeFusion.perceived, batched;
+- longitudinal: IDM (Treiber et al. 2000) with the vehicle type's SUMO parameters (accel, decel, tau,
+  minGap, maxSpeed x speedFactor, capped by the lane's speed limit) on the nearest perceived object ahead
+  in its lane corridor (|lateral offset| < half a lane width in its own frame), on the end of a lane its
+  route cannot continue from, and on the stop line of a stop-controlled junction; clipped to
+  [-emergencyDecel, accel]; commanded with setSpeed (SUMO's checks off: bridge.AV_SPEED_MODE);
+- lateral: a change the route needs (SUMO's best lanes: within STRATEGIC_LOOKAHEAD_M per lane of where
+  the lane stops serving the route), else a discretionary one when MOBIL's incentive on the perceived
+  lanes (politeness 0, keep-right bias) asks for it, is made only if the perceived target lane passes
+  MOBIL's safety criterion (Kesting et al. 2007); otherwise the AV waits, and stops at the end of a lane
+  it must leave. SUMO makes no change of its own (bridge.AV_LANE_CHANGE_MODE);
+- at an all-way stop / stop sign: stop at the line, then go only when no perceived object is in the
+  junction area or reaches it within control.yield_window_s; AVs drawn as stop runners do not stop.
+Objects from fusion act like local ones; a reaction they cause (braking harder than the local map alone
+would, a lane change the local map alone would make, a yield to fused objects only) is an FN reaction.
+Reactions go to the `control` table when an AV's state changes. SUMO drives an AV for
+control.takeover_delay_s after departure (its tracks need 3 frames); connected and legacy vehicles, and
+every AV when perception is off, stay under SUMO. With fusion off the AV drives on its local map.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import pyarrow as pa
+
+from desim.control.geometry import approaching_conflict, nearest_per_owner, to_vehicle_frame
+from desim.control.models import gap_accepted, idm_accel
+from desim.roles import Role
+
+CONTROL_SCHEMA = {
+    "t_s": pa.float64(),
+    "av": pa.string(),
+    "action": pa.string(),
+    "lane": pa.string(),
+    "target_lane": pa.int32(),
+    "speed_mps": pa.float64(),
+    "accel_mps2": pa.float64(),
+    "gap_m": pa.float64(),
+    "gap_rear_m": pa.float64(),
+    "other_speed_mps": pa.float64(),
+    "from_fusion": pa.bool_(),
+}
+ACTIONS = ("follow", "lane_change", "lane_change_wait", "lane_change_abort", "slow_fn", "yield")
+PARAMS = (
+    "accel_mps2",
+    "decel_mps2",
+    "tau_s",
+    "min_gap_m",
+    "max_speed_mps",
+    "speed_factor",
+    "emergency_decel_mps2",
+)
+STOPPED_MPS = 0.5  # standing at the stop line below this speed (assumption)
+STOP_ZONE_M = 4.0  # ... within this distance of the line (assumption)
+STOP_BEFORE_M = 1.0  # the front bumper halts about this far before the line (assumption)
+SIDES = (1, -1)  # lane index step of side 0 (left) and side 1 (right)
+SLOTS = 5  # neighbour slots per AV: 0 lead, 1 left front, 2 left rear, 3 right front, 4 right rear
+SLOT_OF = np.array([3, 4, 0, -1, 1, 2])  # (lanes to the left + 1) * 2 + behind -> slot (-1: follower)
+REACTION_MPS2 = 0.1  # a command differs when it changes by more than this
+STRATEGIC_LOOKAHEAD_M = 300.0
+"""A lane change the route needs is sought this far (per lane to cross) before the lane stops serving it;
+no discretionary change into a lane that stops serving it within that distance (assumption)."""
+
+
+@dataclass
+class _Av:
+    """Control state of one AV."""
+
+    params: tuple
+    depart_s: float
+    runner: bool
+    active: bool = False
+    lane: str = ""
+    best: dict = None  # lane index of its edge -> (offset, drivable_m), SUMO's best lanes
+    stop_phase: str = ""  # "", "approach" (stop ahead), "hold" (stopped, waiting), "released"
+    longitudinal: str = "free"
+    lateral: str = ""
+    lc_until_s: float = -np.inf
+
+
+@dataclass
+class _Frame:
+    """One control step: the controlled AVs (index i) and what they perceive (objects, owner -> i)."""
+
+    now_s: float
+    rows: np.ndarray
+    ids: list
+    states: list
+    lane_ids: list
+    lanes: list
+    owner: np.ndarray
+    xy: np.ndarray
+    vel: np.ndarray
+    fused: np.ndarray
+    width: np.ndarray = None
+    v0: np.ndarray = None
+    v: np.ndarray = None
+    lane_pos: np.ndarray = None
+    idm: tuple = ()
+    dx: np.ndarray = None
+    dy: np.ndarray = None
+    v_along: np.ndarray = None
+    gap: np.ndarray = None
+    in_lane: np.ndarray = None
+    near: np.ndarray = None
+    near_local: np.ndarray = None
+    gap_ext: np.ndarray = None
+    v_ext: np.ndarray = None
+    accel: np.ndarray = None
+    static: dict = None
+    holding: np.ndarray = None
+    a_lead: np.ndarray = None
+    a_free: np.ndarray = None
+
+
+class AutonomousControl:
+    """Component of a run (after Perception and CooperativeFusion); see the module docstring."""
+
+    def __init__(self, ctx):
+        self.cfg, self.world, self.bridge, self.kernel = ctx.config.control, ctx.world, ctx.bridge, ctx.kernel
+        parts = {type(p).__name__: p for p in ctx.parts}
+        self.perception, self.fusion, self.fleet = (
+            parts.get("Perception"),
+            parts.get("CooperativeFusion"),
+            parts.get("Fleet"),
+        )
+        self.active = bool(self.cfg.enabled and self.perception is not None and self.perception.enabled)
+        self.period_s = ctx.schedules["sensing"].period_s
+        self.table = ctx.recorder.table("control", CONTROL_SCHEMA)
+        self.avs: dict[str, _Av] = {}
+        self.lanes: dict[str, dict] = {}
+        self.counts = dict.fromkeys(ACTIONS, 0)
+        self.fn_reactions = 0
+        self.taken_over = 0
+        self._static_key, self._static = None, {}
+        if self.active:
+            ctx.stepper.departure_hooks.append(self._depart)
+            ctx.stepper.arrival_hooks.append(lambda vid, _t: self.avs.pop(vid, None))
+            ctx.schedules["sensing"].subscribe(self._frame)
+
+    def _depart(self, vehicle_id: str, static: dict) -> dict:
+        if static.get("role") == int(Role.AV):
+            p = self.bridge.driver_params(vehicle_id)
+            rows = getattr(self.fleet, "_rows", {})
+            runner = bool(rows.get(vehicle_id, {}).get("stop_runner", False))
+            self.avs[vehicle_id] = _Av(tuple(p[k] for k in PARAMS), self.kernel.now, runner)
+        return {}
+
+    def _lane(self, lane_id: str) -> dict:
+        info = self.lanes.get(lane_id)
+        if info is None:
+            info = self.lanes[lane_id] = self.bridge.lane_info(lane_id)
+        return info
+
+    def _enter_lane(self, vid: str, st: _Av, lane_id: str) -> None:
+        st.lane = lane_id
+        st.best = {} if lane_id.startswith(":") else self.bridge.best_lanes(vid)
+        st.stop_phase = "approach" if self._lane(lane_id)["stop"] and not st.runner else ""
+
+    def _perceived(self, ids: list[str], now_s: float):
+        """(owner index into ids, xy_m, vel_mps, from_fusion) of what every AV perceives now."""
+        tracks, owner_of = self.perception.tracks, self.perception.owner
+        owners = np.array([owner_of.get(v, -1) for v in ids], dtype=int)
+        to_k = np.full(max(len(owner_of), 1), -1, dtype=int)
+        to_k[owners[owners >= 0]] = np.flatnonzero(owners >= 0)
+        conf = np.flatnonzero(tracks.is_confirmed)
+        k_of = to_k[tracks.owner[conf]]
+        conf, k_of = conf[k_of >= 0], k_of[k_of >= 0]
+        dt_s = now_s - tracks.t_s if tracks.t_s is not None else 0.0
+        parts = [(k_of, tracks.x[conf, :2] + tracks.x[conf, 2:] * dt_s, tracks.x[conf, 2:], False)]
+        if self.fusion is not None and self.fusion.active:
+            window_s, corrections = self.fusion.cfg.window_s, self.fusion.corrections
+            for i, vid in enumerate(ids):
+                c = corrections.get(vid)
+                if c is not None and len(c[1]) and now_s - c[0] <= window_s:
+                    parts.append((np.full(len(c[1]), i), c[1] + c[2] * (now_s - c[0]), c[2], True))
+        owner = np.concatenate([p[0] for p in parts]).astype(int)
+        xy = np.concatenate([p[1] for p in parts]).reshape(-1, 2)
+        vel = np.concatenate([p[2] for p in parts]).reshape(-1, 2)
+        fused = np.concatenate([np.full(len(p[0]), p[3]) for p in parts]).astype(bool)
+        return owner, xy, vel, fused
+
+    def _frame(self, now_s: float, rows: np.ndarray) -> None:
+        """One control step of every AV in `rows` (see the module docstring)."""
+        w, cfg = self.world, self.cfg
+        chosen = []
+        for r in rows.tolist():
+            st = self.avs.get(w.ids[r])
+            if st is None:
+                continue
+            if not st.active and now_s - st.depart_s >= cfg.takeover_delay_s - 1e-9:
+                self.bridge.take_over(w.ids[r])
+                st.active = True
+                self.taken_over += 1
+            if st.active:
+                chosen.append((r, st))
+        if not chosen:
+            return
+        rows = np.array([r for r, _ in chosen], dtype=int)
+        states = [st for _, st in chosen]
+        ids = [w.ids[r] for r in rows.tolist()]
+        lane_ids = [w.lane_id[r] for r in rows.tolist()]
+        for vid, st, lane in zip(ids, states, lane_ids, strict=True):
+            if st.lane != lane:
+                self._enter_lane(vid, st, lane)
+        self._control(now_s, rows, ids, states, lane_ids)
+
+    def _statics(self, ids, states, lane_ids) -> dict:
+        """Arrays that change only when the set of AVs or one of their lanes changes (cached)."""
+        key = (tuple(ids), tuple(lane_ids))
+        if self._static_key == key:
+            return self._static
+        cfg, k = self.cfg, len(ids)
+        lanes = [self._lane(lane) for lane in lane_ids]
+        p = np.array([st.params for st in states], dtype=float).reshape(k, len(PARAMS))
+        a, b, t_h, s0 = (
+            p[:, i] if override is None else np.full(k, override)
+            for i, override in enumerate((cfg.accel_mps2, cfg.decel_mps2, cfg.time_headway_s, cfg.min_gap_m))
+        )
+        index = [int(lane.rsplit("_", 1)[1]) if not lane.startswith(":") else 0 for lane in lane_ids]
+        best = [
+            [(st.best or {}).get(i + d, (0, np.inf)) for d in (-1, 0, 1)]
+            for st, i in zip(states, index, strict=True)
+        ]
+        self._static_key, self._static = (
+            key,
+            {
+                "lanes": lanes,
+                "idm": (a, b, t_h, s0),
+                "emergency": p[:, 6],
+                "v0": np.minimum(p[:, 4], p[:, 5] * np.array([ln["max_speed_mps"] for ln in lanes])),
+                "width": np.array([ln["width_m"] for ln in lanes]),
+                "n_lanes": np.array([ln["lanes"] for ln in lanes]),
+                "lane_length": np.array([ln["length_m"] for ln in lanes]),
+                "internal": np.array([lane.startswith(":") for lane in lane_ids], dtype=bool),
+                # SUMO's best lanes for the lanes right of, at and left of the AV's: offset, drivable metres
+                "offset": np.array([[o for o, _ in row] for row in best], dtype=int).reshape(k, 3),
+                "drivable": np.array([[m for _, m in row] for row in best], dtype=float).reshape(k, 3),
+                "junction_xy": np.array([ln["junction_xy_m"] for ln in lanes], dtype=float).reshape(k, 2),
+                "junction_radius": np.array([ln["junction_radius_m"] for ln in lanes]),
+            },
+        )
+        return self._static
+
+    def _control(self, now_s, rows, ids, states, lane_ids) -> None:
+        w, cfg, k = self.world, self.cfg, len(rows)
+        st_ = self._statics(ids, states, lane_ids)
+        a, b, t_h, s0 = st_["idm"]
+        own_xy = np.column_stack((w.x_m[rows], w.y_m[rows]))
+        owner, xy, vel, fused = self._perceived(ids, now_s)
+        f = _Frame(now_s, rows, ids, states, lane_ids, st_["lanes"], owner, xy, vel, fused)
+        f.static, f.width, f.v0, f.idm = st_, st_["width"], st_["v0"], st_["idm"]
+        f.v, f.lane_pos = w.speed_mps[rows], w.lane_pos_m[rows]
+        f.dx, f.dy, f.v_along = to_vehicle_frame(owner, xy, vel, own_xy, w.heading_rad[rows])
+        f.gap = np.abs(f.dx) - 0.5 * w.length_m[rows][owner] - cfg.object_margin_m
+        lat = np.rint(f.dy / f.width[owner]).astype(int)  # lanes to the left of the AV's: 0 = its own
+        f.in_lane = lat == 0
+        behind = (f.dx <= 0).astype(int)
+        slot = np.where(np.abs(lat) <= 1, SLOT_OF[np.clip(lat + 1, 0, 2) * 2 + behind], -1)
+        key = SLOTS * owner + slot
+        # nearest perceived object per AV and slot (lead, left front/rear, right front/rear): all, local only
+        f.near = nearest_per_owner(key, f.gap, slot >= 0, SLOTS * k).reshape(k, SLOTS)
+        f.near_local = nearest_per_owner(key, f.gap, (slot >= 0) & ~fused, SLOTS * k).reshape(k, SLOTS)
+        f.gap_ext, f.v_ext = np.append(f.gap, np.inf), np.append(f.v_along, 0.0)  # index -1: nothing there
+        lead, lead_local = f.near[:, 0], f.near_local[:, 0]
+        lead_gap, lead_v = f.gap_ext[lead], f.v_ext[lead]
+        offset, drivable = st_["offset"][:, 1], st_["drivable"][:, 1]
+        yielding, yield_fn, dist_line = self._stops(f)
+        holding = f.holding = np.array([st.stop_phase in ("approach", "hold") for st in states], dtype=bool)
+        zeros, free_road = np.zeros(k), np.full(k, np.inf)
+        # one IDM call: the perceived leader, the local-only leader, free road, lane end, stop line
+        a_lead, a_local, a_free, a_end, a_stop = idm_accel(
+            f.v,
+            np.stack((lead_v, f.v_ext[lead_local], f.v, zeros, zeros)),
+            np.stack(
+                (
+                    lead_gap,
+                    f.gap_ext[lead_local],
+                    free_road,
+                    np.where(offset != 0, drivable - f.lane_pos, np.inf),
+                    np.where(holding, dist_line + s0 - STOP_BEFORE_M, np.inf),
+                )
+            ),
+            f.v0,
+            a,
+            b,
+            t_h,
+            s0,
+            cfg.idm_delta,
+        )
+        f.a_lead, f.a_free = a_lead, a_free
+        f.accel = np.clip(np.minimum(np.minimum(a_lead, a_end), a_stop), -st_["emergency"], a)
+        self.bridge.set_speeds(ids, np.maximum(f.v + f.accel * self.period_s, 0.0))
+
+        lead_fused = np.append(fused, False)[lead]
+        slow_fn = lead_fused & (a_lead < a_local - REACTION_MPS2) & (a_lead <= f.accel + 1e-9)
+        follow = (lead >= 0) & (a_lead < a_free - REACTION_MPS2)
+        for i, st in enumerate(states):
+            label = "yield" if yielding[i] else "slow_fn" if slow_fn[i] else "follow" if follow[i] else "free"
+            if label == st.longitudinal:
+                continue
+            st.longitudinal = label
+            if label != "free":
+                fn = bool(yield_fn[i]) if label == "yield" else bool(lead_fused[i])
+                gap_i = dist_line[i] if label == "yield" else lead_gap[i]
+                self._record(f, i, label, int(w.lane_index[rows[i]]), gap_i, np.nan, lead_v[i], fn)
+                self.fn_reactions += int(label == "slow_fn" or (label == "yield" and fn))
+        self._lateral(f)
+
+    def _stops(self, f: "_Frame"):
+        """Advance each AV's stop phase; returns (yielding, to fused objects only, line distance)."""
+        cfg, k = self.cfg, len(f.states)
+        dist_line = f.static["lane_length"] - f.lane_pos
+        yielding, yield_fn = np.zeros(k, bool), np.zeros(k, bool)
+        waiting = [i for i, st in enumerate(f.states) if st.stop_phase in ("approach", "hold")]
+        if not waiting:
+            return yielding, yield_fn, dist_line
+        centre, radius = f.static["junction_xy"], f.static["junction_radius"]
+        has = np.isfinite(centre[f.owner, 0]) & ~((f.dx < 0) & f.in_lane)  # not queued behind the AV
+        conflict = np.zeros(len(f.owner), bool)
+        conflict[has] = approaching_conflict(
+            f.xy[has],
+            f.vel[has],
+            centre[f.owner[has]],
+            radius[f.owner[has]],
+            cfg.yield_radius_m,
+            cfg.yield_window_s,
+            cfg.approach_speed_mps,
+        )
+        blocked = np.bincount(f.owner[conflict], minlength=k) > 0
+        blocked_local = np.bincount(f.owner[conflict & ~f.fused], minlength=k) > 0
+        for i in waiting:
+            st = f.states[i]
+            if st.stop_phase == "approach" and f.v[i] < STOPPED_MPS and dist_line[i] < STOP_ZONE_M:
+                st.stop_phase = "hold"
+            if st.stop_phase == "hold":
+                if blocked[i]:
+                    yielding[i], yield_fn[i] = True, not blocked_local[i]
+                else:
+                    st.stop_phase = "released"
+        return yielding, yield_fn, dist_line
+
+    def _lateral(self, f: "_Frame") -> None:
+        """Lane changes the route needs, or MOBIL's incentive on the perceived lanes asks for, made only
+        into a gap the perceived target lane offers (MOBIL safety)."""
+        w, cfg, k, st_ = self.world, self.cfg, len(f.states), f.static
+        lane_index = w.lane_index[f.rows].astype(int)
+        lc_until = np.array([st.lc_until_s for st in f.states])
+        free = ~st_["internal"] & (f.now_s >= lc_until) & ~f.holding
+        if not free.any():
+            return
+        off, drv = st_["offset"], st_["drivable"]
+        # a lane serves the route if it needs no change or does so only beyond the look-ahead
+        serves = (off == 0) | (drv - f.lane_pos[:, None] >= STRATEGIC_LOOKAHEAD_M * np.abs(off))
+        need = np.where(serves[:, 1], 0, np.sign(off[:, 1]))
+        valid = free & np.stack(  # side 0: left (+1), side 1: right (-1)
+            (
+                (lane_index + 1 < st_["n_lanes"]) & ((need == 1) | serves[:, 2]),
+                (lane_index - 1 >= 0) & ((need == -1) | serves[:, 0]),
+            )
+        )
+        # only these can want a change: a route need, a leader holding the AV back (a left change gains
+        # at most a_free - a_lead), or a lane to its right (keep right)
+        gain_left = cfg.lane_change_threshold_mps2 + cfg.keep_right_bias_mps2
+        if not (valid & ((need != 0) | (f.a_lead < f.a_free - gain_left) | valid[1])).any():
+            for i in np.flatnonzero(need == 0).tolist():
+                f.states[i].lateral = ""
+            return
+        g = self._sides(f)
+        incentive = np.where(valid, g["incentive"], -np.inf)
+        best = np.argmax(incentive, axis=0)
+        side_of_need = np.where(need > 0, 0, 1)
+        wanted = np.where(need != 0, valid[side_of_need, np.arange(k)], incentive.max(axis=0) > 0)
+        side = np.where(need != 0, side_of_need, best)
+        for i, st in enumerate(f.states):
+            if not wanted[i]:
+                if st.lateral and need[i] == 0:
+                    st.lateral = ""
+                continue
+            j, to_lane = int(side[i]), int(lane_index[i] + SIDES[side[i]])
+            if g["ok"][j, i]:
+                self.bridge.change_lane(f.ids[i], to_lane, cfg.lane_change_hold_s)
+                st.lc_until_s, st.lateral = f.now_s + cfg.lane_change_hold_s, ""
+                label = "lane_change"
+            else:
+                label = "lane_change_abort" if g["ok_local"][j, i] else "lane_change_wait"
+                if label == st.lateral:
+                    continue
+                st.lateral = label
+            fn = label == "lane_change_abort"
+            self.fn_reactions += int(fn)
+            self._record(
+                f, i, label, to_lane, g["gap_front"][j, i], g["gap_rear"][j, i], g["v_front"][j, i], fn
+            )
+
+    def _sides(self, f: "_Frame") -> dict:
+        """The perceived lanes left and right of every AV, as (2, k) arrays: gaps, MOBIL incentive, safety."""
+        cfg = self.cfg
+        # (all / local, side, k) from the slots: 1, 2 left front / rear; 3, 4 right front / rear
+        fronts = np.stack((f.near[:, [1, 3]].T, f.near_local[:, [1, 3]].T))
+        rears = np.stack((f.near[:, [2, 4]].T, f.near_local[:, [2, 4]].T))
+        # beside the AV a LIDAR sees a flank: the point is near the middle of a vehicle of unknown length
+        extra_m = cfg.side_margin_m - cfg.object_margin_m
+        gap_front, v_front = f.gap_ext[fronts] - extra_m, f.v_ext[fronts]
+        gap_rear = f.gap_ext[rears] - extra_m
+        ok = gap_accepted(
+            f.v, v_front, gap_front, f.v_ext[rears], gap_rear, f.v0, *f.idm, cfg.safe_decel_mps2
+        )
+        a_target = idm_accel(f.v, v_front[0], gap_front[0], f.v0, *f.idm, cfg.idm_delta)
+        bias = np.array([[cfg.keep_right_bias_mps2], [-cfg.keep_right_bias_mps2]])  # left needs more gain
+        return {
+            # MOBIL incentive with politeness 0 and a keep-right bias (Kesting et al. 2007)
+            "incentive": a_target - f.a_lead - cfg.lane_change_threshold_mps2 - bias,
+            "ok": ok[0],
+            "ok_local": ok[1],
+            "gap_front": gap_front[0],
+            "gap_rear": gap_rear[0],
+            "v_front": np.where(fronts[0] >= 0, v_front[0], np.nan),
+        }
+
+    def _record(self, f: "_Frame", i, action, target_lane, gap, gap_rear, other_speed, fn) -> None:
+        self.counts[action] += 1
+        self.table.append(
+            t_s=f.now_s,
+            av=f.ids[i],
+            action=action,
+            lane=f.lane_ids[i],
+            target_lane=target_lane,
+            speed_mps=float(f.v[i]),
+            accel_mps2=float(f.accel[i]),
+            gap_m=float(gap),
+            gap_rear_m=float(gap_rear),
+            other_speed_mps=float(other_speed),
+            from_fusion=bool(fn),
+        )
+
+    def summary(self) -> dict[str, object]:
+        c = self.counts
+        return {
+            "control_avs": self.taken_over,
+            "control_follows": c["follow"],
+            "control_lane_changes": c["lane_change"],
+            "control_lane_change_waits": c["lane_change_wait"],
+            "control_lane_change_aborts": c["lane_change_abort"],
+            "control_slow_fn": c["slow_fn"],
+            "control_yields": c["yield"],
+            "control_fn_reactions": self.fn_reactions,
+        }
