@@ -319,6 +319,8 @@ class TruthSection(Section):
 class OutputSection(Section):
     trace: bool = False
     """Record every kernel event in a `trace` table."""
+    positions: bool = True
+    """Record every vehicle's pose once per second, at the fusion evaluation instants (`positions`)."""
 
 
 class ControlSection(Section):

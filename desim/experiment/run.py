@@ -30,6 +30,7 @@ from desim.sumo.bridge import SumoBridge, sumo_version
 from desim.sumo.demand import write_routes
 from desim.sumo.stepper import SumoStepper
 from desim.truth.collisions import CollisionLog
+from desim.truth.positions import PositionLog
 from desim.truth.ssm import ConflictLog, ssm_args
 from desim.world import World
 
@@ -65,6 +66,7 @@ BUILTIN_COMPONENTS: tuple[Component, ...] = (
     Fleet,
     CollisionLog,
     ConflictLog,
+    PositionLog,
     Perception,
     RadioLayer,
     CooperativeFusion,

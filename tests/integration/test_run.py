@@ -146,9 +146,10 @@ def test_stop_runners_cause_junction_collisions_and_stoppers_do_not(tmp_path):
     assert len(collisions) == results[0.5]["collisions"]
     assert collisions.lane.str.startswith(":c_").all()  # inside the junction
     assert results[0.0]["vehicles_stop_runner"] == 0 and results[0.0]["collisions"] == 0
-    # SUMO's SSM device: runners make conflicts (TTC below 3 s); a crash is a conflict at TTC 0
+    # SUMO's SSM device: runners make conflicts (TTC below 3 s); a crash is a conflict whose last TTC
+    # sample before impact is within a step of 0 (0.1 s step, speeds <= 15 m/s: under half a second)
     conflicts = table(tmp_path / "share0.5", "conflicts")
-    assert results[0.5]["conflicts"] >= results[0.5]["collisions"] and results[0.5]["min_ttc_s"] == 0.0
+    assert results[0.5]["conflicts"] >= results[0.5]["collisions"] and results[0.5]["min_ttc_s"] < 0.5
     assert (conflicts.min_ttc_s < 3.0).all() and not (tmp_path / "share0.5" / "ssm.xml").exists()
 
 

@@ -1,0 +1,42 @@
+"""Where every vehicle was, once per second, at the instants AVs evaluate fusion (`positions` table).
+
+Rows are written at the SUMO steps at whole seconds + `fusion.evaluation_delay_s` (0.1 s by default),
+so an FN event in `detections` finds every vehicle's true pose at its own instant (the report's
+top-view snapshot). Centre positions in SUMO's network frame, heading counter-clockwise from +x.
+"""
+
+import pyarrow as pa
+
+POSITIONS_SCHEMA = {
+    "t_s": pa.float64(),
+    "vehicle_id": pa.string(),
+    "x_m": pa.float64(),
+    "y_m": pa.float64(),
+    "heading_rad": pa.float64(),
+    "speed_mps": pa.float64(),
+}
+
+
+class PositionLog:
+    """Step hook writing the `positions` table (off with output.positions = false)."""
+
+    def __init__(self, ctx):
+        self.world, self.offset_s = ctx.world, ctx.config.fusion.evaluation_delay_s
+        self.half_step_s = ctx.config.simulation.step_length_s / 2
+        self.table = ctx.recorder.table("positions", POSITIONS_SCHEMA)
+        if ctx.config.output.positions:
+            ctx.stepper.step_hooks.append(self.on_step)
+
+    def on_step(self, data) -> None:
+        t_s = data.states.t_s
+        if abs((t_s - self.offset_s) - round(t_s - self.offset_s)) > self.half_step_s or not self.world.n:
+            return
+        w = self.world
+        self.table.extend(
+            t_s=t_s,
+            vehicle_id=list(w.ids),
+            x_m=w.x_m,
+            y_m=w.y_m,
+            heading_rad=w.heading_rad,
+            speed_mps=w.speed_mps,
+        )
