@@ -12,6 +12,17 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 
+def _is_column(value) -> bool:
+    """A column (array, list, tuple), not a scalar repeated down the rows (np.ndim with fast paths)."""
+    if isinstance(value, np.ndarray):
+        return value.ndim > 0
+    if isinstance(value, (list, tuple)):
+        return True
+    if value is None or isinstance(value, (str, bytes, int, float, np.generic)):
+        return False
+    return np.ndim(value) > 0
+
+
 class Table:
     """Buffered columns of one table, kept as Python lists until written."""
 
@@ -30,9 +41,10 @@ class Table:
     def extend(self, **columns) -> None:
         """Add many rows given as column=array or list (same length; scalars are repeated)."""
         self._check(columns)
-        n = max((len(v) for v in columns.values() if np.ndim(v) > 0), default=1)
+        kinds = {col: _is_column(v) for col, v in columns.items()}
+        n = next((len(columns[col]) for col, is_col in kinds.items() if is_col), 1)
         for col, values in columns.items():
-            if np.ndim(values) == 0:
+            if not kinds[col]:
                 self._columns[col].extend([values] * n)
             else:
                 self._columns[col].extend(values.tolist() if isinstance(values, np.ndarray) else values)

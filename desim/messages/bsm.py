@@ -1,5 +1,7 @@
 """SAE J2735 BSM Part 1: BSMcoreData of all senders as integer arrays; UPER MessageFrame encode/decode."""
 
+from functools import cache
+
 import numpy as np
 
 from desim.messages.codec import SPEC, DecodeError, decode
@@ -74,7 +76,16 @@ def bsm_fields(
         "width": quantise(width_m, 0.01, 0, 1023, 0),
         "length": quantise(length_m, 0.01, 0, 4095, 0),
     }
-    fields.update({name: np.full(n, code, dtype=np.int64) for name, code in UNMODELLED.items()})
+    fields.update(_unmodelled(n))
+    return fields
+
+
+@cache
+def _unmodelled(n: int) -> dict[str, np.ndarray]:
+    """The constant fields of n senders (read-only arrays, shared: a BSM instant has few senders)."""
+    fields = {name: np.full(n, code, dtype=np.int64) for name, code in UNMODELLED.items()}
+    for array in fields.values():
+        array.setflags(write=False)
     return fields
 
 
@@ -85,8 +96,10 @@ def encode_bsm(fields: dict[str, np.ndarray], i: int) -> bytes:
     for group, members in _GROUPS.items():
         core[group] = {member: int(fields[flat][i]) for member, flat in members.items()}
     core["brakes"]["wheelBrakes"] = (bytes([core["brakes"]["wheelBrakes"] << 3]), 5)
-    value = SPEC.encode("BasicSafetyMessage", {"coreData": core})
-    return SPEC.encode("MessageFrame", {"messageId": BASIC_SAFETY_MESSAGE_ID, "value": value})
+    # every value is a Python int clipped to its element's range above: asn1tools' type checks are moot
+    value = SPEC.encode("BasicSafetyMessage", {"coreData": core}, check_types=False)
+    frame = {"messageId": BASIC_SAFETY_MESSAGE_ID, "value": value}
+    return SPEC.encode("MessageFrame", frame, check_types=False)
 
 
 def decode_bsm(data: bytes, geo: GeoReference | None = None, now_s: float | None = None) -> dict:

@@ -20,10 +20,12 @@ def quantise(values, unit: float, lo: int, hi: int, unavailable: int | None, rou
     """SI values -> integer multiples of `unit` clipped to [lo, hi]; NaN -> `unavailable` (None: error)."""
     scaled = np.asarray(values, dtype=float) / unit
     missing = np.isnan(scaled)
-    if unavailable is None and missing.any():
+    if not missing.any():  # the usual case, without the NaN handling (np.minimum/maximum: np.clip is slower)
+        return np.minimum(np.maximum(rounding(scaled), lo), hi).astype(np.int64)
+    if unavailable is None:
         raise ValueError("NaN in a field that has no 'unavailable' code")
-    units = np.clip(rounding(np.where(missing, 0.0, scaled)), lo, hi).astype(np.int64)
-    return np.where(missing, unavailable, units) if unavailable is not None else units
+    units = np.minimum(np.maximum(rounding(np.where(missing, 0.0, scaled)), lo), hi).astype(np.int64)
+    return np.where(missing, unavailable, units)
 
 
 def restore(units, unit: float, unavailable: int | None = None) -> np.ndarray:
