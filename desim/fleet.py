@@ -51,6 +51,10 @@ class Fleet:
         }
         return {"role": int(role), "bad_sensor": bad}
 
+    def is_stop_runner(self, vehicle_id: str) -> bool:
+        """Whether a departed vehicle ignores stop signs (False for one not seen)."""
+        return bool(self._rows.get(vehicle_id, {}).get("stop_runner", False))
+
     def on_arrival(self, vehicle_id: str, t_s: float) -> None:
         if vehicle_id in self._rows:
             self._rows[vehicle_id]["arrive_s"] = t_s

@@ -146,8 +146,7 @@ class AutonomousControl:
     def _depart(self, vehicle_id: str, static: dict) -> dict:
         if static.get("role") == int(Role.AV):
             p = self.bridge.driver_params(vehicle_id)
-            rows = getattr(self.fleet, "_rows", {})
-            runner = bool(rows.get(vehicle_id, {}).get("stop_runner", False))
+            runner = self.fleet.is_stop_runner(vehicle_id) if self.fleet is not None else False
             self.avs[vehicle_id] = _Av(tuple(p[k] for k in PARAMS), self.kernel.now, runner)
         return {}
 

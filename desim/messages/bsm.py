@@ -138,3 +138,12 @@ def _si_values(fields: dict, geo: GeoReference | None, now_s: float | None) -> d
     if geo is not None:
         si["x_m"], si["y_m"] = geo.to_xy(lat_deg, lon_deg)
     return {key: float(value) for key, value in si.items()}
+
+
+HEARD_FIELDS = ("t_s", "x_m", "y_m", "speed_mps", "heading_rad", "length_m", "width_m")
+"""What a receiver keeps of a decoded BSM (decode_bsm with a GeoReference) to place its sender."""
+
+
+def heard(decoded: dict) -> tuple[float, ...]:
+    """(t_s, x_m, y_m, speed_mps, heading_rad, length_m, width_m) of a decoded BSM, in HEARD_FIELDS order."""
+    return tuple(decoded[k] for k in HEARD_FIELDS)

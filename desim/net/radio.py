@@ -185,15 +185,7 @@ class RadioLayer:
             return
         row = self.world.index.get(receiver_id)
         if row is not None and self.world.role[row] == int(Role.AV):
-            self._heard.setdefault(receiver_id, {})[d["id"]] = (
-                d["t_s"],
-                d["x_m"],
-                d["y_m"],
-                d["speed_mps"],
-                d["heading_rad"],
-                d["length_m"],
-                d["width_m"],
-            )
+            self._heard.setdefault(receiver_id, {})[d["id"]] = messages.heard(d)
 
     def _simulated_targets(self, now: float, row: int):
         """(track ids, xy, velocity) predicted to now of the AV's confirmed tracks that lie farther than

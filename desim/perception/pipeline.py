@@ -18,7 +18,7 @@ The label is not sent: the superframe's ObjectType has no "connected" value (sup
 
 import numpy as np
 
-from desim.messages import Superframe
+from desim.messages import Superframe, heard
 from desim.perception import lidar, noise, segmentation
 from desim.perception.ekf import SIGMA_ACCEL_MPS2, wrap_rad
 from desim.perception.objects import superframe_of
@@ -132,15 +132,7 @@ class Perception:
         """RadioLayer handler: keep the latest BSM of each vehicle an AV heard (simulated BSMs alike)."""
         d = message.decoded
         if receiver_id in self.owner and d is not None and "x_m" in d:
-            self.bsms.setdefault(receiver_id, {})[d["id"]] = (
-                d["t_s"],
-                d["x_m"],
-                d["y_m"],
-                d["speed_mps"],
-                d["heading_rad"],
-                d["length_m"],
-                d["width_m"],
-            )
+            self.bsms.setdefault(receiver_id, {})[d["id"]] = heard(d)
 
     def label_tracks(self, vehicle_id: str, now_s: float) -> int:
         """Label the AV's confirmed tracks with the fresh BSMs it holds and correct their velocity."""
