@@ -33,14 +33,16 @@ class Table:
 
     def append(self, **row: object) -> None:
         """Add one row given as column=value."""
-        self._check(row)
+        if row.keys() != self._columns.keys():
+            self._check(row)
         for col, value in row.items():
             self._columns[col].append(value)
         self.rows += 1
 
     def extend(self, **columns) -> None:
         """Add many rows given as column=array or list (same length; scalars are repeated)."""
-        self._check(columns)
+        if columns.keys() != self._columns.keys():
+            self._check(columns)
         kinds = {col: _is_column(v) for col, v in columns.items()}
         n = next((len(columns[col]) for col, is_col in kinds.items() if is_col), 1)
         for col, values in columns.items():

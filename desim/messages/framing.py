@@ -4,6 +4,8 @@ Layers, inside out: the encoded payload; its IEEE 1609.2 security wrapper; the W
 the LLC header; the 802.11 QoS-data MAC header and FCS around that body.
 """
 
+from functools import cache
+
 import numpy as np
 
 PSID_BSM = 0x20  # IEEE RA PSID listing (IEEE 1609.12): vehicle-to-vehicle safety and awareness, SAE J2735
@@ -75,5 +77,13 @@ def frame_bytes(
     psid: int = PSID_BSM,
 ):
     """MPDU bytes for encoded payload sizes (int for a scalar, else an array); layers in `frame_layers`."""
+    if type(payload_bytes) is int:  # one frame: the few sizes of a run are computed once
+        return _frame_bytes_of(payload_bytes, security, certificate_bytes, digest_bytes, llc, psid)
     mpdu_bytes = frame_layers(payload_bytes, security, certificate_bytes, digest_bytes, llc, psid)["mpdu"]
     return int(mpdu_bytes) if mpdu_bytes.ndim == 0 else mpdu_bytes
+
+
+@cache
+def _frame_bytes_of(payload_bytes: int, security, certificate_bytes, digest_bytes, llc, psid) -> int:
+    """`frame_bytes` of one payload size."""
+    return int(frame_layers(payload_bytes, security, certificate_bytes, digest_bytes, llc, psid)["mpdu"])

@@ -364,7 +364,8 @@ class RadioLayer:
         self.records.transmission(
             message, "dsrc", channel, tx.t_start_s, n_bytes, frame.mpdu_bytes, relay=relay
         )
-        receivers = [self.devices.ids[d] for d in tx.candidates]
+        ids = self.devices.ids
+        receivers = [ids[d] for d in tx.candidates.tolist()]
         self.records.receptions(
             message,
             "dsrc",

@@ -123,7 +123,7 @@ class RadioRecords:
             return
         delivered = outcome == DELIVERED
         latency_s = np.where(delivered, arrival_s - message.t_gen_s, np.nan)
-        np.add.at(self.outcome_counts, outcome, 1)
+        self.outcome_counts += np.bincount(outcome, minlength=len(OUTCOMES))
         if not relay:
             key = (kind_of(message), path)
             self.rx_candidates[key] += n
@@ -133,7 +133,7 @@ class RadioRecords:
                 in_range = distance_m <= self.pdr_range_m
                 self.pdr_counts[key][0] += int((delivered & in_range).sum())
                 self.pdr_counts[key][1] += int(in_range.sum())
-        nan = np.full(n, np.nan)
+        nan = np.full(n, np.nan) if distance_m is None or rx_power_dbm is None or sinr_db is None else None
         self.messages.extend(
             msg_id=message.msg_id,
             cls=message.cls,

@@ -33,3 +33,18 @@ def test_wrong_columns_are_refused():
     t = Recorder().table("x", {"a": pa.int64()})
     with pytest.raises(KeyError):
         t.append(b=1)
+
+
+def test_extend_repeats_every_kind_of_scalar():
+    schema = {"a": pa.float64(), "b": pa.string(), "c": pa.int64(), "d": pa.float64(), "e": pa.bool_()}
+    t = Recorder().table("x", schema)
+    t.extend(a=np.float64(1.5), b=None, c=[1, 2, 3], d=np.float32(2.0), e=np.bool_(True))
+    t.extend(a=(0.5,), b="s", c=np.int8(4), d=0.25, e=False)
+    t.extend(a=1.0, b="only", c=5, d=None, e=True)  # all scalars: one row
+    assert t.rows == 5
+    got = t.to_arrow()
+    assert got.column("a").to_pylist() == [1.5, 1.5, 1.5, 0.5, 1.0]
+    assert got.column("b").to_pylist() == [None, None, None, "s", "only"]
+    assert got.column("c").to_pylist() == [1, 2, 3, 4, 5]
+    assert got.column("d").to_pylist() == [2.0, 2.0, 2.0, 0.25, None]
+    assert got.column("e").to_pylist() == [True, True, True, False, True]
