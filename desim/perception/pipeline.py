@@ -136,12 +136,12 @@ class Perception:
 
     def label_tracks(self, vehicle_id: str, now_s: float) -> int:
         """Label the AV's confirmed tracks with the fresh BSMs it holds and correct their velocity."""
-        heard = self.bsms.get(vehicle_id)
+        held = self.bsms.get(vehicle_id)
         rows = self.tracks.confirmed_rows(self.owner.get(vehicle_id, -1))
-        if not heard or not len(rows):
+        if not held or not len(rows):
             return 0
-        ids = np.fromiter(heard.keys(), np.int64, len(heard))
-        b = np.array(list(heard.values()), dtype=float).reshape(-1, 7)
+        ids = np.fromiter(held.keys(), np.int64, len(held))
+        b = np.array(list(held.values()), dtype=float).reshape(-1, 7)
         dt_s = now_s - b[:, 0]
         fresh = (dt_s <= BSM_MAX_AGE_S) & np.isfinite(b).all(axis=1)
         if not fresh.any():
