@@ -217,8 +217,9 @@ def test_run_ids_do_not_depend_on_grid_order():
 def test_study_sweeps_load():
     radio = load_sweep(ROOT / "scenarios/studies/sweep_radio_power.toml")
     runs = expand(radio)
-    assert len(runs) == radio.size == 36
+    assert len(runs) == radio.size == 4 * 3 * 2 * 3  # models x powers x BSM rates x repetitions
     assert {r.config.radio.cch.pathloss.type for r in runs} >= {"free_space", "two_ray_interference"}
+    assert {r.config.schedules.bsm_hz for r in runs} == {5.0, 10.0}
     assert {r.config.simulation.duration_s for r in runs} == {120.0}
     rate = load_sweep(ROOT / "scenarios/studies/sweep_superframe_rate.toml")
     assert {(r.config.schedules.superframe_hz, r.config.roles.av_share) for r in expand(rate)} == {
