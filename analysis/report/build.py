@@ -40,5 +40,5 @@ def write_report(folder: str | Path, out: str | Path | None = None) -> dict[str,
     sections.success_over_time(doc, data, out)
     sections.top_view(doc, data, out)
     paths = doc.write(out)
-    paths.update({b[1].stem: out / b[1] for b in doc.blocks if b[0] == "figure"})
+    paths.update({b[1].stem: out / b[1].name for b in doc.blocks if b[0] == "figure"})
     return paths

@@ -76,7 +76,7 @@ class Document:
                 body = "".join("<tr>" + "".join(f"<td>{e(c)}</td>" for c in row) + "</tr>" for row in rows)
                 parts.append(f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>")
             elif kind == "figure":
-                data = base64.b64encode((folder / block[1]).read_bytes()).decode("ascii")
+                data = base64.b64encode((folder / block[1].name).read_bytes()).decode("ascii")
                 parts.append(
                     f'<figure><img alt="{e(block[2])}" src="data:image/png;base64,{data}">'
                     f"<figcaption>{e(block[2])}</figcaption></figure>"

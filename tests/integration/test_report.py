@@ -209,3 +209,16 @@ def test_the_thesis_sweeps_load_and_pair_sharing_with_the_baseline():
         assert all(
             len({seed for seed, _ in v}) == 1 and {e for _, e in v} == {True, False} for v in by_rep.values()
         )
+
+
+def test_report_of_a_relative_folder(sweeps, cli, tmp_path, monkeypatch):
+    """`desim report runs/x` from the folder above: figures land in and embed from runs/x itself."""
+    import shutil
+
+    shutil.copytree(sweeps / "baseline", tmp_path / "runs" / "baseline")
+    monkeypatch.chdir(tmp_path)
+    status, _, stderr = cli("report", "runs/baseline")
+    assert status == 0, stderr
+    out = tmp_path / "runs" / "baseline"
+    check_figures(out, FIGURES)
+    check_html(out, len(FIGURES))
