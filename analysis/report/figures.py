@@ -42,7 +42,7 @@ def sensitivity(curves: dict[str, pd.DataFrame], path: Path) -> Path:
     ax.axhline(FIG21_SHARE, color="grey", ls="--", lw=1, label=f"thesis: >= {FIG21_SHARE:.0%} ...")
     ax.axvline(FIG21_MIN_AVS, color="grey", ls=":", lw=1, label=f"... at >= {FIG21_MIN_AVS} AVs")
     ax.set(
-        xlabel="AVs contributing superframes (interaction size)",
+        xlabel="AVs in the interaction: that saw the vehicle (seen_by_avs), else that contributed",
         ylabel="share of FN events resolved",
         ylim=(-0.03, 1.03),
         title="Interaction sensitivity (thesis Fig. 21)",
