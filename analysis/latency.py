@@ -34,7 +34,6 @@ independent-draw estimate.
 """
 
 import csv
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -43,7 +42,7 @@ import networkx as nx
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from desim.config import ModelSpec, format_validation_error
+from desim.config import ModelSpec, format_validation_error, read_toml
 from desim.errors import ConfigError
 from desim.kernel.rng import RngStreams
 from desim.net.cellular import INTERACTIONS, TABLE5_MAX_S, table5_model
@@ -284,12 +283,7 @@ class BudgetFile(_Section):
 def budget_from_toml(path) -> Budget:
     """Read and check a budget TOML (format in the module docstring); errors are one-line ConfigErrors."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: TOML syntax error: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{path}: cannot read ({exc})") from None
+    data = read_toml(path)
     try:
         cfg = BudgetFile.model_validate(data)
     except ValidationError as exc:

@@ -482,6 +482,16 @@ def model_at(root: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
     return model
 
 
+def read_toml(path: Path) -> dict:
+    """A TOML file's table; a syntax or read error is a one-line ConfigError naming the file."""
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: TOML syntax error: {exc}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: cannot read ({exc})") from None
+
+
 def load_scenario(scenario: str, overrides: list[str] = ()) -> tuple[ScenarioConfig, list[str]]:
     """Load and validate a scenario; returns the config and notes for the user (e.g. step length)."""
     path = resolve_scenario_path(scenario)
@@ -490,12 +500,7 @@ def load_scenario(scenario: str, overrides: list[str] = ()) -> tuple[ScenarioCon
         data: dict = {"scenario": {"name": path.stem, "sumo_config": str(path)}}
         base = path.parent
     else:
-        try:
-            data = tomllib.loads(path.read_text())
-        except tomllib.TOMLDecodeError as exc:
-            raise ConfigError(f"{path}: TOML syntax error: {exc}") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ConfigError(f"{path}: cannot read ({exc})") from None
+        data = read_toml(path)
         base = path.parent
     for text in overrides:
         apply_override(data, *parse_override(text))

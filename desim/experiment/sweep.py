@@ -22,7 +22,6 @@ import json
 import math
 import os
 import re
-import tomllib
 from dataclasses import dataclass, field
 from datetime import date, datetime, time
 from pathlib import Path
@@ -37,6 +36,7 @@ from desim.config import (
     format_validation_error,
     load_scenario,
     parse_override,
+    read_toml,
 )
 from desim.errors import ConfigError
 
@@ -124,14 +124,9 @@ def run_id(config: ScenarioConfig, repetition: int, scenario: Path) -> str:
 def load_sweep(path: str | Path) -> Sweep:
     """Read and validate a sweep file (every grid point is loaded once); ConfigError on bad input."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"sweep: file not found: {path}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: TOML syntax error: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{path}: cannot read ({exc})") from None
+    if not path.exists():
+        raise ConfigError(f"sweep: file not found: {path}")
+    data = read_toml(path)
     sweep = make_sweep(data, base_dir=path.parent, name=path.stem, source=str(path))
     return sweep
 
