@@ -34,7 +34,7 @@ class Table:
     def append(self, **row: object) -> None:
         """Add one row given as column=value."""
         if row.keys() != self._columns.keys():
-            self._check(row)
+            self._refuse(row)
         for col, value in row.items():
             self._columns[col].append(value)
         self.rows += 1
@@ -42,7 +42,7 @@ class Table:
     def extend(self, **columns) -> None:
         """Add many rows given as column=array or list (same length; scalars are repeated)."""
         if columns.keys() != self._columns.keys():
-            self._check(columns)
+            self._refuse(columns)
         kinds = {col: _is_column(v) for col, v in columns.items()}
         n = next((len(columns[col]) for col, is_col in kinds.items() if is_col), 1)
         for col, values in columns.items():
@@ -52,9 +52,8 @@ class Table:
                 self._columns[col].extend(values.tolist() if isinstance(values, np.ndarray) else values)
         self.rows += n
 
-    def _check(self, row: dict) -> None:
-        if row.keys() != self._columns.keys():
-            raise KeyError(f"table {self.name}: columns {sorted(row)} != {sorted(self._columns)}")
+    def _refuse(self, row: dict) -> None:
+        raise KeyError(f"table {self.name}: columns {sorted(row)} != {sorted(self._columns)}")
 
     def to_arrow(self) -> pa.Table:
         """All rows as one Arrow table with the declared schema."""

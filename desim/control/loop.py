@@ -3,7 +3,7 @@
 At each frame of the `sensing` schedule (10 Hz, right after Perception updated the tracks; with the
 default 0.1 s step that is every SUMO step), for every AV under control:
 - what it perceives: its confirmed local tracks plus the objects it took from the fused map at its last
-  evaluation (its detected FNs), predicted to now: exactly CooperativeFusion.perceived, batched;
+  evaluation (its detected FNs, CooperativeFusion.corrections), predicted to now, batched;
 - longitudinal: IDM (Treiber et al. 2000) with the vehicle type's SUMO parameters (accel, decel, tau,
   minGap, maxSpeed x speedFactor, capped by the lane's speed limit) on the nearest perceived object ahead
   in its lane corridor (|lateral offset| < half a lane width in its own frame), on the end of a lane its

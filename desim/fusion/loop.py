@@ -226,22 +226,6 @@ class CooperativeFusion:
         )
         self.corrections[vid] = (now_s, final_xy[took], vel.reshape(-1, 2))
 
-    def perceived(self, vehicle_id: str, now_s: float):
-        """What an AV believes is around it now: (xy_m (n,2), vel_mps (n,2), from_fusion (n,) bool).
-
-        Its confirmed local tracks, plus the objects it took from the fused map at its last evaluation
-        (its detected FNs) predicted at constant velocity to now while younger than fusion.window_s.
-        """
-        local = self.perception.local_map(vehicle_id) if self.perception else None
-        l_xy = local.xy_m if local is not None else np.zeros((0, 2))
-        l_vel = local.vel_mps if local is not None else np.zeros((0, 2))
-        t_s, c_xy, c_vel = self.corrections.get(vehicle_id, (now_s, np.zeros((0, 2)), np.zeros((0, 2))))
-        if now_s - t_s > self.cfg.window_s:
-            c_xy, c_vel = c_xy[:0], c_vel[:0]
-        xy = np.concatenate((l_xy, c_xy + c_vel * (now_s - t_s)))
-        vel = np.concatenate((l_vel, c_vel))
-        return xy, vel, np.arange(len(xy)) >= len(l_xy)
-
     def _grade(self, now_s, row, vid, own_xy, local, assoc, d, final_xy, final_cov, interaction_size) -> None:
         w = self.world
         others = np.flatnonzero(np.arange(w.n) != row)

@@ -105,14 +105,27 @@ def test_avs_on_perception_complete_their_routes_changing_lanes(tmp_path):
     }
 
 
+def perceived_one(perception, fusion, vehicle_id, now_s):
+    """Reference, one AV at a time: its confirmed tracks plus the objects it took from the fused map
+    at its last evaluation, predicted at constant velocity to now while younger than the window."""
+    local = perception.local_map(vehicle_id)
+    t_s, c_xy, c_vel = fusion.corrections.get(vehicle_id, (now_s, np.zeros((0, 2)), np.zeros((0, 2))))
+    if now_s - t_s > fusion.cfg.window_s:
+        c_xy, c_vel = c_xy[:0], c_vel[:0]
+    xy = np.concatenate((local.xy_m, c_xy + c_vel * (now_s - t_s)))
+    vel = np.concatenate((local.vel_mps, c_vel))
+    return xy, vel, np.arange(len(xy)) >= len(local.xy_m)
+
+
 class PerceivedProbe:
-    """Test part: at every LIDAR frame, control's batched view of each AV against fusion.perceived."""
+    """Test part: at every LIDAR frame, control's batched view of each AV against `perceived_one`."""
 
     def __init__(self, ctx):
         parts = {type(p).__name__: p for p in ctx.parts}
-        self.control, self.fusion, self.world = (
+        self.control, self.fusion, self.perception, self.world = (
             parts["AutonomousControl"],
             parts["CooperativeFusion"],
+            parts["Perception"],
             ctx.world,
         )
         self.checked = self.fused = 0
@@ -123,7 +136,7 @@ class PerceivedProbe:
         owner, xy, vel, fused = self.control._perceived(ids, now_s)
         for i, vid in enumerate(ids):
             mine = np.column_stack((xy[owner == i], vel[owner == i], fused[owner == i]))
-            ref_xy, ref_vel, ref_fused = self.fusion.perceived(vid, now_s)
+            ref_xy, ref_vel, ref_fused = perceived_one(self.perception, self.fusion, vid, now_s)
             ref = np.column_stack((ref_xy, ref_vel, ref_fused))
             order = np.lexsort(mine.T[::-1]), np.lexsort(ref.T[::-1])
             np.testing.assert_allclose(mine[order[0]], ref[order[1]], atol=1e-9)
