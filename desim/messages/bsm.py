@@ -7,11 +7,12 @@ import numpy as np
 from desim.messages.codec import SPEC, DecodeError, decode
 from desim.messages.geo import GeoReference
 from desim.messages.units import (
+    LATITUDE,
+    LONGITUDE,
     MSG_COUNT_MODULUS,
     heading_rad,
     heading_units,
     position_deg,
-    position_units,
     quantise,
     restore,
     sec_mark_ms,
@@ -51,6 +52,22 @@ _GROUPS = {
     "size": {"width": "width", "length": "length"},
 }
 _TOP = ("msgCnt", "id", "secMark", "lat", "long", "elev", "transmission", "speed", "heading", "angle")
+# Scaled elements quantised together, in `bsm_fields`' stacking order, with their (unit, lo, hi, unavailable):
+# J2735 DE_Latitude, DE_Longitude, DE_Speed (0.02 m/s), DE_Acceleration (0.01 m/s^2), DE_VehicleWidth and
+# DE_VehicleLength (cm; 0 = unavailable).
+_SCALED_NAMES = ("lat", "long", "speed", "accelLong", "width", "length")
+_SCALED = tuple(  # unit (float), lo, hi, unavailable (int64), each a 6 x 1 column broadcast over the senders
+    np.array(parameter)[:, None]
+    for parameter in zip(
+        LATITUDE,
+        LONGITUDE,
+        (0.02, 0, SPEED_UNAVAILABLE - 1, SPEED_UNAVAILABLE),
+        (0.01, -2000, 2000, ACCEL_UNAVAILABLE),
+        (0.01, 0, 1023, 0),
+        (0.01, 0, 4095, 0),
+        strict=True,
+    )
+)
 
 
 def bsm_fields(
@@ -63,19 +80,13 @@ def bsm_fields(
     become J2735's "unavailable" codes; everything else is clipped to the element's range.
     """
     n = len(ids)
-    lat, lon = position_units(*geo.to_lat_lon(x_m, y_m))
-    fields = {
-        "msgCnt": np.broadcast_to(np.mod(msg_count, MSG_COUNT_MODULUS), n).astype(np.int64),
-        "id": np.fromiter((temporary_id(v) for v in ids), dtype=np.int64, count=n),
-        "secMark": np.broadcast_to(sec_mark_ms(t_s), n).astype(np.int64),
-        "lat": lat,
-        "long": lon,
-        "speed": quantise(speed_mps, 0.02, 0, SPEED_UNAVAILABLE - 1, SPEED_UNAVAILABLE),
-        "heading": heading_units(heading_rad),
-        "accelLong": quantise(accel_mps2, 0.01, -2000, 2000, ACCEL_UNAVAILABLE),
-        "width": quantise(width_m, 0.01, 0, 1023, 0),
-        "length": quantise(length_m, 0.01, 0, 4095, 0),
-    }
+    lat_deg, lon_deg = geo.to_lat_lon(x_m, y_m)
+    scaled = quantise(np.array([lat_deg, lon_deg, speed_mps, accel_mps2, width_m, length_m], float), *_SCALED)
+    fields = dict(zip(_SCALED_NAMES, scaled, strict=True))
+    fields["msgCnt"] = np.zeros(n, dtype=np.int64) + np.mod(msg_count, MSG_COUNT_MODULUS)
+    fields["id"] = np.fromiter((temporary_id(v) for v in ids), dtype=np.int64, count=n)
+    fields["secMark"] = np.zeros(n, dtype=np.int64) + sec_mark_ms(t_s)
+    fields["heading"] = heading_units(heading_rad)
     fields.update(_unmodelled(n))
     return fields
 

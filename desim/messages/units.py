@@ -17,7 +17,11 @@ MSG_COUNT_MODULUS = 128  # J2735 DE_MsgCount 0..127
 
 
 def quantise(values, unit: float, lo: int, hi: int, unavailable: int | None, rounding=np.rint) -> np.ndarray:
-    """SI values -> integer multiples of `unit` clipped to [lo, hi]; NaN -> `unavailable` (None: error)."""
+    """SI values -> integer multiples of `unit` clipped to [lo, hi]; NaN -> `unavailable` (None: error).
+
+    `unit`, `lo`, `hi` and `unavailable` may be arrays that broadcast against `values` (one element per
+    row of a stack of fields: one call instead of one per field).
+    """
     scaled = np.asarray(values, dtype=float) / unit
     missing = np.isnan(scaled)
     if not missing.any():  # the usual case, without the NaN handling (np.minimum/maximum: np.clip is slower)
@@ -35,11 +39,14 @@ def restore(units, unit: float, unavailable: int | None = None) -> np.ndarray:
     return values if unavailable is None else np.where(units == unavailable, np.nan, values)
 
 
+# (unit, lo, hi, unavailable) of J2735 DE_Latitude and DE_Longitude, as `quantise` takes them
+LATITUDE = (POSITION_UNIT_DEG, -900000000, 900000000, LAT_UNAVAILABLE)
+LONGITUDE = (POSITION_UNIT_DEG, -1799999999, 1800000000, LON_UNAVAILABLE)
+
+
 def position_units(lat_deg, lon_deg) -> tuple[np.ndarray, np.ndarray]:
     """Degrees -> J2735 Latitude, Longitude (1/10 micro degree; NaN -> unavailable)."""
-    lat = quantise(lat_deg, POSITION_UNIT_DEG, -900000000, 900000000, LAT_UNAVAILABLE)
-    lon = quantise(lon_deg, POSITION_UNIT_DEG, -1799999999, 1800000000, LON_UNAVAILABLE)
-    return lat, lon
+    return quantise(lat_deg, *LATITUDE), quantise(lon_deg, *LONGITUDE)
 
 
 def position_deg(lat_units, lon_units) -> tuple[np.ndarray, np.ndarray]:
