@@ -127,12 +127,12 @@ class RadioRecords:
         if not relay:
             key = (kind_of(message), path)
             self.rx_candidates[key] += n
-            self.rx_delivered[key] += int(delivered.sum())
+            self.rx_delivered[key] += int(np.count_nonzero(delivered))
             self.latencies_s[key].append(latency_s[delivered])
             if distance_m is not None:
                 in_range = distance_m <= self.pdr_range_m
-                self.pdr_counts[key][0] += int((delivered & in_range).sum())
-                self.pdr_counts[key][1] += int(in_range.sum())
+                self.pdr_counts[key][0] += int(np.count_nonzero(delivered & in_range))
+                self.pdr_counts[key][1] += int(np.count_nonzero(in_range))
         nan = np.full(n, np.nan) if distance_m is None or rx_power_dbm is None or sinr_db is None else None
         self.messages.extend(
             msg_id=message.msg_id,

@@ -18,11 +18,11 @@ RESOLUTION_CODE = {"low": 1, "full": 2}
 
 
 class StaleFilter:
-    """Last accepted generation time and resolution per (receiver, sender) device pair, per class;
+    """Last accepted generation time and resolution per (sender, receiver) device pair, per class;
     simulated BSMs per (receiver, tracked vehicle they report), as an AV sends several at once."""
 
     def __init__(self):
-        self._t_gen: dict[str, np.ndarray] = {}
+        self._t_gen: dict[str, np.ndarray] = {}  # class -> [sender, receiver]
         self._res: dict[str, np.ndarray] = {}
         self._keyed: dict[str, dict[int, tuple[float, int]]] = {}
 
@@ -40,12 +40,13 @@ class StaleFilter:
     ) -> np.ndarray:
         """Boolean per receiver: accepted (and remembered) or stale."""
         self._grow(cls, max(sender, int(receivers.max(initial=0))) + 1)
-        last_t, last_r = self._t_gen[cls][receivers, sender], self._res[cls][receivers, sender]
+        sender_t, sender_r = self._t_gen[cls][sender], self._res[cls][sender]  # views of the sender's row
+        last_t, last_r = sender_t[receivers], sender_r[receivers]
         code = RESOLUTION_CODE[resolution]
         ok = (t_gen_s > last_t) | ((t_gen_s == last_t) & (code > last_r))
         accepted = receivers[ok]
-        self._t_gen[cls][accepted, sender] = t_gen_s
-        self._res[cls][accepted, sender] = code
+        sender_t[accepted] = t_gen_s
+        sender_r[accepted] = code
         return ok
 
     def accept_keyed(self, key: str, receivers: np.ndarray, t_gen_s: float, resolution: str) -> np.ndarray:
