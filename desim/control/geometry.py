@@ -6,21 +6,28 @@ import numpy as np
 def to_vehicle_frame(owner, xy_m, vel_mps, own_xy_m, own_heading_rad):
     """Objects (n, 2) of AVs `owner` (n,) -> (dx ahead, dy to the left, speed along the AV's heading)."""
     d = xy_m - own_xy_m[owner]
-    c, s = np.cos(own_heading_rad[owner]), np.sin(own_heading_rad[owner])
+    heading = own_heading_rad[owner]
+    c, s = np.cos(heading), np.sin(heading)
     dx = d[:, 0] * c + d[:, 1] * s
     dy = -d[:, 0] * s + d[:, 1] * c
     return dx, dy, vel_mps[:, 0] * c + vel_mps[:, 1] * s
 
 
 def nearest_per_owner(owner, key, mask, n_owners):
-    """Index of the object with the smallest key per owner among `mask`, -1 where an owner has none."""
-    out = np.full(n_owners, -1, dtype=int)
-    idx = np.flatnonzero(mask)
+    """Index of the object with the smallest key per owner among `mask`, -1 where an owner has none.
+
+    A mask of shape (m, n) gives (m, n_owners): one answer per mask row, from one sort.
+    """
+    masks = np.atleast_2d(mask)
+    out = np.full(len(masks) * n_owners, -1, dtype=int)
+    layer, idx = masks.nonzero()
     if idx.size:
-        order = idx[np.lexsort((key[idx], owner[idx]))]
-        owners, first = np.unique(owner[order], return_index=True)
-        out[owners] = order[first]
-    return out
+        group = layer * n_owners + owner[idx]
+        order = np.lexsort((key[idx], group))
+        group, idx = group[order], idx[order]
+        first = np.concatenate(((True,), group[1:] != group[:-1]))  # each group's first in the order
+        out[group[first]] = idx[first]
+    return out.reshape(mask.shape[:-1] + (n_owners,))
 
 
 def approaching_conflict(

@@ -23,6 +23,7 @@ control.takeover_delay_s after departure (its tracks need 3 frames); connected a
 every AV when perception is off, stay under SUMO. With fusion off the AV drives on its local map.
 """
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,9 +59,10 @@ PARAMS = (
 STOPPED_MPS = 0.5  # standing at the stop line below this speed (assumption)
 STOP_ZONE_M = 4.0  # ... within this distance of the line (assumption)
 STOP_BEFORE_M = 1.0  # the front bumper halts about this far before the line (assumption)
-SIDES = (1, -1)  # lane index step of side 0 (left) and side 1 (right)
+SIDES = np.array([[1], [-1]])  # lane index step of side 0 (left) and side 1 (right)
 SLOTS = 5  # neighbour slots per AV: 0 lead, 1 left front, 2 left rear, 3 right front, 4 right rear
-SLOT_OF = np.array([3, 4, 0, -1, 1, 2])  # (lanes to the left + 1) * 2 + behind -> slot (-1: follower)
+SLOT_OF = np.array([-1, -1, 3, 4, 0, -1, 1, 2, -1, -1])
+"""(lanes to the left + 2) * 2 + behind -> slot (-1: a follower or 2+ lanes away); index it clipped."""
 REACTION_MPS2 = 0.1  # a command differs when it changes by more than this
 STRATEGIC_LOOKAHEAD_M = 300.0
 """A lane change the route needs is sought this far (per lane to cross) before the lane stops serving it;
@@ -89,9 +91,9 @@ class _Frame:
 
     now_s: float
     rows: np.ndarray
-    ids: list
-    states: list
-    lane_ids: list
+    ids: tuple
+    states: tuple
+    lane_ids: tuple
     lanes: list
     owner: np.ndarray
     xy: np.ndarray
@@ -105,10 +107,8 @@ class _Frame:
     dx: np.ndarray = None
     dy: np.ndarray = None
     v_along: np.ndarray = None
-    gap: np.ndarray = None
     in_lane: np.ndarray = None
     near: np.ndarray = None
-    near_local: np.ndarray = None
     gap_ext: np.ndarray = None
     v_ext: np.ndarray = None
     accel: np.ndarray = None
@@ -138,6 +138,8 @@ class AutonomousControl:
         self.fn_reactions = 0
         self.taken_over = 0
         self._static_key, self._static = None, {}
+        bias = self.cfg.keep_right_bias_mps2
+        self._bias = np.array([[bias], [-bias]])  # of the left and right sides: left needs more gain
         if self.active:
             ctx.stepper.departure_hooks.append(self._depart)
             ctx.stepper.arrival_hooks.append(lambda vid, _t: self.avs.pop(vid, None))
@@ -161,57 +163,54 @@ class AutonomousControl:
         st.best = {} if lane_id.startswith(":") else self.bridge.best_lanes(vid)
         st.stop_phase = "approach" if self._lane(lane_id)["stop"] and not st.runner else ""
 
-    def _perceived(self, ids: list[str], now_s: float):
+    def _perceived(self, ids: Sequence[str], now_s: float):
         """(owner index into ids, xy_m, vel_mps, from_fusion) of what every AV perceives now."""
         tracks, owner_of = self.perception.tracks, self.perception.owner
-        owners = np.array([owner_of.get(v, -1) for v in ids], dtype=int)
-        to_k = np.full(max(len(owner_of), 1), -1, dtype=int)
-        to_k[owners[owners >= 0]] = np.flatnonzero(owners >= 0)
-        conf = np.flatnonzero(tracks.is_confirmed)
-        k_of = to_k[tracks.owner[conf]]
-        conf, k_of = conf[k_of >= 0], k_of[k_of >= 0]
+        # Perception's AV index -> index into ids; the extra last entry (no track's) takes AVs without one
+        to_k = np.full(len(owner_of) + 1, -1)
+        to_k[[owner_of.get(v, -1) for v in ids]] = np.arange(len(ids))
+        k_of = to_k[tracks.owner]
+        conf = (tracks.is_confirmed & (k_of >= 0)).nonzero()[0]
+        x = tracks.x[conf]
         dt_s = now_s - tracks.t_s if tracks.t_s is not None else 0.0
-        parts = [(k_of, tracks.x[conf, :2] + tracks.x[conf, 2:] * dt_s, tracks.x[conf, 2:], False)]
+        parts = [(k_of[conf], x[:, :2] + x[:, 2:] * dt_s, x[:, 2:])]
+        n_local = len(conf)
         if self.fusion is not None and self.fusion.active:
             window_s, corrections = self.fusion.cfg.window_s, self.fusion.corrections
             for i, vid in enumerate(ids):
                 c = corrections.get(vid)
                 if c is not None and len(c[1]) and now_s - c[0] <= window_s:
-                    parts.append((np.full(len(c[1]), i), c[1] + c[2] * (now_s - c[0]), c[2], True))
-        owner = np.concatenate([p[0] for p in parts]).astype(int)
-        xy = np.concatenate([p[1] for p in parts]).reshape(-1, 2)
-        vel = np.concatenate([p[2] for p in parts]).reshape(-1, 2)
-        fused = np.concatenate([np.full(len(p[0]), p[3]) for p in parts]).astype(bool)
-        return owner, xy, vel, fused
+                    parts.append((np.full(len(c[1]), i), c[1] + c[2] * (now_s - c[0]), c[2]))
+        owner, xy, vel = (
+            parts[0] if len(parts) == 1 else (np.concatenate(p) for p in zip(*parts, strict=True))
+        )
+        return owner, xy, vel, np.arange(len(owner)) >= n_local
 
     def _frame(self, now_s: float, rows: np.ndarray) -> None:
         """One control step of every AV in `rows` (see the module docstring)."""
-        w, cfg = self.world, self.cfg
+        w, avs, takeover_s = self.world, self.avs, self.cfg.takeover_delay_s - 1e-9
         chosen = []
         for r in rows.tolist():
-            st = self.avs.get(w.ids[r])
+            vid = w.ids[r]
+            st = avs.get(vid)
             if st is None:
                 continue
-            if not st.active and now_s - st.depart_s >= cfg.takeover_delay_s - 1e-9:
-                self.bridge.take_over(w.ids[r])
+            if not st.active and now_s - st.depart_s >= takeover_s:
+                self.bridge.take_over(vid)
                 st.active = True
                 self.taken_over += 1
             if st.active:
-                chosen.append((r, st))
-        if not chosen:
-            return
-        rows = np.array([r for r, _ in chosen], dtype=int)
-        states = [st for _, st in chosen]
-        ids = [w.ids[r] for r in rows.tolist()]
-        lane_ids = [w.lane_id[r] for r in rows.tolist()]
-        for vid, st, lane in zip(ids, states, lane_ids, strict=True):
-            if st.lane != lane:
-                self._enter_lane(vid, st, lane)
-        self._control(now_s, rows, ids, states, lane_ids)
+                lane = w.lane_id[r]
+                if st.lane != lane:
+                    self._enter_lane(vid, st, lane)
+                chosen.append((r, vid, st, lane))
+        if chosen:
+            rows, ids, states, lane_ids = zip(*chosen, strict=True)
+            self._control(now_s, np.array(rows, dtype=int), ids, states, lane_ids)
 
-    def _statics(self, ids, states, lane_ids) -> dict:
+    def _statics(self, rows, ids, states, lane_ids) -> dict:
         """Arrays that change only when the set of AVs or one of their lanes changes (cached)."""
-        key = (tuple(ids), tuple(lane_ids))
+        key = (ids, lane_ids)
         if self._static_key == key:
             return self._static
         cfg, k = self.cfg, len(ids)
@@ -226,20 +225,27 @@ class AutonomousControl:
             [(st.best or {}).get(i + d, (0, np.inf)) for d in (-1, 0, 1)]
             for st, i in zip(states, index, strict=True)
         ]
+        # SUMO's best lanes for the lanes right of, at and left of the AV's: offset, drivable metres
+        offset = np.array([[o for o, _ in row] for row in best], dtype=int).reshape(k, 3)
+        drivable = np.array([[m for _, m in row] for row in best], dtype=float).reshape(k, 3)
         self._static_key, self._static = (
             key,
             {
                 "lanes": lanes,
                 "idm": (a, b, t_h, s0),
-                "emergency": p[:, 6],
+                "min_accel": -p[:, 6],
+                "half_length": 0.5 * self.world.length_m[rows],
                 "v0": np.minimum(p[:, 4], p[:, 5] * np.array([ln["max_speed_mps"] for ln in lanes])),
                 "width": np.array([ln["width_m"] for ln in lanes]),
                 "n_lanes": np.array([ln["lanes"] for ln in lanes]),
                 "lane_length": np.array([ln["length_m"] for ln in lanes]),
-                "internal": np.array([lane.startswith(":") for lane in lane_ids], dtype=bool),
-                # SUMO's best lanes for the lanes right of, at and left of the AV's: offset, drivable metres
-                "offset": np.array([[o for o, _ in row] for row in best], dtype=int).reshape(k, 3),
-                "drivable": np.array([[m for _, m in row] for row in best], dtype=float).reshape(k, 3),
+                "external": np.array([not lane.startswith(":") for lane in lane_ids], dtype=bool),
+                "no_change": offset == 0,
+                "sign": np.sign(offset[:, 1]),  # the change the AV's lane needs: +1 left, -1 right
+                "lookahead": STRATEGIC_LOOKAHEAD_M * np.abs(offset),
+                "drivable": drivable,
+                "lane_end": np.where(offset[:, 1] != 0, drivable[:, 1], np.inf),  # where it must leave
+                "free_road": np.full(k, np.inf),
                 "junction_xy": np.array([ln["junction_xy_m"] for ln in lanes], dtype=float).reshape(k, 2),
                 "junction_radius": np.array([ln["junction_radius_m"] for ln in lanes]),
             },
@@ -248,41 +254,38 @@ class AutonomousControl:
 
     def _control(self, now_s, rows, ids, states, lane_ids) -> None:
         w, cfg, k = self.world, self.cfg, len(rows)
-        st_ = self._statics(ids, states, lane_ids)
+        st_ = self._statics(rows, ids, states, lane_ids)
         a, b, t_h, s0 = st_["idm"]
-        own_xy = np.column_stack((w.x_m[rows], w.y_m[rows]))
         owner, xy, vel, fused = self._perceived(ids, now_s)
         f = _Frame(now_s, rows, ids, states, lane_ids, st_["lanes"], owner, xy, vel, fused)
         f.static, f.width, f.v0, f.idm = st_, st_["width"], st_["v0"], st_["idm"]
         f.v, f.lane_pos = w.speed_mps[rows], w.lane_pos_m[rows]
+        own_xy = np.array((w.x_m[rows], w.y_m[rows])).T
         f.dx, f.dy, f.v_along = to_vehicle_frame(owner, xy, vel, own_xy, w.heading_rad[rows])
-        f.gap = np.abs(f.dx) - 0.5 * w.length_m[rows][owner] - cfg.object_margin_m
+        gap = np.abs(f.dx) - st_["half_length"][owner] - cfg.object_margin_m
         lat = np.rint(f.dy / f.width[owner]).astype(int)  # lanes to the left of the AV's: 0 = its own
         f.in_lane = lat == 0
-        behind = (f.dx <= 0).astype(int)
-        slot = np.where(np.abs(lat) <= 1, SLOT_OF[np.clip(lat + 1, 0, 2) * 2 + behind], -1)
-        key = SLOTS * owner + slot
-        # nearest perceived object per AV and slot (lead, left front/rear, right front/rear): all, local only
-        f.near = nearest_per_owner(key, f.gap, slot >= 0, SLOTS * k).reshape(k, SLOTS)
-        f.near_local = nearest_per_owner(key, f.gap, (slot >= 0) & ~fused, SLOTS * k).reshape(k, SLOTS)
-        f.gap_ext, f.v_ext = np.append(f.gap, np.inf), np.append(f.v_along, 0.0)  # index -1: nothing there
-        lead, lead_local = f.near[:, 0], f.near_local[:, 0]
-        lead_gap, lead_v = f.gap_ext[lead], f.v_ext[lead]
-        offset, drivable = st_["offset"][:, 1], st_["drivable"][:, 1]
-        yielding, yield_fn, dist_line = self._stops(f)
-        holding = f.holding = np.array([st.stop_phase in ("approach", "hold") for st in states], dtype=bool)
-        zeros, free_road = np.zeros(k), np.full(k, np.inf)
+        slot = SLOT_OF.take((lat + 2) * 2 + (f.dx <= 0), mode="clip")
+        key = k * slot + owner
+        in_slot = slot >= 0
+        masks = np.array((in_slot, in_slot & ~fused))  # all objects, local ones only
+        f.near = nearest_per_owner(key, gap, masks, SLOTS * k).reshape(2, SLOTS, k)  # nearest per slot
+        f.gap_ext, f.v_ext = np.concatenate((gap, (np.inf,))), np.concatenate((f.v_along, (0.0,)))  # -1: none
+        leaders = f.near[:, 0]  # the perceived leader, the local-only one
+        lead, leader_gaps, leader_vs = leaders[0], f.gap_ext[leaders], f.v_ext[leaders]
+        lead_gap, lead_v = leader_gaps[0], leader_vs[0]
+        yielding, yield_fn, dist_line, f.holding = self._stops(f)
+        zeros = np.zeros(k)
         # one IDM call: the perceived leader, the local-only leader, free road, lane end, stop line
         a_lead, a_local, a_free, a_end, a_stop = idm_accel(
             f.v,
-            np.stack((lead_v, f.v_ext[lead_local], f.v, zeros, zeros)),
-            np.stack(
+            np.array((*leader_vs, f.v, zeros, zeros)),
+            np.array(
                 (
-                    lead_gap,
-                    f.gap_ext[lead_local],
-                    free_road,
-                    np.where(offset != 0, drivable - f.lane_pos, np.inf),
-                    np.where(holding, dist_line + s0 - STOP_BEFORE_M, np.inf),
+                    *leader_gaps,
+                    st_["free_road"],
+                    st_["lane_end"] - f.lane_pos,
+                    np.where(f.holding, dist_line + s0 - STOP_BEFORE_M, np.inf),
                 )
             ),
             f.v0,
@@ -293,14 +296,16 @@ class AutonomousControl:
             cfg.idm_delta,
         )
         f.a_lead, f.a_free = a_lead, a_free
-        f.accel = np.clip(np.minimum(np.minimum(a_lead, a_end), a_stop), -st_["emergency"], a)
+        # clipped to [-emergencyDecel, accel]: with bounds never 0, min / max give np.clip's bits, cheaper
+        f.accel = np.minimum(np.maximum(np.minimum(np.minimum(a_lead, a_end), a_stop), st_["min_accel"]), a)
         self.bridge.set_speeds(ids, np.maximum(f.v + f.accel * self.period_s, 0.0))
 
-        lead_fused = np.append(fused, False)[lead]
+        lead_fused = np.concatenate((fused, (False,)))[lead]
         slow_fn = lead_fused & (a_lead < a_local - REACTION_MPS2) & (a_lead <= f.accel + 1e-9)
         follow = (lead >= 0) & (a_lead < a_free - REACTION_MPS2)
-        for i, st in enumerate(states):
-            label = "yield" if yielding[i] else "slow_fn" if slow_fn[i] else "follow" if follow[i] else "free"
+        flags = zip(states, yielding.tolist(), slow_fn.tolist(), follow.tolist(), strict=True)
+        for i, (st, yields, slows, follows) in enumerate(flags):
+            label = "yield" if yields else "slow_fn" if slows else "follow" if follows else "free"
             if label == st.longitudinal:
                 continue
             st.longitudinal = label
@@ -312,13 +317,14 @@ class AutonomousControl:
         self._lateral(f)
 
     def _stops(self, f: "_Frame"):
-        """Advance each AV's stop phase; returns (yielding, to fused objects only, line distance)."""
+        """Advance each AV's stop phase; returns (yielding, to fused objects only, line distance, holding:
+        stopping or stopped at the line)."""
         cfg, k = self.cfg, len(f.states)
         dist_line = f.static["lane_length"] - f.lane_pos
-        yielding, yield_fn = np.zeros(k, bool), np.zeros(k, bool)
+        yielding, yield_fn, holding = np.zeros(k, bool), np.zeros(k, bool), np.zeros(k, bool)
         waiting = [i for i, st in enumerate(f.states) if st.stop_phase in ("approach", "hold")]
         if not waiting:
-            return yielding, yield_fn, dist_line
+            return yielding, yield_fn, dist_line, holding
         centre, radius = f.static["junction_xy"], f.static["junction_radius"]
         has = np.isfinite(centre[f.owner, 0]) & ~((f.dx < 0) & f.in_lane)  # not queued behind the AV
         conflict = np.zeros(len(f.owner), bool)
@@ -342,48 +348,47 @@ class AutonomousControl:
                     yielding[i], yield_fn[i] = True, not blocked_local[i]
                 else:
                     st.stop_phase = "released"
-        return yielding, yield_fn, dist_line
+            holding[i] = st.stop_phase != "released"
+        return yielding, yield_fn, dist_line, holding
 
     def _lateral(self, f: "_Frame") -> None:
         """Lane changes the route needs, or MOBIL's incentive on the perceived lanes asks for, made only
         into a gap the perceived target lane offers (MOBIL safety)."""
         w, cfg, k, st_ = self.world, self.cfg, len(f.states), f.static
-        lane_index = w.lane_index[f.rows].astype(int)
         lc_until = np.array([st.lc_until_s for st in f.states])
-        free = ~st_["internal"] & (f.now_s >= lc_until) & ~f.holding
+        free = st_["external"] & (f.now_s >= lc_until) & ~f.holding
         if not free.any():
             return
-        off, drv = st_["offset"], st_["drivable"]
         # a lane serves the route if it needs no change or does so only beyond the look-ahead
-        serves = (off == 0) | (drv - f.lane_pos[:, None] >= STRATEGIC_LOOKAHEAD_M * np.abs(off))
-        need = np.where(serves[:, 1], 0, np.sign(off[:, 1]))
-        valid = free & np.stack(  # side 0: left (+1), side 1: right (-1)
-            (
-                (lane_index + 1 < st_["n_lanes"]) & ((need == 1) | serves[:, 2]),
-                (lane_index - 1 >= 0) & ((need == -1) | serves[:, 0]),
-            )
-        )
+        serves = st_["no_change"] | (st_["drivable"] - f.lane_pos[:, None] >= st_["lookahead"])
+        need = np.where(serves[:, 1], 0, st_["sign"])
+        # side 0: left (+1), side 1: right (-1); a side is valid if the lane exists and the route allows it
+        # (columns of serves: the lanes right of, at and left of the AV's)
+        to_lane = w.lane_index[f.rows].astype(int) + SIDES
+        valid = free & (to_lane >= 0) & (to_lane < st_["n_lanes"]) & ((need == SIDES) | serves[:, [2, 0]].T)
         # only these can want a change: a route need, a leader holding the AV back (a left change gains
         # at most a_free - a_lead), or a lane to its right (keep right)
         gain_left = cfg.lane_change_threshold_mps2 + cfg.keep_right_bias_mps2
         if not (valid & ((need != 0) | (f.a_lead < f.a_free - gain_left) | valid[1])).any():
-            for i in np.flatnonzero(need == 0).tolist():
-                f.states[i].lateral = ""
+            for st, n in zip(f.states, need.tolist(), strict=True):
+                if n == 0:
+                    st.lateral = ""
             return
         g = self._sides(f)
         incentive = np.where(valid, g["incentive"], -np.inf)
-        best = np.argmax(incentive, axis=0)
-        side_of_need = np.where(need > 0, 0, 1)
-        wanted = np.where(need != 0, valid[side_of_need, np.arange(k)], incentive.max(axis=0) > 0)
-        side = np.where(need != 0, side_of_need, best)
-        for i, st in enumerate(f.states):
-            if not wanted[i]:
-                if st.lateral and need[i] == 0:
+        # the side a need asks for, else the one of the larger incentive
+        side = np.where(need > 0, 0, np.where(need < 0, 1, incentive.argmax(axis=0)))
+        cols = np.arange(k)
+        wanted = valid[side, cols] & ((need != 0) | (incentive[side, cols] > 0))
+        targets = to_lane[side, cols].tolist()
+        per_av = zip(f.states, wanted.tolist(), need.tolist(), side.tolist(), targets, strict=True)
+        for i, (st, wants, n, j, target) in enumerate(per_av):
+            if not wants:
+                if st.lateral and n == 0:
                     st.lateral = ""
                 continue
-            j, to_lane = int(side[i]), int(lane_index[i] + SIDES[side[i]])
             if g["ok"][j, i]:
-                self.bridge.change_lane(f.ids[i], to_lane, cfg.lane_change_hold_s)
+                self.bridge.change_lane(f.ids[i], target, cfg.lane_change_hold_s)
                 st.lc_until_s, st.lateral = f.now_s + cfg.lane_change_hold_s, ""
                 label = "lane_change"
             else:
@@ -394,15 +399,14 @@ class AutonomousControl:
             fn = label == "lane_change_abort"
             self.fn_reactions += int(fn)
             self._record(
-                f, i, label, to_lane, g["gap_front"][j, i], g["gap_rear"][j, i], g["v_front"][j, i], fn
+                f, i, label, target, g["gap_front"][j, i], g["gap_rear"][j, i], g["v_front"][j, i], fn
             )
 
     def _sides(self, f: "_Frame") -> dict:
         """The perceived lanes left and right of every AV, as (2, k) arrays: gaps, MOBIL incentive, safety."""
         cfg = self.cfg
         # (all / local, side, k) from the slots: 1, 2 left front / rear; 3, 4 right front / rear
-        fronts = np.stack((f.near[:, [1, 3]].T, f.near_local[:, [1, 3]].T))
-        rears = np.stack((f.near[:, [2, 4]].T, f.near_local[:, [2, 4]].T))
+        fronts, rears = f.near[:, [1, 3]], f.near[:, [2, 4]]
         # beside the AV a LIDAR sees a flank: the point is near the middle of a vehicle of unknown length
         extra_m = cfg.side_margin_m - cfg.object_margin_m
         gap_front, v_front = f.gap_ext[fronts] - extra_m, f.v_ext[fronts]
@@ -411,10 +415,9 @@ class AutonomousControl:
             f.v, v_front, gap_front, f.v_ext[rears], gap_rear, f.v0, *f.idm, cfg.safe_decel_mps2
         )
         a_target = idm_accel(f.v, v_front[0], gap_front[0], f.v0, *f.idm, cfg.idm_delta)
-        bias = np.array([[cfg.keep_right_bias_mps2], [-cfg.keep_right_bias_mps2]])  # left needs more gain
         return {
             # MOBIL incentive with politeness 0 and a keep-right bias (Kesting et al. 2007)
-            "incentive": a_target - f.a_lead - cfg.lane_change_threshold_mps2 - bias,
+            "incentive": a_target - f.a_lead - cfg.lane_change_threshold_mps2 - self._bias,
             "ok": ok[0],
             "ok_local": ok[1],
             "gap_front": gap_front[0],
