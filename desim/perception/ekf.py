@@ -27,6 +27,8 @@ _Q_TERMS = np.stack(
         for b in ([[1 / 3, 0], [0, 0]], [[0, 1 / 2], [1 / 2, 0]], [[0, 0], [0, 1]])
     ]
 )
+_MINUS_PLUS = np.array([-1.0, 1.0])
+_ADJUGATE, _ADJUGATE_SIGN = np.array([3, 1, 2, 0]), np.array([1.0, -1.0, -1.0, 1.0])  # of a flattened 2x2
 
 
 def wrap_rad(angle_rad: np.ndarray) -> np.ndarray:
@@ -38,27 +40,28 @@ def predict(
     x: np.ndarray, P: np.ndarray, dt_s: np.ndarray | float, q_m2ps3: np.ndarray | float = Q_ACCEL_M2PS3
 ) -> tuple[np.ndarray, np.ndarray]:
     """Prior of x (N,4), P (N,4,4) after dt_s (scalar or (N,)), CWNA noise q (Bar-Shalom et al. 6.2.2)."""
-    n = len(x)
-    dt = np.broadcast_to(np.asarray(dt_s, dtype=float), (n,))[:, None]
-    q = np.broadcast_to(np.asarray(q_m2ps3, dtype=float), (n,))[:, None]
+    dt = np.asarray(dt_s, dtype=float).reshape(-1, 1)  # (1, 1) for a scalar: broadcast, not copied
+    q = np.asarray(q_m2ps3, dtype=float).reshape(-1, 1)
     x_prior = x.copy()
     x_prior[:, :2] += dt * x[:, 2:]
     P_prior = P.copy()  # F P F^T with F = [[I, dt I], [0, I]], by 2x2 blocks
     P_prior[:, :2] += dt[:, :, None] * P_prior[:, 2:]
     P_prior[:, :, :2] += dt[:, :, None] * P_prior[:, :, 2:]
-    P_prior += (q * np.column_stack((dt**3, dt**2, dt)) @ _Q_TERMS).reshape(n, 4, 4)
+    P_prior += (q * np.concatenate((dt**3, dt**2, dt), axis=1) @ _Q_TERMS).reshape(-1, 4, 4)
     return x_prior, P_prior
 
 
 def measure(xy_m: np.ndarray, sensor_xy_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """h = [range_m, bearing_rad] (k,2) of positions (k,2) and its Jacobian in x, y (k,2,2)."""
     d = xy_m - sensor_xy_m
-    r2 = d[:, 0] ** 2 + d[:, 1] ** 2
-    r = np.sqrt(r2)
-    h = np.column_stack((r, np.arctan2(d[:, 1], d[:, 0])))
+    dx, dy = d.T
+    r2 = dx**2 + dy**2
+    h = np.empty((len(d), 2))
+    h[:, 0] = r = np.sqrt(r2)
+    h[:, 1] = np.arctan2(dy, dx)
     Hxy = np.empty((len(d), 2, 2))
-    Hxy[:, 0, 0], Hxy[:, 0, 1] = d[:, 0] / r, d[:, 1] / r
-    Hxy[:, 1, 0], Hxy[:, 1, 1] = -d[:, 1] / r2, d[:, 0] / r2
+    Hxy[:, 0] = d / r[:, None]
+    Hxy[:, 1] = d[:, ::-1] * _MINUS_PLUS / r2[:, None]  # [-dy, dx] / r2
     return h, Hxy
 
 
@@ -69,9 +72,9 @@ def transposed(A: np.ndarray) -> np.ndarray:
 
 def inv2(S: np.ndarray) -> np.ndarray:
     """Inverses of 2x2 matrices (k,2,2) in closed form (LAPACK's per-matrix call costs more)."""
-    det = S[:, 0, 0] * S[:, 1, 1] - S[:, 0, 1] * S[:, 1, 0]
-    adj = np.stack((S[:, 1, 1], -S[:, 0, 1], -S[:, 1, 0], S[:, 0, 0]), axis=1).reshape(-1, 2, 2)
-    return adj / det[:, None, None]
+    s = S.reshape(-1, 4)  # [s00, s01, s10, s11]
+    det = s[:, 0] * s[:, 3] - s[:, 1] * s[:, 2]
+    return (s[:, _ADJUGATE] * _ADJUGATE_SIGN / det[:, None]).reshape(-1, 2, 2)
 
 
 def residual(z: np.ndarray, h: np.ndarray) -> np.ndarray:

@@ -9,6 +9,8 @@ inside the angular interval its corners span as seen from the sensor, so the cos
 number of (sensor, box, beam) triples that can hit rather than sensors x beams x boxes.
 """
 
+from functools import cache
+
 import numpy as np
 
 BEAMS = 720
@@ -17,11 +19,21 @@ MAX_RANGE_M = 120.0
 """Maximum range (thesis 4.1)."""
 CHUNK_TRIPLES = 1 << 20
 """(sensor, box, beam) triples evaluated at once: bounds temporary memory to ~0.2 GB (tuning choice)."""
+_CORNER_X, _CORNER_Y = np.array([1.0, 1.0, -1.0, -1.0]), np.array([1.0, -1.0, 1.0, -1.0])  # times half L, W
 
 
 def _wrap_rad(angle_rad: np.ndarray) -> np.ndarray:
     """Angle wrapped to [-pi, pi)."""
     return (angle_rad + np.pi) % (2 * np.pi) - np.pi
+
+
+@cache
+def _beam_directions(beams: int) -> tuple[np.ndarray, np.ndarray]:
+    """cos and sin of beam k's angle from beam 0, k * 2 pi / beams (cached, read-only)."""
+    beam_rad = np.arange(beams) * (2 * np.pi / beams)
+    cos_k, sin_k = np.cos(beam_rad), np.sin(beam_rad)
+    cos_k.flags.writeable = sin_k.flags.writeable = False
+    return cos_k, sin_k
 
 
 def _candidate_pairs(origins_xy, box_centers_xy, half_diag_m, max_range_m, self_index):
@@ -33,9 +45,9 @@ def _candidate_pairs(origins_xy, box_centers_xy, half_diag_m, max_range_m, self_
     near = d_m <= max_range_m + half_diag_m[None, :]
     if self_index is not None:
         own = np.asarray(self_index)
-        rows = np.flatnonzero(own >= 0)
+        rows = (own >= 0).nonzero()[0]
         near[rows, own[rows]] = False
-    return np.nonzero(near)
+    return near.nonzero()
 
 
 def _beam_intervals(ox_m, oy_m, half_l_m, half_w_m, rel_heading_rad, beams):
@@ -46,8 +58,8 @@ def _beam_intervals(ox_m, oy_m, half_l_m, half_w_m, rel_heading_rad, beams):
     A sensor inside (or on) a box gets every beam.
     """
     step_rad = 2 * np.pi / beams
-    corner_x = np.array([1.0, 1.0, -1.0, -1.0])[None, :] * half_l_m[:, None] - ox_m[:, None]
-    corner_y = np.array([1.0, -1.0, 1.0, -1.0])[None, :] * half_w_m[:, None] - oy_m[:, None]
+    corner_x = _CORNER_X * half_l_m[:, None] - ox_m[:, None]
+    corner_y = _CORNER_Y * half_w_m[:, None] - oy_m[:, None]
     centre_rad = np.arctan2(-oy_m, -ox_m)
     delta_rad = _wrap_rad(np.arctan2(corner_y, corner_x) - centre_rad[:, None])
     centre_rel_rad = centre_rad - rel_heading_rad  # box-frame centre bearing minus sensor heading
@@ -105,33 +117,31 @@ def scan(
     sensor, box = _candidate_pairs(
         origins_xy, centers_xy, np.hypot(half_l_m, half_w_m), max_range_m, self_index
     )
-    cos_b, sin_b = np.cos(box_h_rad[box]), np.sin(box_h_rad[box])
-    rel_x, rel_y = origins_xy[sensor, 0] - centers_xy[box, 0], origins_xy[sensor, 1] - centers_xy[box, 1]
-    ox_m, oy_m = rel_x * cos_b + rel_y * sin_b, -rel_x * sin_b + rel_y * cos_b  # sensor in the box frame
-    beam0_rad = headings_rad[sensor] - box_h_rad[box]  # beam 0 in the box frame
-    hl_m, hw_m = half_l_m[box], half_w_m[box]
-    first, count = _beam_intervals(ox_m, oy_m, hl_m, hw_m, beam0_rad, beams)
-    faces_m = (-hl_m - ox_m, hl_m - ox_m, -hw_m - oy_m, hw_m - oy_m)
-    cos0, sin0 = np.cos(beam0_rad), np.sin(beam0_rad)
-    beam_rad = np.arange(beams) * (2 * np.pi / beams)
-    cos_k, sin_k = np.cos(beam_rad), np.sin(beam_rad)  # beam k's direction = beam 0's rotated by these
-
-    ends = np.cumsum(count)
-    cuts = np.searchsorted(ends, np.arange(CHUNK_TRIPLES, ends[-1] if len(ends) else 0, CHUNK_TRIPLES))
-    hits = []
-    bounds = np.concatenate(([0], cuts, [len(count)]))  # np.r_ costs more than the chunk's maths here
-    for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
-        c = count[lo:hi]
-        pair = np.repeat(np.arange(lo, hi), c)
-        beam = (np.arange(len(pair)) + np.repeat(first[lo:hi] - (np.cumsum(c) - c), c)) % beams
-        c0, s0, ck, sk = np.repeat(cos0[lo:hi], c), np.repeat(sin0[lo:hi], c), cos_k[beam], sin_k[beam]
-        faces = (np.repeat(f[lo:hi], c) for f in faces_m)  # repeat: faster than gathering by pair
-        t_m = _slab_range_m(*faces, c0 * ck - s0 * sk, s0 * ck + c0 * sk)
-        keep = np.flatnonzero(t_m <= max_range_m)
-        hits.append((sensor[pair[keep]] * beams + beam[keep], t_m[keep], box[pair[keep]]))
-    cell, t_m, hit_box = (np.concatenate(parts) for parts in zip(*hits, strict=True))
-    np.minimum.at(ranges_m, cell, t_m)  # occlusion: the nearest hit of each beam
-    nearest = t_m == ranges_m[cell]
-    hit_index[cell[nearest]] = hit_box[nearest]
+    if len(box):  # else no box is within range of any sensor
+        cos_b, sin_b = np.cos(box_h_rad[box]), np.sin(box_h_rad[box])
+        rel_x, rel_y = (origins_xy[sensor] - centers_xy[box]).T
+        ox_m, oy_m = rel_x * cos_b + rel_y * sin_b, -rel_x * sin_b + rel_y * cos_b  # sensor in the box frame
+        beam0_rad = headings_rad[sensor] - box_h_rad[box]  # beam 0 in the box frame
+        hl_m, hw_m = half_l_m[box], half_w_m[box]
+        first, count = _beam_intervals(ox_m, oy_m, hl_m, hw_m, beam0_rad, beams)
+        faces_m = (-hl_m - ox_m, hl_m - ox_m, -hw_m - oy_m, hw_m - oy_m)
+        cos0, sin0 = np.cos(beam0_rad), np.sin(beam0_rad)
+        cos_k, sin_k = _beam_directions(beams)  # beam k: beam 0 rotated by these
+        ends = count.cumsum()
+        cuts = ends.searchsorted(np.arange(CHUNK_TRIPLES, ends[-1], CHUNK_TRIPLES))
+        bounds = (0, *cuts, len(count))
+        for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
+            c = count[lo:hi]
+            pair = np.arange(lo, hi).repeat(c)
+            beam = (np.arange(len(pair)) + (first[lo:hi] - (c.cumsum() - c)).repeat(c)) % beams
+            c0, s0, ck, sk = cos0[lo:hi].repeat(c), sin0[lo:hi].repeat(c), cos_k[beam], sin_k[beam]
+            faces = (f[lo:hi].repeat(c) for f in faces_m)  # repeat: faster than gathering by pair
+            t_m = _slab_range_m(*faces, c0 * ck - s0 * sk, s0 * ck + c0 * sk)
+            keep = (t_m <= max_range_m).nonzero()[0]
+            pair, t_m = pair[keep], t_m[keep]
+            cell = sensor[pair] * beams + beam[keep]
+            np.minimum.at(ranges_m, cell, t_m)  # occlusion: the nearest hit of each beam so far
+            nearest = t_m == ranges_m[cell]  # a later chunk's nearer hit overwrites the box
+            hit_index[cell[nearest]] = box[pair[nearest]]
     ranges_m = ranges_m.reshape(n, beams)
     return (ranges_m, hit_index.reshape(n, beams)) if return_index else ranges_m

@@ -59,19 +59,20 @@ def apply_noise(
     bad = np.asarray(bad_sensor, dtype=bool).reshape(-1)
     n, beams = ranges_m.shape
     range_sigma_m, beam_sigma_rad = sensor_sigmas(bad, sigma_m, bad_variance_factor, angle_sigma_rad)
-    if bad_object_miss > 0 and bad.any() and hit_labels is None:
+    object_misses = bad_object_miss > 0 and bad.any()
+    if object_misses and hit_labels is None:
         raise ValueError("bad_object_miss needs hit_labels (scan(..., return_index=True)); or pass 0")
-    sensor, beam = np.nonzero(np.isfinite(ranges_m))  # draws for hits only: most beams hit nothing
-    k = len(sensor)
-    r_m = np.maximum(ranges_m[sensor, beam] + rng.standard_normal(k) * range_sigma_m[sensor], 0.0)
+    cell = np.isfinite(ranges_m).ravel().nonzero()[0]  # draws for hits only: most beams hit nothing
+    sensor, k = cell // beams, len(cell)
+    r_m = np.maximum(ranges_m.ravel()[cell] + rng.standard_normal(k) * range_sigma_m[sensor], 0.0)
     offset_rad = rng.standard_normal(k) * beam_sigma_rad[sensor]
     lost = rng.random(k) < np.where(bad, bad_beam_dropout, beam_dropout)[sensor]
-    if bad_object_miss > 0 and bad.any():
-        labels = np.asarray(hit_labels)[sensor, beam]
+    if object_misses:
+        labels = np.asarray(hit_labels).ravel()[cell]
         missed = (rng.random((n, max(int(labels.max(initial=-1)) + 1, 1))) < bad_object_miss) & bad[:, None]
         lost |= (labels >= 0) & missed[sensor, np.maximum(labels, 0)]
     keep = ~lost & (r_m <= max_range_m)
-    noisy_m, offsets_rad = np.full((n, beams), np.inf), np.zeros((n, beams))
-    noisy_m[sensor[keep], beam[keep]] = r_m[keep]
-    offsets_rad[sensor[keep], beam[keep]] = offset_rad[keep]
-    return noisy_m, offsets_rad
+    noisy_m, offsets_rad = np.full(n * beams, np.inf), np.zeros(n * beams)
+    cell = cell[keep]
+    noisy_m[cell], offsets_rad[cell] = r_m[keep], offset_rad[keep]
+    return noisy_m.reshape(n, beams), offsets_rad.reshape(n, beams)

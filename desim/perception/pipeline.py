@@ -46,7 +46,13 @@ class Perception:
         self.tracks = TrackTable()
         self.rng = ctx.kernel.rng.stream("perception.noise")
         self.owner: dict[str, int] = {}
-        self._last_frame: tuple[dict[str, int], np.ndarray, list[str]] = ({}, np.zeros((0, 0), int), [])
+        # last frame, for `visible`: AV -> row, noisy ranges, box index of each beam's hit, World ids
+        self._last_frame: tuple[dict[str, int], np.ndarray, np.ndarray, list[str]] = (
+            {},
+            np.zeros((0, 0)),
+            np.zeros((0, 0), int),
+            [],
+        )
         self.frames = 0
         self.measurements = 0
         self.bsms: dict[str, dict[int, tuple]] = {}  # AV -> TemporaryID -> (t, x, y, speed, heading, L, W)
@@ -62,12 +68,12 @@ class Perception:
     def sense(self, now_s: float, rows: np.ndarray) -> None:
         """One LIDAR frame of every AV in `rows`, into the track table."""
         w, cfg = self.world, self.cfg
-        origins = np.column_stack((w.x_m[rows], w.y_m[rows]))
-        headings = w.heading_rad[rows]
+        centres = np.column_stack((w.x_m, w.y_m))
+        origins, headings = centres[rows], w.heading_rad[rows]
         ranges, labels = lidar.scan(
             origins,
             headings,
-            np.column_stack((w.x_m, w.y_m)),
+            centres,
             w.heading_rad,
             w.length_m,
             w.width_m,
@@ -94,11 +100,7 @@ class Perception:
         clusters = segmentation.segment(noisy, angle_offsets, range_sigma_m=sigma_r, angle_sigma_rad=sigma_a)
         sensed_ids = [w.ids[r] for r in rows]
         owners = self._owners(sensed_ids)
-        self._last_frame = (
-            {v: i for i, v in enumerate(sensed_ids)},
-            np.where(np.isfinite(noisy), labels, -1),
-            list(w.ids),
-        )
+        self._last_frame = ({v: i for i, v in enumerate(sensed_ids)}, noisy, labels, list(w.ids))
         s = clusters.sensor
         self.tracks.step(
             now_s,
@@ -115,9 +117,9 @@ class Perception:
 
     def visible(self, vehicle_id: str) -> set[str]:
         """Vehicles the AV's last LIDAR frame hit after noise (for the `occluded` flag of FN events)."""
-        index, labels, ids = self._last_frame
+        index, noisy, labels, ids = self._last_frame
         i = index.get(vehicle_id)
-        return set() if i is None else {ids[b] for b in np.unique(labels[i]) if b >= 0}
+        return set() if i is None else {ids[b] for b in np.unique(labels[i][np.isfinite(noisy[i])]) if b >= 0}
 
     def seen_by(self, vehicle_id: str, t_s: float) -> set[str]:
         """Vehicles the AV's LIDAR hit in the frame of its superframe of t_s (ground truth; else empty)."""

@@ -62,6 +62,12 @@ def _wrap_rad(angle_rad: np.ndarray) -> np.ndarray:
     return (angle_rad + np.pi) % (2 * np.pi) - np.pi
 
 
+def _per_sensor(value, n: int) -> np.ndarray:
+    """A scalar or per-sensor value as an (n,) float array (np.broadcast_to only when needed: it is slow)."""
+    value = np.asarray(value, dtype=float)
+    return value if value.shape == (n,) else np.broadcast_to(value, (n,))
+
+
 def segment(
     ranges_m,
     angle_offsets_rad=None,
@@ -80,15 +86,19 @@ def segment(
     ranges_m = np.asarray(ranges_m, dtype=float)
     n, beams = ranges_m.shape
     step_rad = 2 * np.pi / beams
-    sensor, beam = np.nonzero(np.isfinite(ranges_m))  # row-major: by sensor, then angular order
-    r_m = ranges_m[sensor, beam]
+    cell = np.isfinite(ranges_m).ravel().nonzero()[0]  # row-major: by sensor, then angular order
+    if not len(cell):  # no hit: skips the fifty-odd array calls below
+        none = np.zeros(0, dtype=np.int64)
+        return Clusters(none, np.zeros(0), np.zeros(0), np.zeros((0, 2, 2)), none, none)
+    sensor, beam = np.divmod(cell, beams)
+    r_m = ranges_m.ravel()[cell]
     theta_rad = beam * step_rad
     if angle_offsets_rad is not None:
-        theta_rad = theta_rad + np.asarray(angle_offsets_rad)[sensor, beam]
+        theta_rad = theta_rad + np.asarray(angle_offsets_rad).ravel()[cell]
     x_m, y_m = r_m * np.cos(theta_rad), r_m * np.sin(theta_rad)
 
     def compatible(a, b, beams_apart):
-        """Whether point b may join the cluster whose last point is a."""
+        """Whether point b may join the cluster whose last point is a (indices or slices)."""
         close = np.hypot(x_m[b] - x_m[a], y_m[b] - y_m[a]) <= np.maximum(
             gap_m, gap_factor * r_m[a] * step_rad
         )
@@ -97,16 +107,19 @@ def segment(
     starts_sensor = np.ones(len(r_m), dtype=bool)
     starts_sensor[1:] = sensor[1:] != sensor[:-1]
     new = starts_sensor.copy()
-    new[1:] |= ~compatible(np.arange(len(r_m) - 1), np.arange(1, len(r_m)), np.diff(beam))
-    cid = np.cumsum(new) - 1
-    first = np.flatnonzero(starts_sensor)
-    last = np.append(first[1:], len(r_m))[: len(first)] - 1
+    new[1:] |= ~compatible(slice(None, -1), slice(1, None), beam[1:] - beam[:-1])
+    cid = new.cumsum() - 1
+    first = starts_sensor.nonzero()[0]
+    last = np.concatenate((first[1:], [len(r_m)])) - 1
     wrap = (cid[first] != cid[last]) & compatible(last, first, beam[first] + beams - beam[last])
-    remap = np.arange(len(r_m))
-    remap[cid[last[wrap]]] = cid[first[wrap]]
-    _, cid = np.unique(remap[cid], return_inverse=True)
+    merged = cid[last[wrap]]  # each into the first cluster of its sensor; the other ids close up
+    gone = np.zeros(len(r_m), dtype=np.int64)
+    gone[merged] = 1
+    remap = np.arange(len(r_m)) - gone.cumsum()
+    remap[merged] = remap[cid[first[wrap]]]
+    cid = remap[cid]
 
-    k = int(cid.max(initial=-1)) + 1
+    k = int(cid.max()) + 1
     n_points = np.bincount(cid, minlength=k)
     cx_m, cy_m = np.bincount(cid, x_m, k) / n_points, np.bincount(cid, y_m, k) / n_points
     bearing_rad = np.arctan2(cy_m, cx_m)
@@ -116,18 +129,16 @@ def segment(
     np.maximum.at(hi_rad, cid, rel_rad)
     c_sensor = np.zeros(k, dtype=np.int64)
     c_sensor[cid] = sensor
-    sigma_r_m = np.broadcast_to(np.asarray(range_sigma_m, dtype=float), (n,))[c_sensor]
-    sigma_a_rad = np.broadcast_to(np.asarray(angle_sigma_rad, dtype=float), (n,))[c_sensor]
     cov = np.zeros((k, 2, 2))
     r_lo_m, r_hi_m = np.full(k, np.inf), np.full(k, -np.inf)
     np.minimum.at(r_lo_m, cid, r_m)
     np.maximum.at(r_hi_m, cid, r_m)
-    cov[:, 0, 0] = sigma_r_m**2 + (r_hi_m - r_lo_m) ** 2 / 12
-    cov[:, 1, 1] = (hi_rad - lo_rad + step_rad) ** 2 / 12 + sigma_a_rad**2
+    cov[:, 0, 0] = _per_sensor(range_sigma_m, n)[c_sensor] ** 2 + (r_hi_m - r_lo_m) ** 2 / 12
+    cov[:, 1, 1] = (hi_rad - lo_rad + step_rad) ** 2 / 12 + _per_sensor(angle_sigma_rad, n)[c_sensor] ** 2
 
     label = np.full(k, -1, dtype=np.int64)
     if hit_labels is not None:
-        point_label = np.asarray(hit_labels)[sensor, beam].astype(np.int64) + 1  # 0: no box
+        point_label = np.asarray(hit_labels).ravel()[cell].astype(np.int64) + 1  # 0: no box
         width = int(point_label.max(initial=0)) + 1
         keys, counts = np.unique(cid * width + point_label, return_counts=True)
         order = np.lexsort((-counts, keys // width))  # by cluster, most frequent label first

@@ -47,19 +47,28 @@ class Gaussians(NamedTuple):
 
 def same_owner_pairs(track_owner: np.ndarray, meas_owner: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """All (track, measurement) index pairs with equal owner, from tracks sorted by owner and np.repeat."""
-    order = np.argsort(track_owner, kind="stable")
-    start = np.searchsorted(track_owner[order], meas_owner, side="left")
-    count = np.searchsorted(track_owner[order], meas_owner, side="right") - start
-    meas = np.repeat(np.arange(len(meas_owner)), count)
-    within = np.arange(len(meas)) - np.repeat(np.cumsum(count) - count, count)
-    return order[np.repeat(start, count) + within], meas
+    order = track_owner.argsort(kind="stable")
+    owner_sorted = track_owner[order]
+    start = owner_sorted.searchsorted(meas_owner, side="left")
+    count = owner_sorted.searchsorted(meas_owner, side="right") - start
+    meas = np.arange(len(meas_owner)).repeat(count)
+    within = np.arange(len(meas)) - (count.cumsum() - count).repeat(count)
+    return order[start.repeat(count) + within], meas
+
+
+def _distinct(a: np.ndarray) -> bool:
+    """Whether no value occurs twice in a (cheaper than np.unique on the few pairs of a step)."""
+    a = np.sort(a)
+    return not (a[1:] == a[:-1]).any()
 
 
 def greedy_assign(track: np.ndarray, meas: np.ndarray, cost: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """One-to-one pairs, cheapest first; vectorised in rounds whose winners a sequential greedy takes too."""
+    if len(cost) < 2:
+        return track, meas  # nothing to order or contend for
     order = np.argsort(cost, kind="stable")
     track, meas = track[order], meas[order]
-    if len(np.unique(track)) == len(track) and len(np.unique(meas)) == len(meas):
+    if _distinct(track) and _distinct(meas):
         return track, meas  # no contention: every pair wins (the usual case)
     won_t, won_m = [], []
     while len(track):
@@ -113,9 +122,17 @@ class TrackTable:
         if dt_s < 0:
             raise ValueError(f"step at {now_s} s is before the table's time {self.t_s} s")
         self.t_s = now_s
+        z = np.column_stack((m.range_m, m.bearing_rad))
+        birth = np.ones(len(z), bool)
+        if len(self.x):  # else every measurement births a track
+            assigned, near_missed = self._advance(dt_s, z, m)
+            birth[assigned] = birth[near_missed] = False
+        self._birth(m.owner[birth], z[birth], m.R[birth], m.sensor_xy_m[birth])
+
+    def _advance(self, dt_s: float, z: np.ndarray, m: Measurements) -> tuple[np.ndarray, np.ndarray]:
+        """Predict, gate, assign, update, delete; the measurements assigned, and those near a missed track."""
         self.x, self.P = ekf.predict(self.x, self.P, dt_s, self.q_m2ps3)
         self.age_s += dt_s
-        z = np.column_stack((m.range_m, m.bearing_rad))
         pair_t, pair_m = same_owner_pairs(self.owner, m.owner)
         y, S = ekf.innovation(
             self.x[pair_t, :2], self.P[pair_t, :2, :2], z[pair_m], m.R[pair_m], m.sensor_xy_m[pair_m]
@@ -123,20 +140,18 @@ class TrackTable:
         d2 = ekf.mahalanobis2(y, S)
         gated = d2 <= GATE_CHI2
         track, meas = greedy_assign(pair_t[gated], pair_m[gated], d2[gated])
-        self.x[track], self.P[track] = ekf.update(
-            self.x[track], self.P[track], z[meas], m.R[meas], m.sensor_xy_m[meas]
-        )
+        if len(track):
+            self.x[track], self.P[track] = ekf.update(
+                self.x[track], self.P[track], z[meas], m.R[meas], m.sensor_xy_m[meas]
+            )
         hit = np.zeros(len(self.x), bool)
         hit[track] = True
         self.hits += hit
         self.misses = np.where(hit, 0, self.misses + 1)
         self.age_s[hit] = 0.0
-        birth = np.ones(len(z), bool)
-        birth[meas] = False
-        birth[pair_m[~hit[pair_t] & (d2 <= NO_BIRTH_CHI2)]] = False
         pos_trace_m2 = self.P[:, 0, 0] + self.P[:, 1, 1]
         self._keep((self.misses < DELETE_MISSES) & (pos_trace_m2 <= MAX_POS_TRACE_M2))
-        self._birth(m.owner[birth], z[birth], m.R[birth], m.sensor_xy_m[birth])
+        return meas, pair_m[~hit[pair_t] & (d2 <= NO_BIRTH_CHI2)]
 
     def confirmed(self, owner: int) -> Gaussians:
         """The confirmed tracks of AV `owner` as position Gaussians with velocity, id and age."""
