@@ -1,16 +1,21 @@
 """Cooperative fusion in the run: each AV, at its superframe time, fuses what reached it and is graded.
 
 Received superframes (only those the radio layer delivered and accepted) are kept per AV, latest
-per sender. At evaluation: predict them to now (age compensation), keep the points both agents can
+per sender. Their estimates are at the superframe's time t_s (the sender predicts its tracks to it;
+an object's age_s, the time since its last measurement, is already in that prediction). At
+evaluation: predict them from t_s to now (age compensation), keep the points both agents can
 see (thesis 4.1), associate them with the local confirmed tracks (kNN, thesis 3.2.3), fuse per
 object (precision weighting) and decide cases a/b/c with the chosen test (thesis 3.2, 3.2.4) on the
 distance from the AV. SUMO's truth then grades the evaluation (desim.truth.grading): FN events,
 passed/failed, ghosts, interaction size; rows go to `detections`, per-AV counts to `health`.
 
-A received object within fusion.self_gate_m of the receiver's own box is the receiver itself (other
-AVs track it) and is dropped. Summary: `fn_events`, `fn_passed`, `fn_failed`, `success_pct` count
-the local misses some contributing AV's LIDAR saw (`seen_by_avs >= 1`, the thesis's FN events,
-desim.truth.grading); `fn_events_all`, `fn_passed_all`, `success_all_pct` count every local miss;
+A received object within fusion.self_gate_m of the receiver's own box when it was sent is the
+receiver itself (other AVs track it; the AV knows its past poses) and is dropped: testing its sent
+position against the pose then keeps the prediction errors out of the gate (an object without a
+remembered pose is tested at now). A ghost is an accepted object more than the tolerance from every
+vehicle's box. Summary: `fn_events`, `fn_passed`, `fn_failed`, `success_pct` count the local misses
+some contributing AV's LIDAR saw (`seen_by_avs >= 1`, the thesis's FN events, desim.truth.grading);
+`fn_events_all`, `fn_passed_all`, `success_all_pct` count every local miss;
 `interaction_sensitivity` maps `seen_by_avs` to the share of local misses passed.
 `interaction_size` (detections) stays the number of AVs that contributed points to the evaluation.
 """
@@ -68,6 +73,8 @@ class CooperativeFusion:
         self.counts["accepted"] = 0
         self._fresh_refs = np.zeros((0, 2))
         self._fresh_seen: list[set[str]] = []
+        self._own_boxes: dict[int, tuple[dict[str, int], tuple]] = {}
+        """Superframe instant (ms) -> (AV -> index, (xy, heading, length, width) of the AVs' boxes then)."""
         self.combinatorial_tests = 0  # case-c objects judged on contributor subsets (fusion.combinatorial)
         self.self_health: dict[str, list[int]] = {}  # AV -> [objects tested, tests diverged]
         self.by_size: dict[int, list[int]] = {}
@@ -84,21 +91,23 @@ class CooperativeFusion:
     def _receive(self, receiver_id: str, message, t_s: float) -> None:
         self.inbox.setdefault(receiver_id, {})[message.sender_id] = (t_s, message.decoded)
 
-    def _received(self, vehicle_id: str, now_s: float):
-        """Points of the superframes an AV got within the window, predicted to now, with sender positions."""
+    def _received(self, vehicle_id: str, now_s: float, own_box_now: tuple):
+        """Points of the superframes an AV got within the window, predicted to now, with sender positions
+        and whether each is the AV itself (see the module docstring)."""
         fresh = [
             (sender, sf)
             for sender, (t_s, sf) in self.inbox.get(vehicle_id, {}).items()
             if now_s - t_s <= self.cfg.window_s and sender in self.world.index
         ]
         xy, vel, cov = [np.zeros((0, 2))], [np.zeros((0, 2))], [np.zeros((0, 2, 2))]
-        sensors, senders = [np.zeros((0, 2))], []
+        sensors, senders, itself = [np.zeros((0, 2))], [], [np.zeros(0, bool)]
         self._fresh_refs = np.array([[sf.ref_x_m, sf.ref_y_m] for _, sf in fresh]).reshape(-1, 2)
         self._fresh_seen = [self.perception.seen_by(sender, sf.t_s) for sender, sf in fresh]
         for sender, sf in fresh:
-            p_xy, p_cov = predict_to(
-                sf.xy_m, sf.vel_mps, sf.cov_m2, (now_s - sf.t_s) + sf.age_s, self.cfg.q_m2ps3
-            )
+            p_xy, p_cov = predict_to(sf.xy_m, sf.vel_mps, sf.cov_m2, now_s - sf.t_s, self.cfg.q_m2ps3)
+            own_then = self._own_box_at(vehicle_id, sf.t_s)
+            gap_m = grading.box_distance_m(*((sf.xy_m, *own_then) if own_then else (p_xy, *own_box_now)))
+            itself.append(gap_m[:, 0] <= self.cfg.self_gate_m)
             xy.append(p_xy)
             vel.append(sf.vel_mps)
             cov.append(p_cov)
@@ -110,11 +119,33 @@ class CooperativeFusion:
             np.concatenate(cov),
             np.concatenate(sensors),
             np.array(senders, dtype=object),
+            np.concatenate(itself),
         )
+
+    def _remember_own_boxes(self, now_s: float, rows: np.ndarray) -> None:
+        """The AVs' boxes at this superframe instant, kept for the window (plus a second)."""
+        w = self.world
+        box = (
+            np.column_stack((w.x_m[rows], w.y_m[rows])),
+            w.heading_rad[rows],
+            w.length_m[rows],
+            w.width_m[rows],
+        )
+        self._own_boxes[round(now_s * 1000)] = ({w.ids[r]: i for i, r in enumerate(rows)}, box)
+        horizon_ms = round((now_s - self.cfg.window_s - 1.0) * 1000)
+        for t_ms in [t for t in self._own_boxes if t < horizon_ms]:
+            del self._own_boxes[t_ms]
+
+    def _own_box_at(self, vehicle_id: str, t_s: float) -> tuple | None:
+        """(xy (1,2), heading, length, width) of an AV's box at a superframe instant, if remembered."""
+        index, box = self._own_boxes.get(round(t_s * 1000), ({}, None))
+        i = index.get(vehicle_id)
+        return None if i is None else tuple(a[i : i + 1] for a in box)
 
     def _evaluate(self, now_s: float, rows: np.ndarray) -> None:
         """At the superframe instant: evaluate these AVs evaluation_delay_s later (rows found again then)."""
         ids = [self.world.ids[r] for r in rows]
+        self._remember_own_boxes(now_s, rows)
 
         def run(_event):
             t_s = self.kernel.now
@@ -131,28 +162,17 @@ class CooperativeFusion:
         w, vid = self.world, self.world.ids[row]
         own_xy = np.array([w.x_m[row], w.y_m[row]])
         local = self.perception.local_map(vid)
-        r_xy, r_vel, r_cov, r_sensor, r_sender = self._received(vid, now_s)
-        if not self.cfg.enabled:  # the baseline: nothing received is used
-            r_xy, r_vel, r_cov, r_sensor, r_sender = (
-                r_xy[:0],
-                r_vel[:0],
-                r_cov[:0],
-                r_sensor[:0],
-                r_sender[:0],
-            )
+        own_box = (own_xy[None, :], *(a[row : row + 1] for a in (w.heading_rad, w.length_m, w.width_m)))
+        r_xy, r_vel, r_cov, r_sensor, r_sender, r_self = self._received(vid, now_s, own_box)
         # the region both agents can see (thesis 4.1): within range of the receiver and of its sender;
         # and not the receiver itself (others track it; an AV knows where it is)
-        keep = (np.hypot(*(r_xy - own_xy).T) <= grading.RANGE_M) & (
-            np.hypot(*(r_xy - r_sensor).T) <= grading.RANGE_M
+        keep = (
+            (np.hypot(*(r_xy - own_xy).T) <= grading.RANGE_M)
+            & (np.hypot(*(r_xy - r_sensor).T) <= grading.RANGE_M)
+            & ~r_self
         )
-        own_box = grading.box_distance_m(
-            r_xy,
-            own_xy[None, :],
-            w.heading_rad[row : row + 1],
-            w.length_m[row : row + 1],
-            w.width_m[row : row + 1],
-        )[:, 0]
-        keep &= own_box > self.cfg.self_gate_m
+        if not self.cfg.enabled:  # the baseline: nothing received is used
+            keep[:] = False
         r_xy, r_vel, r_cov, r_sensor, r_sender = (
             r_xy[keep],
             r_vel[keep],
@@ -248,10 +268,15 @@ class CooperativeFusion:
         accepted = np.flatnonzero(
             (d.code == Decision.FUSED_ONLY) | (d.code == Decision.DIVERGED_ACCEPT_FUSED)
         )
+        # a ghost matches no vehicle at all: a point kept within range may be a vehicle whose centre is
+        # just beyond it, which the FN truth set leaves out
+        every = (
+            np.column_stack((w.x_m, w.y_m))[others],
+            *(a[others] for a in (w.heading_rad, w.length_m, w.width_m)),
+        )
         ghost = (
-            (final_dist[accepted].min(axis=1, initial=np.inf) > grading.TOLERANCE_M)
-            if len(truth)
-            else np.ones(len(accepted), bool)
+            grading.box_distance_m(final_xy[accepted], *every).min(axis=1, initial=np.inf)
+            > grading.TOLERANCE_M
         )
         self.counts["ghosts"] += int(ghost.sum())
         self.counts["accepted"] += len(accepted)

@@ -56,10 +56,10 @@ class Superframe:
     ref_y_m: float
     ref_heading_rad: float  # the sender's heading, counter-clockwise from east
     object_ids: np.ndarray  # (k,) track ids (sent modulo 65536)
-    xy_m: np.ndarray  # (k, 2) mean positions
+    xy_m: np.ndarray  # (k, 2) mean positions at t_s
     vel_mps: np.ndarray  # (k, 2) velocities
     cov_m2: np.ndarray  # (k, 2, 2) position covariances
-    age_s: np.ndarray  # (k,) time since each estimate's last measurement
+    age_s: np.ndarray  # (k,) time since each estimate's last measurement (the estimate is at t_s)
     obj_type: np.ndarray  # (k,) ObjectType codes
     msg_count: int = 0  # sent modulo 128
 

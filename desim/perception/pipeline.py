@@ -164,9 +164,11 @@ class Perception:
         if self.cfg.bsm_labels:
             self.labelled += self.label_tracks(w.ids[row], t_s)
         self.seen_at_superframe[w.ids[row]] = (t_s, self.visible(w.ids[row]))
-        g = self.local_map(w.ids[row])
-        P_v = self.tracks.P[self.tracks.confirmed_rows(self.owner.get(w.ids[row], -1)), 2:, 2:]
-        known = largest_sigma_m(P_v) <= SEND_MAX_SIGMA_V_MPS
+        owner = self.owner.get(w.ids[row], -1)
+        g = self.tracks.confirmed(owner, at_s=t_s)  # the estimates at t_s, whenever the last frame was
+        known = (
+            largest_sigma_m(self.tracks.P[self.tracks.confirmed_rows(owner), 2:, 2:]) <= SEND_MAX_SIGMA_V_MPS
+        )
         g = type(g)(*(a[known] for a in g))
         self.sent += len(g.xy_m)
         return superframe_of(w, row, t_s, g.track_ids, g.xy_m, g.vel_mps, g.cov_m2, g.age_s)

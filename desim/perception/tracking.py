@@ -153,12 +153,16 @@ class TrackTable:
         self._keep((self.misses < DELETE_MISSES) & (pos_trace_m2 <= MAX_POS_TRACE_M2))
         return meas, pair_m[~hit[pair_t] & (d2 <= NO_BIRTH_CHI2)]
 
-    def confirmed(self, owner: int) -> Gaussians:
-        """The confirmed tracks of AV `owner` as position Gaussians with velocity, id and age."""
+    def confirmed(self, owner: int, at_s: float | None = None) -> Gaussians:
+        """The confirmed tracks of AV `owner` as position Gaussians with velocity, id and age; predicted
+        (and aged) from the table's time to `at_s` if that is later."""
         sel = (self.owner == owner) & self.is_confirmed
-        return Gaussians(
-            self.x[sel, :2], self.P[sel, :2, :2], self.x[sel, 2:], self.track_id[sel], self.age_s[sel]
-        )
+        x, P, age_s = self.x[sel], self.P[sel], self.age_s[sel]
+        dt_s = 0.0 if at_s is None or self.t_s is None else at_s - self.t_s
+        if dt_s > 0:
+            x, P = ekf.predict(x, P, dt_s, self.q_m2ps3)
+            age_s = age_s + dt_s
+        return Gaussians(x[:, :2], P[:, :2, :2], x[:, 2:], self.track_id[sel], age_s)
 
     def confirmed_rows(self, owner: int) -> np.ndarray:
         """Table rows of the confirmed tracks of AV `owner`, in the order `confirmed(owner)` gives them."""

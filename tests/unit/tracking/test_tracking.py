@@ -77,6 +77,22 @@ def test_straight_moving_target_is_confirmed_and_within_3_sigma():
     assert g.age_s[0] == 0.0
 
 
+def test_confirmed_tracks_asked_for_a_later_instant_are_predicted_and_aged_to_it():
+    rng = np.random.default_rng(5)
+    table = TrackTable()
+    for k in range(6):  # confirmed after 3 hits
+        table.step(k * DT_S, scan(rng, [0], [0.0, 0.0], [40.0 + 20.0 * k * DT_S, 3.0]))
+    now = table.confirmed(0)
+    assert table.confirmed(0, at_s=table.t_s).xy_m.tolist() == now.xy_m.tolist()  # at the table's time
+    later = table.confirmed(0, at_s=table.t_s + 0.3)
+    # constant velocity: x + 0.3 v; position variance grows by at least q dt^3 / 3 (CWNA) per axis
+    np.testing.assert_allclose(later.xy_m, now.xy_m + 0.3 * now.vel_mps, atol=1e-12)
+    grown = np.diag(later.cov_m2[0]) - np.diag(now.cov_m2[0])
+    assert np.all(grown >= table.q_m2ps3 * 0.3**3 / 3 - 1e-12)
+    np.testing.assert_allclose(later.age_s, now.age_s + 0.3)
+    np.testing.assert_array_equal(later.vel_mps, now.vel_mps)
+
+
 def test_crossing_targets_keep_separate_ids():
     rng = np.random.default_rng(5)
     table = TrackTable()
