@@ -58,6 +58,16 @@ HEALTH_SCHEMA = {
 }
 
 
+def received_objects(sf, now_s: float, q_m2ps3: float, own_box_then, own_box_now, self_gate_m: float):
+    """A received superframe's objects predicted from its time t_s to now_s (means, covariances), and
+    whether each is the receiver itself: its sent position within self_gate_m of the receiver's box at
+    t_s (`own_box_then`: xy (1,2), heading, length, width), or without that box, its predicted position
+    within self_gate_m of the box now."""
+    xy_m, cov_m2 = predict_to(sf.xy_m, sf.vel_mps, sf.cov_m2, now_s - sf.t_s, q_m2ps3)
+    gap_m = grading.box_distance_m(*((sf.xy_m, *own_box_then) if own_box_then else (xy_m, *own_box_now)))
+    return xy_m, cov_m2, gap_m[:, 0] <= self_gate_m
+
+
 class CooperativeFusion:
     """Component of a run (needs Perception and RadioLayer before it)."""
 
@@ -104,10 +114,15 @@ class CooperativeFusion:
         self._fresh_refs = np.array([[sf.ref_x_m, sf.ref_y_m] for _, sf in fresh]).reshape(-1, 2)
         self._fresh_seen = [self.perception.seen_by(sender, sf.t_s) for sender, sf in fresh]
         for sender, sf in fresh:
-            p_xy, p_cov = predict_to(sf.xy_m, sf.vel_mps, sf.cov_m2, now_s - sf.t_s, self.cfg.q_m2ps3)
-            own_then = self._own_box_at(vehicle_id, sf.t_s)
-            gap_m = grading.box_distance_m(*((sf.xy_m, *own_then) if own_then else (p_xy, *own_box_now)))
-            itself.append(gap_m[:, 0] <= self.cfg.self_gate_m)
+            p_xy, p_cov, is_self = received_objects(
+                sf,
+                now_s,
+                self.cfg.q_m2ps3,
+                self._own_box_at(vehicle_id, sf.t_s),
+                own_box_now,
+                self.cfg.self_gate_m,
+            )
+            itself.append(is_self)
             xy.append(p_xy)
             vel.append(sf.vel_mps)
             cov.append(p_cov)
