@@ -301,8 +301,9 @@ class FusionSection(Section):
     reading (desim.fusion.decisions.decide_combinatorial, at most 4 per object: 15 subsets), so a
     majority of bad contributors cannot pull the fused estimate off; the map is fused from that subset."""
     self_gate_m: float = Field(2.5, ge=0.0, le=50.0)
-    """A received object within this distance of the receiver's own box is the receiver itself and is
-    dropped (it knows its pose, thesis 4.1.2); default: the association gate (desim.fusion.association)."""
+    """A received object sent within this distance of the receiver's own box at the superframe's time is
+    the receiver itself and is dropped (it knows its poses, thesis 4.1.2); default: the association gate
+    (desim.fusion.association)."""
     evaluation_delay_s: float = Field(0.1, ge=0.0, lt=1.0)
     """An AV evaluates this long after its superframe instant (default: one LIDAR frame later, after
     that frame's SUMO step and tracking), so the superframes sent at that instant (on the air and at
