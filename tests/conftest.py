@@ -1,4 +1,4 @@
-"""Shared helpers: the repository root and an in-process CLI runner."""
+"""Shared helpers: the repository root, an in-process CLI runner, a radio override."""
 
 from pathlib import Path
 
@@ -7,6 +7,8 @@ import pytest
 from desim.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
+DROP_ALL_SUPERFRAMES = "radio.sch.pathloss={type='unit_disk', range_m=0.5}"
+"""A --set override under which the service channel delivers no superframe (a 0.5 m unit disk)."""
 
 
 @pytest.fixture

@@ -108,16 +108,7 @@ def _draw_range_view(s: Snapshot, title: str, path: Path) -> Path:
     if far:
         ax.plot([], [], " ", label=f"{far} more sender(s) beyond {SHARED_RANGE_M:g} m (no common objects)")
     lim = max(RANGE_M, float(np.nanmax([e["distance_m"], *near["distance_m"].astype(float)]))) * 1.15
-    ax.set(
-        xlim=(-lim, lim),
-        ylim=(-lim, lim),
-        aspect="equal",
-        xlabel="m (bearing not recorded)",
-        ylabel="m",
-        title=title,
-    )
-    ax.legend(fontsize=7, loc="lower left")
-    return _save(fig, path)
+    return _finish(fig, ax, (0.0, 0.0), lim, ("m (bearing not recorded)", "m"), title, path)
 
 
 def _draw_top_view(s: Snapshot, title: str, path: Path) -> Path:
@@ -150,12 +141,18 @@ def _draw_top_view(s: Snapshot, title: str, path: Path) -> Path:
     ):
         ax.plot([], [], "s", color=colour, label=label)
     lim = RANGE_M * 1.15
+    return _finish(fig, ax, (cx, cy), lim, ("x (m)", "y (m)"), title, path)
+
+
+def _finish(fig, ax, centre_xy, lim: float, labels: tuple[str, str], title: str, path: Path) -> Path:
+    """Square axes of half-width lim around centre_xy, labels, legend; the figure saved to path."""
+    cx, cy = centre_xy
     ax.set(
         xlim=(cx - lim, cx + lim),
         ylim=(cy - lim, cy + lim),
         aspect="equal",
-        xlabel="x (m)",
-        ylabel="y (m)",
+        xlabel=labels[0],
+        ylabel=labels[1],
         title=title,
     )
     ax.legend(fontsize=7, loc="lower left")

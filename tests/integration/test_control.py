@@ -7,6 +7,7 @@ import pyarrow.parquet as pq
 from desim.config import load_scenario
 from desim.experiment.run import run_one
 from desim.roles import Role
+from tests.conftest import DROP_ALL_SUPERFRAMES
 
 CONTROL_KEYS = ["control_avs", "control_lane_changes", "control_lane_change_waits", "control_fn_reactions"]
 CONTROL_KEYS += ["control_yields", "control_slow_fn", "control_lane_change_aborts", "control_follows"]
@@ -188,7 +189,6 @@ CROSSING = [
     "perception.bad_object_miss=1.0",
     "traffic.stop_runner_share=0",
 ]
-DROP_ALL_SUPERFRAMES = "radio.sch.pathloss={type='unit_disk', range_m=0.5}"
 
 
 def blind_yields(tmp_path, name, *overrides):

@@ -5,6 +5,7 @@ import pytest
 
 from desim.config import load_scenario
 from desim.experiment.run import run_one
+from tests.conftest import DROP_ALL_SUPERFRAMES
 
 PERCEPTION_KEYS = ["fn_events", "fn_passed", "fn_failed", "success_pct", "ghosts", "overestimate_pct"]
 PERCEPTION_KEYS += ["min_ttc_s", "conflicts", "interaction_sensitivity"]
@@ -21,7 +22,6 @@ PLATOON = [
     "roles.assignment='quota'",
     "perception.bad_object_miss=1.0",
 ]
-DROP_ALL_SUPERFRAMES = "radio.sch.pathloss={type='unit_disk', range_m=0.5}"
 
 
 def bad_av_events(tmp_path, name, *overrides):
