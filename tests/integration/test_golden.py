@@ -1,0 +1,15 @@
+"""The four golden runs (tests/golden/golden.py) give the outputs of the saved reference."""
+
+import json
+
+import pytest
+
+from tests.golden import golden
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(golden.CASES))
+def test_outputs_match_the_saved_reference(tmp_path, name):
+    expected = json.loads(golden.REFERENCE.read_text())[name]
+    got = golden.manifest(golden.run_case(name, tmp_path))
+    assert golden.compare(expected, got) == []
