@@ -24,11 +24,11 @@ import numpy as np
 
 from desim.config import RadioSection, load_scenario
 from desim.kernel import Kernel, Priority
-from desim.kernel.schedules import PeriodicSchedule
 from desim.net.devices import CONTINUOUS, DeviceTable
 from desim.net.frames import Frame, Message
 from desim.net.mac import ChannelMac
 from desim.net.medium import Channel, Medium
+from desim.schedules import PeriodicSchedule
 from desim.world import VehicleStates, World
 
 

@@ -3,6 +3,7 @@
 import pyarrow as pa
 
 from desim.roles import Role, RoleAssigner
+from desim.sumo.stepper import Departure
 
 VEHICLES_SCHEMA = {
     "vehicle_id": pa.string(),
@@ -18,42 +19,41 @@ VEHICLES_SCHEMA = {
 
 
 class Fleet:
-    """Departure hook giving each vehicle its role, sensor class and stop-sign behaviour."""
+    """Gives each departing vehicle its role, sensor class and stop-sign behaviour (the stepper's
+    `Assigner`), and keeps one `vehicles` row per vehicle."""
 
-    def __init__(self, ctx):
-        roles = ctx.config.roles
-        self.kernel, self.bridge = ctx.kernel, ctx.bridge
-        quota_ids = ctx.planned_ids if roles.assignment == "quota" else None
-        self.assigner = RoleAssigner(
-            roles.av_share, roles.connected_share, roles.bad_sensor_share, self.kernel.rng, quota_ids
-        )
-        self.stop_runner_share = ctx.config.traffic.stop_runner_share
-        self.table = ctx.recorder.table("vehicles", VEHICLES_SCHEMA)
+    def __init__(self, assigner: RoleAssigner, stop_runner_share: float, streams, bridge, table):
+        self.assigner, self.stop_runner_share = assigner, stop_runner_share
+        self.streams, self.bridge, self.table = streams, bridge, table
         self._rows: dict[str, dict] = {}
-        ctx.stepper.departure_hooks.append(self.on_departure)
-        ctx.stepper.arrival_hooks.append(self.on_arrival)
 
-    def on_departure(self, vehicle_id: str, static: dict) -> dict:
+    def assign(self, vehicle_id: str, t_s: float, described: dict[str, object]) -> Departure:
         role, bad = self.assigner.assign(vehicle_id)
-        runner = bool(self.kernel.rng.fresh(f"stop_runner/{vehicle_id}").random() < self.stop_runner_share)
+        runner = bool(self.streams.fresh(f"stop_runner/{vehicle_id}").random() < self.stop_runner_share)
         if runner:
             self.bridge.run_stop_signs(vehicle_id)
+        departure = Departure(
+            vehicle_id=vehicle_id,
+            t_s=t_s,
+            type_id=described["type_id"],
+            length_m=described["length_m"],
+            width_m=described["width_m"],
+            role=role,
+            bad_sensor=bad,
+            stop_runner=runner,
+        )
         self._rows[vehicle_id] = {
             "vehicle_id": vehicle_id,
-            "type_id": static["type_id"],
+            "type_id": departure.type_id,
             "role": role.name.lower(),
             "bad_sensor": bad,
             "stop_runner": runner,
-            "length_m": static["length_m"],
-            "width_m": static["width_m"],
-            "depart_s": self.kernel.now,
+            "length_m": departure.length_m,
+            "width_m": departure.width_m,
+            "depart_s": t_s,
             "arrive_s": None,
         }
-        return {"role": int(role), "bad_sensor": bad}
-
-    def is_stop_runner(self, vehicle_id: str) -> bool:
-        """Whether a departed vehicle ignores stop signs (False for one not seen)."""
-        return bool(self._rows.get(vehicle_id, {}).get("stop_runner", False))
+        return departure
 
     def on_arrival(self, vehicle_id: str, t_s: float) -> None:
         if vehicle_id in self._rows:

@@ -124,13 +124,9 @@ class AutonomousControl:
     def __init__(self, ctx):
         self.cfg, self.world, self.bridge, self.kernel = ctx.config.control, ctx.world, ctx.bridge, ctx.kernel
         parts = {type(p).__name__: p for p in ctx.parts}
-        self.perception, self.fusion, self.fleet = (
-            parts.get("Perception"),
-            parts.get("CooperativeFusion"),
-            parts.get("Fleet"),
-        )
+        self.perception, self.fusion = parts.get("Perception"), parts.get("CooperativeFusion")
         self.active = bool(self.cfg.enabled and self.perception is not None and self.perception.enabled)
-        self.period_s = ctx.schedules["sensing"].period_s
+        self.period_s = ctx.schedules.sensing.period_s
         self.table = ctx.recorder.table("control", CONTROL_SCHEMA)
         self.avs: dict[str, _Av] = {}
         self.lanes: dict[str, dict] = {}
@@ -143,14 +139,12 @@ class AutonomousControl:
         if self.active:
             ctx.stepper.departure_hooks.append(self._depart)
             ctx.stepper.arrival_hooks.append(lambda vid, _t: self.avs.pop(vid, None))
-            ctx.schedules["sensing"].subscribe(self._frame)
+            ctx.schedules.sensing.subscribe(self._frame)
 
-    def _depart(self, vehicle_id: str, static: dict) -> dict:
-        if static.get("role") == int(Role.AV):
-            p = self.bridge.driver_params(vehicle_id)
-            runner = self.fleet.is_stop_runner(vehicle_id) if self.fleet is not None else False
-            self.avs[vehicle_id] = _Av(tuple(p[k] for k in PARAMS), self.kernel.now, runner)
-        return {}
+    def _depart(self, d) -> None:
+        if d.role == Role.AV:
+            p = self.bridge.driver_params(d.vehicle_id)
+            self.avs[d.vehicle_id] = _Av(tuple(p[k] for k in PARAMS), self.kernel.now, d.stop_runner)
 
     def _lane(self, lane_id: str) -> dict:
         info = self.lanes.get(lane_id)

@@ -19,13 +19,14 @@ from desim import __version__
 from desim.config import ScenarioConfig
 from desim.control.loop import AutonomousControl
 from desim.errors import ConfigError
-from desim.fleet import Fleet
+from desim.fleet import VEHICLES_SCHEMA, Fleet
 from desim.fusion.loop import CooperativeFusion
 from desim.kernel.env import Kernel
-from desim.kernel.schedules import PeriodicSchedule, standard_schedules
 from desim.net.radio import RadioLayer
 from desim.perception.pipeline import Perception
 from desim.recorder import Recorder, write_summary
+from desim.roles import RoleAssigner
+from desim.schedules import Schedules, standard_schedules
 from desim.sumo.bridge import SumoBridge, sumo_version
 from desim.sumo.demand import write_routes
 from desim.sumo.stepper import SumoStepper
@@ -49,7 +50,7 @@ class RunContext:
     world: World
     bridge: SumoBridge
     stepper: SumoStepper
-    schedules: dict[str, PeriodicSchedule]
+    schedules: Schedules
     recorder: Recorder
     folder: Path
     planned_ids: list[str] | None
@@ -63,7 +64,6 @@ Component = Callable[[RunContext], object]
 schedules; its `finish()`, if any, is called after the run and its `summary()` adds keys."""
 
 BUILTIN_COMPONENTS: tuple[Component, ...] = (
-    Fleet,
     CollisionLog,
     ConflictLog,
     PositionLog,
@@ -121,9 +121,24 @@ def _simulate(
         ssm_args(config.truth, folder) + list(config.sumo.extra_args),
     )
     world, recorder = World(), Recorder()
-    stepper = SumoStepper(kernel, bridge, world, config.simulation.duration_s)
-    schedules = standard_schedules(kernel, world, stepper.departure_hooks, config.schedules)
+    roles = config.roles
+    quota_ids = planned_ids if roles.assignment == "quota" else None
+    assigner = RoleAssigner(
+        roles.av_share, roles.connected_share, roles.bad_sensor_share, kernel.rng, quota_ids
+    )
+    fleet = Fleet(
+        assigner,
+        config.traffic.stop_runner_share,
+        kernel.rng,
+        bridge,
+        recorder.table("vehicles", VEHICLES_SCHEMA),
+    )
+    stepper = SumoStepper(kernel, bridge, world, config.simulation.duration_s, fleet)
+    schedules = standard_schedules(kernel, world, config.schedules)
+    stepper.column_hooks.append(schedules.phase_columns)
+    stepper.arrival_hooks.append(fleet.on_arrival)
     ctx = RunContext(config, kernel, world, bridge, stepper, schedules, recorder, folder, planned_ids)
+    ctx.parts.append(fleet)
     for build in components:
         ctx.parts.append(build(ctx))
     parts = ctx.parts

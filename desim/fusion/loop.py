@@ -25,6 +25,7 @@ import pyarrow as pa
 
 from desim.fusion import Decision, associate, decide, fuse_2d, predict_to, to_range
 from desim.fusion.decisions import decide_combinatorial
+from desim.fusion.records import Correction
 from desim.kernel.env import Priority
 from desim.truth import grading
 
@@ -88,15 +89,14 @@ class CooperativeFusion:
         self.combinatorial_tests = 0  # case-c objects judged on contributor subsets (fusion.combinatorial)
         self.self_health: dict[str, list[int]] = {}  # AV -> [objects tested, tests diverged]
         self.by_size: dict[int, list[int]] = {}
-        self.corrections: dict[str, tuple[float, np.ndarray, np.ndarray]] = {}
-        """AV -> (t_s, xy_m (n,2), vel_mps (n,2)) of the objects it took from the fused map at its
-        last evaluation (fused-only objects and diverged estimates it accepted): its detected FNs."""
+        self.corrections: dict[str, Correction] = {}
+        """AV -> what it took from the fused map at its last evaluation."""
         if self.active:
             if self.perception.cfg.bsm_labels:
                 self.radio.subscribe("bsm", self.perception.receive_bsm)
             # without sharing (the baseline) superframes are still received, only to grade the same events
             self.radio.subscribe("superframe", self._receive)
-            ctx.schedules["superframe"].subscribe(self._evaluate)
+            ctx.schedules.superframe.subscribe(self._evaluate)
 
     def _receive(self, receiver_id: str, message, t_s: float) -> None:
         self.inbox.setdefault(receiver_id, {})[message.sender_id] = (t_s, message.decoded)
@@ -259,7 +259,7 @@ class CooperativeFusion:
             )
             / np.maximum(counts, 1)[:, None]
         )
-        self.corrections[vid] = (now_s, final_xy[took], vel.reshape(-1, 2))
+        self.corrections[vid] = Correction(now_s, final_xy[took], vel.reshape(-1, 2))
 
     def _grade(self, now_s, row, vid, own_xy, local, assoc, d, final_xy, final_cov, interaction_size) -> None:
         w = self.world

@@ -1,4 +1,4 @@
-"""SimPy kernel: the Environment subclass, same-time priorities, RNG streams, periodic schedules."""
+"""SimPy kernel: the Environment subclass, same-time priorities, RNG streams (nothing of vehicles)."""
 
 from desim.kernel.env import Kernel, Priority, quantize_s
 from desim.kernel.rng import RngStreams

@@ -120,8 +120,8 @@ class RadioLayer:
                 (p for p in ctx.parts if getattr(p, "enabled", False) and hasattr(p, "local_map")), None
             )
             self.subscribe("bsm", self._heard_real_bsm)
-        ctx.schedules["bsm"].subscribe(self._send_bsms)
-        ctx.schedules["superframe"].subscribe(self._send_superframes)
+        ctx.schedules.bsm.subscribe(self._send_bsms)
+        ctx.schedules.superframe.subscribe(self._send_superframes)
 
     def subscribe(self, cls: str, handler) -> None:
         """handler(receiver_id, message, t_s) for every accepted delivery of class `cls`."""
@@ -129,12 +129,10 @@ class RadioLayer:
 
     # -- senders --------------------------------------------------------------------------------
 
-    def _on_departure(self, vehicle_id: str, static: dict) -> dict:
-        role = static.get("role", int(Role.LEGACY))
-        if role in (Role.AV, Role.CONNECTED):
-            mode = self.cfg.access_av if role == Role.AV else self.cfg.access_connected
-            self.devices.add(vehicle_id, self.kernel.now, role == Role.AV, MODES[mode])
-        return {}
+    def _on_departure(self, d) -> None:
+        if d.role in (Role.AV, Role.CONNECTED):
+            mode = self.cfg.access_av if d.role == Role.AV else self.cfg.access_connected
+            self.devices.add(d.vehicle_id, self.kernel.now, d.role == Role.AV, MODES[mode])
 
     def _geo(self) -> messages.GeoReference:
         """Network origin in lat/lon from SUMO's geo-reference, else the documented default origin."""

@@ -60,7 +60,7 @@ class Perception:
         self.sent = 0
         self.seen_at_superframe: dict[str, tuple[float, set[str]]] = {}
         if self.enabled:
-            ctx.schedules["sensing"].subscribe(self.sense)
+            ctx.schedules.sensing.subscribe(self.sense)
 
     def _owners(self, ids: list[str]) -> np.ndarray:
         return np.array([self.owner.setdefault(v, len(self.owner)) for v in ids], dtype=int)

@@ -1,18 +1,55 @@
 """The SUMO stepper: a kernel process at URGENT priority that advances SUMO to t_k = k * step_length_s.
 
-At each step it registers departures (with the static attributes every departure hook adds),
-retires arrivals, refreshes the World and calls the step hooks. The run ends when every
-vehicle has left (SUMO expects no more) or at duration_s; `finished` then fires.
+At each step it registers departures, retires arrivals, refreshes the World and calls the step hooks.
+A departing vehicle first gets what the fleet draws for it (role, sensor, stop-sign behaviour), so
+every departure hook sees one typed `Departure`, whatever the order of the hooks. The run ends when
+every vehicle has left (SUMO expects no more) or at duration_s; `finished` then fires.
 """
 
 from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
 
 from desim.errors import SumoError
 from desim.kernel.env import TIME_RESOLUTION_S, Kernel, Priority
+from desim.roles import Role
 from desim.sumo.bridge import StepData, SumoBridge
 from desim.world import World
 
-DepartureHook = Callable[[str, dict], dict]
+
+@dataclass(frozen=True, slots=True)
+class Departure:
+    """A vehicle entering the network, with what the fleet drew for it."""
+
+    vehicle_id: str
+    t_s: float
+    type_id: str
+    length_m: float
+    width_m: float
+    role: Role
+    bad_sensor: bool
+    stop_runner: bool
+
+    def static_columns(self) -> dict[str, object]:
+        """The World's static columns of the vehicle."""
+        return {
+            "type_id": self.type_id,
+            "length_m": self.length_m,
+            "width_m": self.width_m,
+            "role": int(self.role),
+            "bad_sensor": self.bad_sensor,
+        }
+
+
+class Assigner(Protocol):
+    """What the stepper asks at each departure (desim.fleet.Fleet)."""
+
+    def assign(self, vehicle_id: str, t_s: float, described: dict[str, object]) -> Departure: ...
+
+
+DepartureHook = Callable[[Departure], None]
+ColumnHook = Callable[[str], dict[str, object]]
+"""Extra static World columns of a departing vehicle (e.g. its schedule phases)."""
 ArrivalHook = Callable[[str, float], None]
 StepHook = Callable[[StepData], None]
 
@@ -20,10 +57,11 @@ StepHook = Callable[[StepData], None]
 class SumoStepper:
     """Drives SUMO from the kernel clock; see the module docstring."""
 
-    def __init__(self, kernel: Kernel, bridge: SumoBridge, world: World, duration_s: float):
-        self.kernel, self.bridge, self.world = kernel, bridge, world
+    def __init__(self, kernel: Kernel, bridge: SumoBridge, world: World, duration_s: float, fleet: Assigner):
+        self.kernel, self.bridge, self.world, self.fleet = kernel, bridge, world, fleet
         self.step_length_s = bridge.step_length_s
         self.duration_s = duration_s
+        self.column_hooks: list[ColumnHook] = []
         self.departure_hooks: list[DepartureHook] = []
         self.arrival_hooks: list[ArrivalHook] = []
         self.step_hooks: list[StepHook] = []
@@ -54,10 +92,13 @@ class SumoStepper:
 
     def _apply(self, data: StepData) -> None:
         for vid in data.departed:
-            static = self.bridge.describe(vid)
-            for hook in self.departure_hooks:
-                static.update(hook(vid, static))
+            departure = self.fleet.assign(vid, self.kernel.now, self.bridge.describe(vid))
+            static = departure.static_columns()
+            for hook in self.column_hooks:
+                static.update(hook(vid))
             self.world.depart(vid, **static)
+            for hook in self.departure_hooks:
+                hook(departure)
         for vid in data.arrived:
             for hook in self.arrival_hooks:
                 hook(vid, data.states.t_s)

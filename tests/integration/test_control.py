@@ -1,5 +1,7 @@
 """The control loop in real SUMO: AVs drive on what they perceive, so a vehicle they miss can be hit."""
 
+import dataclasses
+
 import libsumo
 import numpy as np
 import pyarrow.parquet as pq
@@ -34,18 +36,20 @@ LEADER_SPEED_MPS = 10.0
 
 
 class SlowLeader:
-    """Test part: the first vehicle to depart becomes a legacy vehicle that drives at most 10 m/s."""
+    """Test part: the first vehicle to depart becomes a legacy vehicle that drives at most 10 m/s (it wraps
+    the fleet the stepper asks at each departure)."""
 
     def __init__(self, ctx):
-        self.leader = None
-        ctx.stepper.departure_hooks.append(self.on_departure)
+        self.leader, self.fleet = None, ctx.stepper.fleet
+        ctx.stepper.fleet = self
 
-    def on_departure(self, vehicle_id, static):
+    def assign(self, vehicle_id, t_s, described):
+        departure = self.fleet.assign(vehicle_id, t_s, described)
         if self.leader is not None:
-            return {}
+            return departure
         self.leader = vehicle_id
         libsumo.vehicle.setMaxSpeed(vehicle_id, LEADER_SPEED_MPS)
-        return {"role": int(Role.LEGACY), "bad_sensor": False}
+        return dataclasses.replace(departure, role=Role.LEGACY, bad_sensor=False)
 
 
 def chase(tmp_path, name, *overrides):
@@ -130,7 +134,7 @@ class PerceivedProbe:
             ctx.world,
         )
         self.checked = self.fused = 0
-        ctx.schedules["sensing"].subscribe(self.check)
+        ctx.schedules.sensing.subscribe(self.check)
 
     def check(self, now_s, rows):
         ids = [self.world.ids[r] for r in rows]

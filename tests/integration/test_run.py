@@ -79,9 +79,10 @@ class Probe:
 
     def __init__(self, ctx):
         self.ctx, self.max_speed_mps, self.mismatch_m, self.clock_error_s = ctx, 0.0, 0.0, 0.0
-        self.calls = {name: [] for name in ctx.schedules}
+        named = {name: getattr(ctx.schedules, name) for name in ("sensing", "bsm", "superframe")}
+        self.calls = {name: [] for name in named}
         ctx.stepper.step_hooks.append(self.on_step)
-        for name, schedule in ctx.schedules.items():
+        for name, schedule in named.items():
             schedule.subscribe(
                 lambda t, rows, name=name: self.calls[name].append((t, list(rows), self.roles(rows)))
             )

@@ -1,8 +1,8 @@
 import numpy as np
 
 from desim.kernel import Kernel, Priority
-from desim.kernel.schedules import PHASE_RESOLUTION_S, PeriodicSchedule
 from desim.roles import Role
+from desim.schedules import PHASE_RESOLUTION_S, PeriodicSchedule
 from desim.world import World
 from tests.unit.test_world import states
 

@@ -8,6 +8,7 @@ the period and hands the handlers only the rows due then; phases are quantized t
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -35,6 +36,7 @@ class PeriodicSchedule:
         period_s: float,
         priority: Priority,
         members: Callable[[World], np.ndarray],
+        *,
         phased: bool = False,
     ):
         if period_s <= 0:
@@ -87,14 +89,29 @@ class PeriodicSchedule:
                 handler(self.kernel.now, rows)
 
 
-def standard_schedules(
-    kernel: Kernel, world: World, departure_hooks: list, config
-) -> dict[str, PeriodicSchedule]:
-    """The run's periodic schedules (thesis 4.1): LIDAR frames and superframes for AVs, BSMs for
-    every connected vehicle (AVs included), each BSM sender with its own phase when bsm_phase = "random".
+@dataclass(frozen=True)
+class Schedules:
+    """The run's periodic schedules (thesis 4.1); each one's process starts at its first subscriber."""
 
-    Each schedule's process starts only when something subscribes to it.
-    """
+    sensing: PeriodicSchedule
+    """LIDAR frames of every AV (schedules.sensing_hz)."""
+    bsm: PeriodicSchedule
+    """BSM instants of every connected vehicle, AVs included (schedules.bsm_hz, phased per vehicle)."""
+    superframe: PeriodicSchedule
+    """Superframe instants of every AV (schedules.superframe_hz)."""
+
+    def phase_columns(self, vehicle_id: str) -> dict[str, float]:
+        """Static World columns of a departing vehicle: its phase in every phased schedule."""
+        return {
+            s.column: s.draw_phase_s(vehicle_id)
+            for s in (self.sensing, self.bsm, self.superframe)
+            if s.phased
+        }
+
+
+def standard_schedules(kernel: Kernel, world: World, config) -> Schedules:
+    """LIDAR frames and superframes for AVs, BSMs for every connected vehicle (AVs included), each BSM
+    sender with its own phase when bsm_phase = "random" (`Schedules.phase_columns` draws it)."""
 
     def avs(w: World) -> np.ndarray:
         return w.rows_with_role(Role.AV)
@@ -102,9 +119,9 @@ def standard_schedules(
     def connected(w: World) -> np.ndarray:
         return w.rows_with_role(Role.AV, Role.CONNECTED)
 
-    schedules = {
-        "sensing": PeriodicSchedule(kernel, world, "sensing", 1.0 / config.sensing_hz, Priority.SENSE, avs),
-        "bsm": PeriodicSchedule(
+    return Schedules(
+        sensing=PeriodicSchedule(kernel, world, "sensing", 1.0 / config.sensing_hz, Priority.SENSE, avs),
+        bsm=PeriodicSchedule(
             kernel,
             world,
             "bsm",
@@ -113,11 +130,7 @@ def standard_schedules(
             connected,
             phased=config.bsm_phase == "random",
         ),
-        "superframe": PeriodicSchedule(
+        superframe=PeriodicSchedule(
             kernel, world, "superframe", 1.0 / config.superframe_hz, Priority.SEND, avs
         ),
-    }
-    phased = [s for s in schedules.values() if s.phased]
-    if phased:
-        departure_hooks.append(lambda vid, static: {s.column: s.draw_phase_s(vid) for s in phased})
-    return schedules
+    )
