@@ -159,16 +159,16 @@ def _typical_bsm_payload(geo: GeoReference) -> bytes:
     """BSMcoreData of a passenger car 120 m east of the origin at 50 km/h (values are illustrative)."""
     fields = bsm_fields(
         ["veh_0"],
-        np.array([120.0]),
-        np.array([-40.0]),
-        np.array([0.3]),  # heading, rad counter-clockwise from east
-        np.array([13.9]),  # 50 km/h
-        np.array([0.4]),
-        np.array([4.6]),  # length
-        np.array([1.8]),  # width
-        12.3,
-        5,
-        geo,
+        x_m=np.array([120.0]),
+        y_m=np.array([-40.0]),
+        heading_rad=np.array([0.3]),  # counter-clockwise from east
+        speed_mps=np.array([13.9]),  # 50 km/h
+        accel_mps2=np.array([0.4]),
+        length_m=np.array([4.6]),
+        width_m=np.array([1.8]),
+        t_s=12.3,
+        msg_count=5,
+        geo=geo,
     )
     return encode_bsm(fields, 0)
 

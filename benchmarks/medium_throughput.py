@@ -62,12 +62,19 @@ def build(n: int, seed: int = 1):
         "cch": Channel("cch", radio.cch, kernel.rng.stream("cch")),
         "sch": Channel("sch", radio.sch, kernel.rng.stream("sch")),
     }
-    medium = Medium(kernel, devices, channels, lambda *args: None)
-    mac = ChannelMac(kernel, medium, "cch", kernel.rng.stream("mac"), 16, lambda f: None)
+    medium = Medium(kernel, devices, channels, Discard())
+    mac = ChannelMac(kernel, medium, "cch", kernel.rng.stream("mac"), queue_limit=16, tap=Discard())
     bsm = PeriodicSchedule(
         kernel, world, "bsm", 0.1, Priority.SEND, lambda w: np.ones(w.n, bool), phased=True
     )
     return kernel, medium, mac, bsm, ids
+
+
+class Discard:
+    """Takes the medium's ended frames and the MAC's drops (the benchmark measures the air, not records)."""
+
+    def put(self, _record) -> None:
+        pass
 
 
 def run(n: int, seconds: float) -> dict:

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from desim.geometry import Motion, as_xy, heading_from_sumo_angle
 from desim.roles import Role
 
 
@@ -27,11 +28,6 @@ class VehicleStates:
     lane_index: np.ndarray
     lane_id: list[str]
     lane_pos_m: np.ndarray  # distance of the front bumper from the lane start
-
-
-def heading_from_sumo_angle(angle_deg: np.ndarray) -> np.ndarray:
-    """SUMO angle (deg, clockwise from north) -> heading (rad, counter-clockwise from east) in (-pi, pi]."""
-    return np.radians(180.0 - np.mod(90.0 + np.asarray(angle_deg, dtype=float), 360.0))
 
 
 class World:
@@ -156,13 +152,13 @@ class World:
 
         A decelerating vehicle stops rather than reversing (DESIGN step 4: positions between steps).
         """
+        return as_xy(self.motion(rows).at(t_s))
+
+    def motion(self, rows: np.ndarray | None = None) -> Motion:
+        """Motion of the given rows (default: all) from the last step (desim.geometry.Motion)."""
         rows = slice(None) if rows is None else rows
-        dt_s = max(t_s - self.t_s, 0.0)
-        v, a, h = self.speed_mps[rows], self.accel_mps2[rows], self.heading_rad[rows]
-        travel_m = v * dt_s + 0.5 * a * dt_s**2
-        stops = (a < 0) & (v + a * dt_s < 0)
-        travel_m = np.where(stops, v**2 / (2 * np.maximum(-a, 1e-12)), travel_m)
-        return np.column_stack((self.x_m[rows] + travel_m * np.cos(h), self.y_m[rows] + travel_m * np.sin(h)))
+        z = self.x_m[rows] + 1j * self.y_m[rows]
+        return Motion(self.t_s, z, self.speed_mps[rows], self.accel_mps2[rows], self.heading_rad[rows])
 
     def rows_with_role(self, *roles: Role) -> np.ndarray:
         """Boolean mask of rows whose role is one of `roles`."""

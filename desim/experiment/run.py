@@ -19,10 +19,11 @@ from desim import __version__
 from desim.config import ScenarioConfig
 from desim.control.loop import AutonomousControl
 from desim.errors import ConfigError
+from desim.experiment.radio_assembly import assemble_radio
 from desim.fleet import VEHICLES_SCHEMA, Fleet
 from desim.fusion.loop import CooperativeFusion
 from desim.kernel.env import Kernel
-from desim.net.radio import RadioLayer
+from desim.perception.oracle import OracleObjects
 from desim.perception.pipeline import Perception
 from desim.recorder import Recorder, write_summary
 from desim.roles import RoleAssigner
@@ -63,12 +64,38 @@ Component = Callable[[RunContext], object]
 """Builds one part of a run from its context. The part hooks itself onto the stepper or the
 schedules; its `finish()`, if any, is called after the run and its `summary()` adds keys."""
 
+
+def _radio(ctx):
+    perception = next(p for p in ctx.parts if isinstance(p, Perception))
+    cfg = ctx.config.radio
+    objects = (
+        perception
+        if perception.enabled
+        else OracleObjects(ctx.world, ctx.kernel.rng.stream("perception.oracle"))
+    )
+    radio = assemble_radio(
+        cfg,
+        kernel=ctx.kernel,
+        world=ctx.world,
+        recorder=ctx.recorder,
+        geo_origin_deg=ctx.bridge.geo_origin_deg,
+        objects=objects,
+        tracks=perception if perception.enabled and cfg.simulated_bsms else None,
+    )
+    if radio.enabled:
+        ctx.stepper.departure_hooks.append(radio.on_departure)
+        ctx.stepper.arrival_hooks.append(radio.on_arrival)
+        ctx.schedules.bsm.subscribe(radio.bsm_sender.on_schedule)
+        ctx.schedules.superframe.subscribe(radio.superframe_sender.on_schedule)
+    return radio
+
+
 BUILTIN_COMPONENTS: tuple[Component, ...] = (
     CollisionLog,
     ConflictLog,
     PositionLog,
     Perception,
-    RadioLayer,
+    _radio,
     CooperativeFusion,
     AutonomousControl,
 )

@@ -75,7 +75,7 @@ class CooperativeFusion:
     def __init__(self, ctx):
         self.cfg, self.world, self.kernel = ctx.config.fusion, ctx.world, ctx.kernel
         parts = {type(p).__name__: p for p in ctx.parts}
-        self.perception, self.radio = parts.get("Perception"), parts.get("RadioLayer")
+        self.perception, self.radio = parts.get("Perception"), parts.get("Radio")
         self.active = bool(self.perception and self.perception.enabled and self.radio and self.radio.enabled)
         self.detections = ctx.recorder.table("detections", DETECTIONS_SCHEMA)
         self.health = ctx.recorder.table("health", HEALTH_SCHEMA)

@@ -1,6 +1,6 @@
 """Messages: SAE J2735 BSM Part 1 and the payload superframe as real UPER encodings, and WAVE frame sizes."""
 
-from desim.messages.bsm import bsm_fields, decode_bsm, encode_bsm, heard
+from desim.messages.bsm import HeardBsm, bsm_fields, decode_bsm, encode_bsm, heard
 from desim.messages.codec import DecodeError
 from desim.messages.framing import PSID_BSM, PSID_SUPERFRAME, frame_bytes, frame_layers
 from desim.messages.geo import GeoReference
@@ -18,6 +18,7 @@ __all__ = [
     "PSID_SUPERFRAME",
     "DecodeError",
     "GeoReference",
+    "HeardBsm",
     "ObjectType",
     "Superframe",
     "bsm_fields",

@@ -1,6 +1,7 @@
 """SAE J2735 BSM Part 1: BSMcoreData of all senders as integer arrays; UPER MessageFrame encode/decode."""
 
 from functools import cache
+from typing import NamedTuple
 
 import numpy as np
 
@@ -71,7 +72,7 @@ _SCALED = tuple(  # unit (float), lo, hi, unavailable (int64), each a 6 x 1 colu
 
 
 def bsm_fields(
-    ids, x_m, y_m, heading_rad, speed_mps, accel_mps2, length_m, width_m, t_s, msg_count, geo: GeoReference
+    ids, *, x_m, y_m, heading_rad, speed_mps, accel_mps2, length_m, width_m, t_s, msg_count, geo: GeoReference
 ) -> dict[str, np.ndarray]:
     """BSMcoreData of n senders at once, as int64 arrays in J2735 units, keyed by flat field name.
 
@@ -151,10 +152,18 @@ def _si_values(fields: dict, geo: GeoReference | None, now_s: float | None) -> d
     return {key: float(value) for key, value in si.items()}
 
 
-HEARD_FIELDS = ("t_s", "x_m", "y_m", "speed_mps", "heading_rad", "length_m", "width_m")
-"""What a receiver keeps of a decoded BSM (decode_bsm with a GeoReference) to place its sender."""
+class HeardBsm(NamedTuple):
+    """What a receiver keeps of a decoded BSM (decode_bsm with a GeoReference) to place its sender."""
+
+    t_s: float
+    x_m: float
+    y_m: float
+    speed_mps: float
+    heading_rad: float
+    length_m: float
+    width_m: float
 
 
-def heard(decoded: dict) -> tuple[float, ...]:
-    """(t_s, x_m, y_m, speed_mps, heading_rad, length_m, width_m) of a decoded BSM, in HEARD_FIELDS order."""
-    return tuple(decoded[k] for k in HEARD_FIELDS)
+def heard(decoded: dict) -> HeardBsm:
+    """The HeardBsm of a decoded BSM."""
+    return HeardBsm(*(decoded[k] for k in HeardBsm._fields))

@@ -5,7 +5,7 @@ from functools import cache
 
 import numpy as np
 
-from desim.world import heading_from_sumo_angle
+from desim.geometry import heading_from_sumo_angle
 
 POSITION_UNIT_DEG = 1e-7  # J2735 DE_Latitude, DE_Longitude: 1/10 micro degree
 LAT_UNAVAILABLE = 900000001  # J2735 DE_Latitude (1/10 micro degree)

@@ -4,15 +4,15 @@ A message goes up once (uplink latency + serialization of its bytes at uplink_bp
 processed by the cloud, optionally crosses to a second cloud, and comes down to every
 intended receiver separately (downlink latency + serialization at downlink_bps). Each of
 uplink and downlink loses the message independently with loss_probability. A sender inside
-a coverage hole reaches nobody; a receiver inside one when the message would arrive gets
-nothing (outcome dead_zone).
+a coverage hole reaches nobody (outcome dead_zone). desim.net.cellular_path sends on it.
 """
+
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.stats
 
 from desim.config import CellularSection, ModelSpec
-from desim.kernel.env import Kernel, Priority
 from desim.net.frames import CELLULAR_LOSS, DEAD_ZONE, DELIVERED
 
 INTERACTIONS = 5000
@@ -56,23 +56,33 @@ def hop_models(cfg: CellularSection) -> dict[str, object]:
     return models
 
 
-class Cellular:
-    """Sends messages over the cellular/cloud path and schedules one delivery per receiver."""
+@dataclass(frozen=True, slots=True)
+class CellularFates:
+    """What the cellular path did to one message: per receiver its outcome and arrival, and the hops."""
 
-    def __init__(self, kernel: Kernel, cfg: CellularSection, rng: np.random.Generator, on_result):
-        self.kernel, self.cfg, self.rng = kernel, cfg, rng
+    outcome: np.ndarray
+    """(n,) int8: delivered, cellular_loss (up- or downlink) or dead_zone (the sender is in a hole)."""
+    arrival_s: np.ndarray
+    """(n,) arrival at each receiver's OBU."""
+    hops: dict[str, float]
+    """uplink, cloud, cloud_to_cloud latencies (s), and downlink of the first receiver."""
+    downlink_s: np.ndarray
+    """(n,) downlink latency per receiver."""
+
+
+class CellularHops:
+    """The hop latency models and loss of the cellular/cloud path, drawn per message."""
+
+    def __init__(self, cfg: CellularSection, rng: np.random.Generator):
+        self.cfg, self.rng = cfg, rng
         self.models = hop_models(cfg)
-        self.on_result = on_result
-        """on_result(message, receiver_ids, outcome_codes, arrival_s, hops): the fates of one send."""
 
-    def send(
-        self, message, n_bytes: int, sender_in_hole: bool, receiver_ids: list[str], deliver, uplink=None
-    ) -> None:
-        """Send one message to the receivers; `deliver(message, receiver_id, t_s, hops)` at each arrival.
-
-        `uplink` replaces the uplink latency model (an RSU's wired backhaul)."""
-        n = len(receiver_ids)
-        now = self.kernel.now
+    def draw(
+        self, now_s: float, n_bytes: int, n_receivers: int, *, sender_in_hole: bool, uplink=None
+    ) -> CellularFates:
+        """The fates of one message sent at now_s to n receivers; `uplink` replaces the uplink latency
+        model (an RSU's wired backhaul)."""
+        n = n_receivers
         up_s = (
             float((uplink or self.models["uplink"]).sample_s(1, self.rng)[0])
             + 8 * n_bytes / self.cfg.uplink_bps
@@ -82,7 +92,7 @@ class Cellular:
         down_s = self.models["downlink"].sample_s(n, self.rng) + 8 * n_bytes / self.cfg.downlink_bps
         lost_up = self.rng.random() < self.cfg.loss_probability
         lost_down = self.rng.random(n) < self.cfg.loss_probability
-        arrival_s = now + up_s + cloud_s + c2c_s + down_s
+        arrival_s = now_s + up_s + cloud_s + c2c_s + down_s
         outcome = np.full(n, DELIVERED, dtype=np.int8)
         outcome[lost_down] = CELLULAR_LOSS
         if lost_up:
@@ -90,10 +100,4 @@ class Cellular:
         if sender_in_hole:
             outcome[:] = DEAD_ZONE
         hops = {"uplink": up_s, "cloud": cloud_s, "cloud_to_cloud": c2c_s, "downlink": down_s}
-        for i in np.flatnonzero(outcome == DELIVERED):
-            receiver, t_s = receiver_ids[i], float(arrival_s[i])
-            hop_i = {**hops, "downlink": float(down_s[i])}
-            self.kernel.at(t_s, Priority.DELIVER, "cell.deliver").callbacks.append(
-                lambda _e, r=receiver, t=t_s, h=hop_i: deliver(message, r, t, h)
-            )
-        self.on_result(message, receiver_ids, outcome, arrival_s, hops)
+        return CellularFates(outcome, arrival_s, hops, down_s)

@@ -7,6 +7,8 @@ are taken from the World (extrapolated to the instant asked for) or, for RSUs, f
 
 import numpy as np
 
+from desim.geometry import Motion, as_xy
+
 CONTINUOUS, ALTERNATING = 0, 1
 
 
@@ -93,38 +95,5 @@ class DeviceTable:
 
     def positions_m(self, t_s: float, devices: np.ndarray | None = None) -> np.ndarray:
         """(k, 2) positions of the given devices (default: all) at t_s: vehicles extrapolated from the
-        last step at constant acceleration (a braking vehicle stops, as World.position_at), RSUs fixed."""
+        last step at constant acceleration (desim.geometry.Motion), RSUs fixed."""
         return as_xy(self.motion(devices).at(t_s))
-
-
-def as_xy(z: np.ndarray) -> np.ndarray:
-    """(k, 2) x, y view of complex positions x + iy."""
-    return np.ascontiguousarray(z).view(np.float64).reshape(-1, 2)
-
-
-class Motion:
-    """Positions z(t) = z0 + v tau + a tau^2 / 2 along the heading (complex x + iy), tau = min(t - t_step,
-    stop time): constant acceleration from the last World step, a braking vehicle stops (as
-    World.position_at)."""
-
-    __slots__ = ("t0_s", "z0_m", "v", "half_a", "stop_s", "first_stop_s")
-
-    def __init__(self, t0_s: float, z0_m: np.ndarray, speed_mps, accel_mps2, heading_rad):
-        direction = np.cos(heading_rad) + 1j * np.sin(heading_rad)
-        self.t0_s, self.z0_m = t0_s, z0_m
-        self.v = direction * speed_mps
-        self.half_a = direction * (0.5 * accel_mps2) if np.any(accel_mps2) else None
-        braking = accel_mps2 < 0.0
-        self.stop_s = np.full(len(speed_mps), np.inf)
-        self.stop_s[braking] = np.maximum(speed_mps[braking], 0.0) / -accel_mps2[braking]
-        self.first_stop_s = float(self.stop_s.min(initial=np.inf))
-
-    def at(self, t_s: float) -> np.ndarray:
-        """(k,) complex positions x + iy at t_s (not before the step)."""
-        dt_s = max(t_s - self.t0_s, 0.0)
-        if self.half_a is None:  # constant speeds
-            return self.v * dt_s + self.z0_m
-        if dt_s <= self.first_stop_s:  # nobody has stopped yet: one scalar time for all
-            return (self.half_a * dt_s + self.v) * dt_s + self.z0_m
-        tau_s = np.minimum(dt_s, self.stop_s)
-        return (self.half_a * tau_s + self.v) * tau_s + self.z0_m

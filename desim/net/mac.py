@@ -15,6 +15,7 @@ from collections import defaultdict
 import numpy as np
 
 from desim.kernel.env import Kernel, Priority
+from desim.net.batches import Transmitted
 from desim.net.devices import ALTERNATING
 from desim.net.frames import Frame
 from radio_models import airtime_s, wave1609
@@ -30,11 +31,13 @@ class ChannelMac:
     """The MAC of every device on one channel; frames go to `medium.start` when they win access."""
 
     def __init__(
-        self, kernel: Kernel, medium, channel_kind: str, rng: np.random.Generator, queue_limit: int, on_drop
+        self, kernel: Kernel, medium, channel_kind: str, rng: np.random.Generator, *, queue_limit: int, tap
     ):
+        """`tap` takes the Transmitted record of a frame dropped at a full queue (outcome queue_drop)."""
         self.kernel, self.medium, self.kind, self.rng = kernel, medium, channel_kind, rng
         self.rate_mbps = medium.channels[channel_kind].cfg.rate_mbps
-        self.queue_limit, self.on_drop = queue_limit, on_drop
+        self.channel_number = medium.channels[channel_kind].cfg.number
+        self.queue_limit, self.tap = queue_limit, tap
         self.queues: dict[int, list[Frame]] = defaultdict(list)
         self.busy: set[int] = set()
         """Devices with a MAC event pending (an access, or the end of their own frame with more queued)."""
@@ -49,7 +52,18 @@ class ChannelMac:
         device = frame.device
         queue = self.queues[device]
         if len(queue) >= self.queue_limit:
-            self.on_drop(frame)
+            message = frame.message
+            self.tap.put(
+                Transmitted(
+                    message,
+                    "dsrc",
+                    self.channel_number,
+                    self.kernel.now,
+                    len(message.payload),
+                    frame.mpdu_bytes,
+                    outcome="queue_drop",
+                )
+            )
             return
         queue.append(frame)
         if len(queue) > 1:

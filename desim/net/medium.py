@@ -24,8 +24,10 @@ import numpy as np
 
 import radio_models
 from desim.config import ChannelSection
+from desim.geometry import as_xy
 from desim.kernel.env import Kernel, Priority
-from desim.net.devices import ALTERNATING, DeviceTable, as_xy
+from desim.net.batches import Aired
+from desim.net.devices import ALTERNATING, DeviceTable
 from desim.net.frames import (
     BELOW_SENSITIVITY,
     CHANNEL_INTERVAL,
@@ -139,10 +141,10 @@ class Channel:
 
 
 class Medium:
-    """Both DSRC channels; `start(frame)` puts a frame on the air, `on_end` receives the outcome."""
+    """Both DSRC channels; `start(frame)` puts a frame on the air, `out.put(Aired)` takes it when it ends."""
 
-    def __init__(self, kernel: Kernel, devices: DeviceTable, channels: dict[str, Channel], on_end):
-        self.kernel, self.devices, self.channels, self.on_end = kernel, devices, channels, on_end
+    def __init__(self, kernel: Kernel, devices: DeviceTable, channels: dict[str, Channel], out):
+        self.kernel, self.devices, self.channels, self.out = kernel, devices, channels, out
         self.links_evaluated = 0
         self._next_tx_id = 0
         self._listeners: dict[str, Listeners] = {}
@@ -297,7 +299,21 @@ class Medium:
         outcome = self._decide(tx, overlapping, sinr_db)
         arrival_s = np.divide(tx.distance_m, SPEED_OF_LIGHT_MPS)
         arrival_s += t_end_s
-        self.on_end(tx, outcome, arrival_s, sinr_db)
+        self.out.put(
+            Aired(
+                tx.frame,
+                t_start_s,
+                t_end_s,
+                channel.cfg.number,
+                cand,
+                outcome,
+                arrival_s,
+                tx.distance_m,
+                tx.mean_rx_dbm,
+                tx.rx_dbm,
+                sinr_db,
+            )
+        )
 
     def _decide(self, tx: Transmission, overlapping: list[Transmission], sinr_db: np.ndarray) -> np.ndarray:
         """Outcome code per candidate (see the module docstring for the order of causes)."""

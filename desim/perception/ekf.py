@@ -16,6 +16,8 @@ Section numbers of Bar-Shalom et al. are from memory, not checked against the bo
 
 import numpy as np
 
+from desim.geometry import wrap_rad
+
 SENSOR_PERIOD_S = 0.1  # thesis 4.1: sensors at 10 Hz
 SIGMA_ACCEL_MPS2 = 2.0  # unverified: typical spread of an urban car's acceleration, not in the thesis
 Q_ACCEL_M2PS3 = SIGMA_ACCEL_MPS2**2 * SENSOR_PERIOD_S  # velocity noise sqrt(q T) = sigma_a T over one period
@@ -29,11 +31,6 @@ _Q_TERMS = np.stack(
 )
 _MINUS_PLUS = np.array([-1.0, 1.0])
 _ADJUGATE, _ADJUGATE_SIGN = np.array([3, 1, 2, 0]), np.array([1.0, -1.0, -1.0, 1.0])  # of a flattened 2x2
-
-
-def wrap_rad(angle_rad: np.ndarray) -> np.ndarray:
-    """Angle wrapped to (-pi, pi]."""
-    return np.pi - np.mod(np.pi - angle_rad, 2.0 * np.pi)
 
 
 def predict(

@@ -18,12 +18,12 @@ The label is not sent: the superframe's ObjectType has no "connected" value (sup
 
 import numpy as np
 
+from desim.geometry import box_distance_m, largest_sigma_m
 from desim.messages import Superframe, heard
 from desim.perception import lidar, noise, segmentation
 from desim.perception.ekf import SIGMA_ACCEL_MPS2, wrap_rad
 from desim.perception.objects import superframe_of
 from desim.perception.tracking import Measurements, TrackTable, greedy_assign
-from desim.truth.grading import box_distance_m, largest_sigma_m
 
 BSM_MAX_AGE_S = 0.3
 """Design choice: a BSM labels tracks for three BSM periods (10 Hz, SAE J2945/1), two lost in a row."""
@@ -125,6 +125,11 @@ class Perception:
         """Vehicles the AV's LIDAR hit in the frame of its superframe of t_s (ground truth; else empty)."""
         t_seen, seen = self.seen_at_superframe.get(vehicle_id, (None, set()))
         return seen if t_seen is not None and abs(t_seen - t_s) < 1e-6 else set()
+
+    @property
+    def tracks_t_s(self) -> float | None:
+        """The instant every track is predicted to (the last LIDAR frame), None before the first."""
+        return self.tracks.t_s
 
     def local_map(self, vehicle_id: str):
         """The confirmed tracks of an AV (tracking.Gaussians), empty if it has not sensed yet."""

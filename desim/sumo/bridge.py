@@ -10,6 +10,7 @@ import os
 from dataclasses import dataclass
 from itertools import chain
 from pathlib import Path
+from xml.etree import ElementTree
 
 import libsumo
 import numpy as np
@@ -17,6 +18,7 @@ from libsumo import constants as tc
 
 from desim.errors import SumoError
 from desim.sumo import preflight
+from desim.sumo.demand import net_file_of
 from desim.world import VehicleStates
 
 POS, ANGLE, SPEED, ACCEL, LANE_INDEX, LANE_ID, LANE_POS = (
@@ -43,6 +45,7 @@ AV_SPEED_MODE = 0b100000
 """TraCI speed mode of a controlled AV: no safe speed, no accel/decel bounds, no right of way, no red-light
 braking (bits 0-4 off), foes inside a junction disregarded (bit 5): the commanded speed is applied as it is
 [sumo.dlr.de/docs/TraCI/Change_Vehicle_State.html]. desim.control bounds the acceleration itself."""
+NO_GEO_REFERENCE = "!"
 AV_LANE_CHANGE_MODE = 0
 """TraCI lane change mode of a controlled AV: no change of SUMO's own (bits 0-7 off); changeLane
 requests are executed without regard to other vehicles (bits 8-9 = 0)
@@ -70,6 +73,14 @@ class StepData:
     departed: list[str]
     arrived: list[str]
     collisions: list[Collision]
+
+
+def georeferenced(sumocfg: Path) -> bool:
+    """Whether the configuration's network has a projection (its <location projParameter> is not "!")."""
+    for _, element in ElementTree.iterparse(net_file_of(sumocfg)):
+        if element.tag == "location":
+            return element.get("projParameter", NO_GEO_REFERENCE) != NO_GEO_REFERENCE
+    return False
 
 
 def sumo_version() -> str:
@@ -170,6 +181,14 @@ class SumoBridge:
             "width_m": libsumo.vehicle.getWidth(vehicle_id),
             "type_id": libsumo.vehicle.getTypeID(vehicle_id),
         }
+
+    def geo_origin_deg(self) -> tuple[float, float] | None:
+        """(lat, lon) of the network's origin if the network has a projection (its <location
+        projParameter> is not "!"), else None."""
+        if not georeferenced(self.sumocfg):
+            return None
+        lon_deg, lat_deg = libsumo.simulation.convertGeo(0.0, 0.0)
+        return lat_deg, lon_deg
 
     def run_stop_signs(self, vehicle_id: str) -> None:
         """Make a vehicle ignore right of way and stop signs (thesis 4.2.2: some vehicles run the stop)."""

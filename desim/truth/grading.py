@@ -21,28 +21,13 @@ distance is to the box, 0 inside it).
 
 import numpy as np
 
+from desim.geometry import box_distance_m, largest_sigma_m  # noqa: F401 (re-exported for callers)
+
 RANGE_M = 120.0  # thesis 4.1: LIDAR range; FN events are graded within it
 TOLERANCE_M = 1.5
 """Design choice: an estimate within 1.5 m of a vehicle's box is that vehicle (half a lane width)."""
 SIGMA_TOLERANCE_M = 2.0
 """Design choice: a position sigma above 2 m (largest axis) is too uncertain to count as seen."""
-
-
-def box_distance_m(points_xy, centers_xy, headings_rad, lengths_m, widths_m) -> np.ndarray:
-    """(p, b) distance from each point to each oriented rectangle (0 inside)."""
-    d = np.asarray(points_xy, float)[:, None, :] - np.asarray(centers_xy, float)[None, :, :]
-    c, s = np.cos(headings_rad)[None, :], np.sin(headings_rad)[None, :]
-    along = np.abs(d[..., 0] * c + d[..., 1] * s) - np.asarray(lengths_m)[None, :] / 2
-    across = np.abs(-d[..., 0] * s + d[..., 1] * c) - np.asarray(widths_m)[None, :] / 2
-    return np.hypot(np.maximum(along, 0.0), np.maximum(across, 0.0))
-
-
-def largest_sigma_m(cov_m2) -> np.ndarray:
-    """Square root of the largest eigenvalue of each 2x2 covariance."""
-    cov = np.asarray(cov_m2, float).reshape(-1, 2, 2)
-    half_trace = (cov[:, 0, 0] + cov[:, 1, 1]) / 2
-    det = cov[:, 0, 0] * cov[:, 1, 1] - cov[:, 0, 1] * cov[:, 1, 0]
-    return np.sqrt(half_trace + np.sqrt(np.maximum(half_trace**2 - det, 0.0)))
 
 
 def best_match(distance_m: np.ndarray, sigma_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -67,7 +67,7 @@ def run_case(name: str, folder: Path) -> Path:
     scenario, overrides = CASES[name]
     config, _ = load_scenario(scenario, list(overrides))
     out = folder / name
-    run_one(config, out)
+    run_one(config, out, overwrite=True)
     return out
 
 

@@ -6,8 +6,9 @@ import pytest
 
 from desim.config import load_scenario
 from desim.experiment.run import run_one
+from desim.geometry import box_distance_m
+from desim.net.radio import Radio
 from desim.roles import Role
-from desim.truth.grading import box_distance_m
 
 RADIO_KEYS = [
     "bsm_tx",
@@ -53,7 +54,7 @@ class Listener:
 
     def __init__(self, ctx):
         self.got = []
-        radio = next(p for p in ctx.parts if type(p).__name__ == "RadioLayer")
+        radio = next(p for p in ctx.parts if isinstance(p, Radio))
         radio.subscribe(
             "superframe", lambda receiver, message, t_s: self.got.append((receiver, message, t_s))
         )
@@ -167,7 +168,7 @@ class SimulatedBsmProbe:
 
     def __init__(self, ctx):
         self.world, self.got, self.real = ctx.world, [], 0
-        radio = next(p for p in ctx.parts if type(p).__name__ == "RadioLayer")
+        radio = next(p for p in ctx.parts if isinstance(p, Radio))
         radio.subscribe("bsm", self.on_bsm)
 
     def on_bsm(self, receiver, message, t_s):

@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
 
+from desim.geometry import heading_from_sumo_angle
 from desim.roles import Role
-from desim.world import VehicleStates, World, heading_from_sumo_angle
+from desim.world import VehicleStates, World
 
 
 def states(t_s, ids, front_xy, angle_deg, speed, accel):

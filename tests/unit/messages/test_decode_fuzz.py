@@ -46,7 +46,20 @@ BSM_RANGES = {
     "length": (0, 4095),
 }
 VALID_BSM = encode_bsm(
-    bsm_fields(["veh0"], [150.0], [-20.0], [0.4], [22.0], [-1.2], [4.5], [1.8], 61.234, 7, GEO), 0
+    bsm_fields(
+        ["veh0"],
+        x_m=[150.0],
+        y_m=[-20.0],
+        heading_rad=[0.4],
+        speed_mps=[22.0],
+        accel_mps2=[-1.2],
+        length_m=[4.5],
+        width_m=[1.8],
+        t_s=61.234,
+        msg_count=7,
+        geo=GEO,
+    ),
+    0,
 )
 VALID_SUPERFRAME = encode_superframe(
     Superframe(

@@ -4,6 +4,7 @@ import numpy as np
 
 from desim.config import ChannelSection, ModelSpec
 from desim.kernel import Kernel
+from desim.net.batches import Aired
 from desim.net.devices import CONTINUOUS, DeviceTable
 from desim.net.frames import Frame, Message
 from desim.net.mac import ChannelMac
@@ -58,14 +59,21 @@ class Harness:
             self.kernel,
             self.devices,
             self.channels,
-            lambda tx, outcome, arrival_s, sinr_db: self.ended.append((tx, outcome, sinr_db)),
+            self,
         )
         self.drops = []
         self.macs = {
-            k: ChannelMac(self.kernel, self.medium, k, rng.stream(f"mac.{k}"), 4, self.drops.append)
+            k: ChannelMac(self.kernel, self.medium, k, rng.stream(f"mac.{k}"), queue_limit=4, tap=self)
             for k in ("cch", "sch")
         }
         self._ids = 0
+
+    def put(self, record) -> None:
+        """The medium's ended frames (Aired) and the MACs' queue drops (Transmitted) land here."""
+        if isinstance(record, Aired):
+            self.ended.append((record, record.outcome, record.sinr_db))
+        else:
+            self.drops.append(record)
 
     def frame(self, sender: int, channel="cch", mpdu_bytes=100, ac="AC_VO") -> Frame:
         self._ids += 1

@@ -3,9 +3,9 @@ import pytest
 
 from desim.config import CellularSection, ModelSpec
 from desim.kernel import Kernel
-from desim.net.cellular import TABLE5_MAX_S, Cellular, hop_models
+from desim.net.cellular import TABLE5_MAX_S, CellularHops, hop_models
+from desim.net.delivery import StaleFilter, filter_delivered
 from desim.net.frames import CELLULAR_LOSS, DEAD_ZONE, DELIVERED, STALE, Message
-from desim.net.router import StaleFilter, filter_delivered
 
 
 def constant(latency_s):
@@ -22,45 +22,29 @@ def cellular(**cfg):
         uplink_bps=1e6,
         downlink_bps=2e6,
     )
-    k = Kernel(1)
-    results, arrivals = [], []
-    net = Cellular(
-        k,
-        CellularSection(**{**base, **cfg}),
-        k.rng.stream("cell"),
-        lambda m, ids, outcome, arrival_s, hops: results.append((ids, outcome, arrival_s)),
-    )
-    return k, net, results, arrivals
+    return CellularHops(CellularSection(**{**base, **cfg}), Kernel(1).rng.stream("cell"))
 
 
 def test_latency_is_the_sum_of_the_hops_plus_serialization():
-    k, net, results, arrivals = cellular(two_clouds=True)
-    msg = Message(1, "superframe", "a", 0.0, b"x" * 500)
-    net.send(msg, 500, False, ["b", "c"], lambda m, r, t, hops: arrivals.append((r, t, hops)))
-    k.run()
+    fates = cellular(two_clouds=True).draw(0.0, 500, 2, sender_in_hole=False)
     # 0.030 + 500*8/1e6 (4 ms) + 0.005 + 0.1 (cloud to cloud) + 0.020 + 500*8/2e6 (2 ms)
     expected = 0.030 + 0.004 + 0.005 + 0.100 + 0.020 + 0.002
-    assert [(r, pytest.approx(t)) for r, t, _ in arrivals] == [("b", expected), ("c", expected)]
-    assert list(results[0][1]) == [DELIVERED, DELIVERED]
+    assert fates.arrival_s.tolist() == pytest.approx([expected, expected])
+    assert list(fates.outcome) == [DELIVERED, DELIVERED]
 
 
 def test_a_sender_in_a_coverage_hole_reaches_nobody():
-    k, net, results, arrivals = cellular()
-    net.send(Message(1, "bsm", "a", 0.0, b"x"), 1, True, ["b", "c"], lambda *a: arrivals.append(a))
-    k.run()
-    assert arrivals == [] and list(results[0][1]) == [DEAD_ZONE, DEAD_ZONE]
+    fates = cellular().draw(0.0, 1, 2, sender_in_hole=True)
+    assert list(fates.outcome) == [DEAD_ZONE, DEAD_ZONE]
 
 
 def test_loss_probability_applies_to_uplink_and_downlink():
-    k, net, results, arrivals = cellular(loss_probability=0.2)
-    n = 4000
-    for i in range(n):
-        net.send(Message(i, "bsm", "a", 0.0, b"x"), 1, False, ["b"], lambda *a: None)
-    k.run()
-    delivered = sum(int(r[1][0] == DELIVERED) for r in results)
+    hops, n = cellular(loss_probability=0.2), 4000
+    outcomes = [hops.draw(0.0, 1, 1, sender_in_hole=False).outcome[0] for _ in range(n)]
+    delivered = sum(int(o == DELIVERED) for o in outcomes)
     p = 0.8 * 0.8  # both hops must survive
     assert abs(delivered / n - p) < 4 * np.sqrt(p * (1 - p) / n)
-    assert all(r[1][0] in (DELIVERED, CELLULAR_LOSS) for r in results)
+    assert all(o in (DELIVERED, CELLULAR_LOSS) for o in outcomes)
 
 
 def test_thesis_table5_preset_maxima_over_5000_interactions():
@@ -91,9 +75,19 @@ def test_filter_delivered_marks_stale_and_decode_errors():
     f = StaleFilter()
     outcome = np.array([DELIVERED, DELIVERED], dtype=np.int8)
     first = Message(1, "bsm", "a", 1.0, b"ok")
-    assert filter_delivered(outcome, first, lambda b: b, f, 0, np.array([1, 2])).tolist() == [DELIVERED] * 2
+    assert (
+        filter_delivered(
+            outcome, first, f, sender=0, receivers=np.array([1, 2]), decoder=lambda b: b
+        ).tolist()
+        == [DELIVERED] * 2
+    )
     again = Message(1, "bsm", "a", 1.0, b"ok")  # the same generation by the other path
-    assert filter_delivered(outcome, again, lambda b: b, f, 0, np.array([1, 2])).tolist() == [STALE] * 2
+    assert (
+        filter_delivered(
+            outcome, again, f, sender=0, receivers=np.array([1, 2]), decoder=lambda b: b
+        ).tolist()
+        == [STALE] * 2
+    )
 
     def broken(_b):
         raise ValueError("truncated")
@@ -101,7 +95,10 @@ def test_filter_delivered_marks_stale_and_decode_errors():
     bad = Message(2, "bsm", "a", 2.0, b"\x00")
     from desim.net.frames import DECODE_ERROR
 
-    assert filter_delivered(outcome, bad, broken, f, 0, np.array([1, 2])).tolist() == [DECODE_ERROR] * 2
+    assert (
+        filter_delivered(outcome, bad, f, sender=0, receivers=np.array([1, 2]), decoder=broken).tolist()
+        == [DECODE_ERROR] * 2
+    )
 
 
 def test_simulated_bsms_of_one_sender_are_filtered_per_vehicle_they_report():
@@ -113,8 +110,16 @@ def test_simulated_bsms_of_one_sender_are_filtered_per_vehicle_they_report():
     other = Message(3, "bsm", "av", 1.0, b"s", simulated_for="av/track4")
     assert not real.simulated and one.simulated
     for message in (real, one, other):  # same sender, same instant: all three are new
-        assert filter_delivered(outcome, message, lambda b: b, f, 0, rx).tolist() == [DELIVERED] * 2
+        assert (
+            filter_delivered(outcome, message, f, sender=0, receivers=rx, decoder=lambda b: b).tolist()
+            == [DELIVERED] * 2
+        )
     again = Message(2, "bsm", "av", 1.0, b"s", simulated_for="av/track3")  # the copy by the other path
-    assert filter_delivered(outcome, again, lambda b: b, f, 0, rx).tolist() == [STALE] * 2
+    assert (
+        filter_delivered(outcome, again, f, sender=0, receivers=rx, decoder=lambda b: b).tolist()
+        == [STALE] * 2
+    )
     later = Message(4, "bsm", "av", 1.1, b"s", simulated_for="av/track3")
-    assert filter_delivered(outcome[:1], later, lambda b: b, f, 0, rx[:1]).tolist() == [DELIVERED]
+    assert filter_delivered(
+        outcome[:1], later, f, sender=0, receivers=rx[:1], decoder=lambda b: b
+    ).tolist() == [DELIVERED]

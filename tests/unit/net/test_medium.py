@@ -19,7 +19,7 @@ def test_received_power_is_tx_power_minus_free_space_loss():
     h.kernel.run()
     tx, outcome, sinr_db = h.ended[0]
     expected = 20.0 - fspl_db(np.array([100.0, 250.0]), 5.890e9)  # channel 178: 5.890 GHz, 20 dBm
-    np.testing.assert_allclose(tx.rx_dbm, expected, atol=1e-9)
+    np.testing.assert_allclose(tx.rx_power_dbm, expected, atol=1e-9)
     assert h.outcomes() == {"d1": "delivered", "d2": "delivered"}
     noise_dbm = -174 + 10 * np.log10(10e6) + 5.0  # thermal noise in 10 MHz + 5 dB noise figure
     np.testing.assert_allclose(sinr_db, expected - noise_dbm, atol=1e-6)

@@ -1,4 +1,7 @@
-"""The `messages` and `latency` tables of a run and the radio keys of summary.json.
+"""The recording tap of the radio: the `messages` and `latency` tables and the radio keys of summary.json.
+
+Every element of the radio pipeline puts what it did into the tap (Transmitted, Receptions, Hops from
+desim.net.batches); the tap alone writes rows and keeps the counters.
 
 messages: one row per transmission (event "tx") and per candidate reception (event "rx"):
 msg_id, cls, path (dsrc/cellular), channel (178, 172... or 0 for cellular), event, sender,
@@ -16,7 +19,8 @@ The rx_<outcome> counts are over every candidate reception of every message, sim
 import numpy as np
 import pyarrow as pa
 
-from desim.net.frames import DELIVERED, OUTCOMES
+from desim.net.batches import Hops, Receptions, Transmitted
+from desim.net.frames import DELIVERED, OUTCOMES, QUEUE_DROP
 
 MESSAGES_SCHEMA = {
     "msg_id": pa.int64(),
@@ -55,8 +59,8 @@ def kind_of(message) -> str:
     return "simulated_bsm" if message.simulated else message.cls
 
 
-class RadioRecords:
-    """Writes the tables and keeps the counters the summary needs."""
+class RecordingTap:
+    """put(record): writes the rows of a Transmitted, Receptions or Hops and keeps the summary's counters."""
 
     def __init__(self, recorder, pdr_range_m: float):
         self.pdr_range_m = pdr_range_m
@@ -71,103 +75,101 @@ class RadioRecords:
         self.latencies_s: dict[tuple[str, str], list[np.ndarray]] = {k: [] for k in self.tx}
         self.outcome_counts = np.zeros(len(OUTCOMES), dtype=np.int64)
 
-    def transmission(
-        self, message, path, channel, t_start_s, payload_bytes, frame_bytes, outcome="sent", relay=""
-    ) -> None:
-        """One transmission (`relay`: the RSU that rebroadcast it, else "")."""
-        if not relay:
-            self.tx[(kind_of(message), path)] += 1
+    def put(self, record: Transmitted | Receptions | Hops) -> None:
+        if isinstance(record, Receptions):
+            self._receptions(record)
+        elif isinstance(record, Transmitted):
+            self._transmission(record)
+        else:
+            self._hops(record)
+
+    def _transmission(self, t: Transmitted) -> None:
+        """One transmission (a relayed one is recorded but not counted); a queue drop is also the fate of
+        the frame (outcome count queue_drop)."""
+        message = t.message
+        if not t.relay:
+            self.tx[(kind_of(message), t.path)] += 1
+        if t.outcome == "queue_drop":
+            self.outcome_counts[QUEUE_DROP] += 1
         self.messages.append(
             msg_id=message.msg_id,
             cls=message.cls,
-            path=path,
-            channel=channel,
+            path=t.path,
+            channel=t.channel,
             event="tx",
             sender=message.sender_id,
             receiver="",
             resolution=message.resolution,
             t_gen_s=message.t_gen_s,
-            t_start_s=t_start_s,
+            t_start_s=t.t_start_s,
             t_arrival_s=None,
-            payload_bytes=payload_bytes,
-            frame_bytes=frame_bytes,
+            payload_bytes=t.payload_bytes,
+            frame_bytes=t.frame_bytes,
             distance_m=None,
             rx_power_dbm=None,
             sinr_db=None,
-            outcome=outcome,
+            outcome=t.outcome,
             latency_s=None,
-            relay=relay,
+            relay=t.relay,
             simulated=message.simulated,
         )
 
-    def receptions(
-        self,
-        message,
-        path,
-        channel,
-        t_start_s,
-        receivers: list[str],
-        outcome: np.ndarray,
-        arrival_s: np.ndarray,
-        payload_bytes,
-        frame_bytes,
-        distance_m=None,
-        rx_power_dbm=None,
-        sinr_db=None,
-        relay="",
-    ) -> None:
-        """Candidate receptions of one transmission (arrays aligned with `receivers`); receptions of an
-        RSU's rebroadcast (`relay`) are recorded but not counted in the summary's direct-path figures."""
-        n = len(receivers)
+    def _receptions(self, r: Receptions) -> None:
+        """Candidate receptions of one transmission; receptions of an RSU's rebroadcast (`relay`) are
+        recorded but not counted in the summary's direct-path figures."""
+        n = len(r.receivers)
         if n == 0:
             return
+        message, outcome = r.message, r.outcome
         delivered = outcome == DELIVERED
-        latency_s = np.where(delivered, arrival_s - message.t_gen_s, np.nan)
+        latency_s = np.where(delivered, r.arrival_s - message.t_gen_s, np.nan)
         self.outcome_counts += np.bincount(outcome, minlength=len(OUTCOMES))
-        if not relay:
-            key = (kind_of(message), path)
+        if not r.relay:
+            key = (kind_of(message), r.path)
             self.rx_candidates[key] += n
             self.rx_delivered[key] += int(np.count_nonzero(delivered))
             self.latencies_s[key].append(latency_s[delivered])
-            if distance_m is not None:
-                in_range = distance_m <= self.pdr_range_m
+            if r.distance_m is not None:
+                in_range = r.distance_m <= self.pdr_range_m
                 self.pdr_counts[key][0] += int(np.count_nonzero(delivered & in_range))
                 self.pdr_counts[key][1] += int(np.count_nonzero(in_range))
-        nan = np.full(n, np.nan) if distance_m is None or rx_power_dbm is None or sinr_db is None else None
+        powers = (r.distance_m, r.rx_power_dbm, r.sinr_db)
+        nan = np.full(n, np.nan) if any(p is None for p in powers) else None
         self.messages.extend(
             msg_id=message.msg_id,
             cls=message.cls,
-            path=path,
-            channel=channel,
+            path=r.path,
+            channel=r.channel,
             event="rx",
             sender=message.sender_id,
-            receiver=receivers,
+            receiver=r.receivers,
             resolution=message.resolution,
             t_gen_s=message.t_gen_s,
-            t_start_s=t_start_s,
-            t_arrival_s=np.where(delivered, arrival_s, np.nan),
-            payload_bytes=payload_bytes,
-            frame_bytes=frame_bytes,
-            distance_m=nan if distance_m is None else distance_m,
-            rx_power_dbm=nan if rx_power_dbm is None else rx_power_dbm,
-            sinr_db=nan if sinr_db is None else sinr_db,
+            t_start_s=r.t_start_s,
+            t_arrival_s=np.where(delivered, r.arrival_s, np.nan),
+            payload_bytes=r.payload_bytes,
+            frame_bytes=r.frame_bytes,
+            distance_m=nan if r.distance_m is None else r.distance_m,
+            rx_power_dbm=nan if r.rx_power_dbm is None else r.rx_power_dbm,
+            sinr_db=nan if r.sinr_db is None else r.sinr_db,
             outcome=OUTCOME_NAMES[outcome].tolist(),
             latency_s=latency_s,
-            relay=relay,
+            relay=r.relay,
             simulated=message.simulated,
         )
 
-    def receiver_hops(self, message, path, receivers: list[str], hops: dict[str, np.ndarray]) -> None:
-        """Per-receiver hops of one transmission (arrays aligned with `receivers`)."""
-        for hop, latency_s in hops.items():
-            self.latency.extend(
-                msg_id=message.msg_id, path=path, receiver=receivers, hop=hop, latency_s=latency_s
-            )
-
-    def hops(self, message, path, receiver, hops: dict[str, float]) -> None:
-        for hop, latency_s in hops.items():
+    def _hops(self, h: Hops) -> None:
+        """Latency hops: per receiver (arrays aligned with a receiver list), or one value each."""
+        message = h.message
+        if isinstance(h.receiver, list):
+            for hop, latency_s in h.hops.items():
+                self.latency.extend(
+                    msg_id=message.msg_id, path=h.path, receiver=h.receiver, hop=hop, latency_s=latency_s
+                )
+            return
+        for hop, latency_s in h.hops.items():
             self.latency.append(
-                msg_id=message.msg_id, path=path, receiver=receiver, hop=hop, latency_s=latency_s
+                msg_id=message.msg_id, path=h.path, receiver=h.receiver, hop=hop, latency_s=latency_s
             )
 
     def summary(self, cbr_cch_mean: float | None) -> dict[str, object]:

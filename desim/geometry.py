@@ -1,0 +1,67 @@
+"""Plane geometry shared by perception, radio, fusion and truth: angles, oriented boxes, covariances and
+motion between SUMO steps. A leaf module: it imports nothing of desim.
+
+Conventions: network metres (x east, y north); headings counter-clockwise from +x (east) in radians.
+"""
+
+import numpy as np
+
+
+def wrap_rad(angle_rad: np.ndarray) -> np.ndarray:
+    """Angle wrapped to (-pi, pi]."""
+    return np.pi - np.mod(np.pi - angle_rad, 2.0 * np.pi)
+
+
+def heading_from_sumo_angle(angle_deg: np.ndarray) -> np.ndarray:
+    """SUMO angle (deg, clockwise from north) -> heading (rad, counter-clockwise from east) in (-pi, pi]."""
+    return np.radians(180.0 - np.mod(90.0 + np.asarray(angle_deg, dtype=float), 360.0))
+
+
+def box_distance_m(points_xy, centers_xy, headings_rad, lengths_m, widths_m) -> np.ndarray:
+    """(p, b) distance from each point (p, 2) to each of b oriented rectangles (0 inside)."""
+    d = np.asarray(points_xy, float)[:, None, :] - np.asarray(centers_xy, float)[None, :, :]
+    c, s = np.cos(headings_rad)[None, :], np.sin(headings_rad)[None, :]
+    along = np.abs(d[..., 0] * c + d[..., 1] * s) - np.asarray(lengths_m)[None, :] / 2
+    across = np.abs(-d[..., 0] * s + d[..., 1] * c) - np.asarray(widths_m)[None, :] / 2
+    return np.hypot(np.maximum(along, 0.0), np.maximum(across, 0.0))
+
+
+def largest_sigma_m(cov_m2) -> np.ndarray:
+    """Square root of the largest eigenvalue of each 2x2 covariance (n, 2, 2) -> (n,)."""
+    cov = np.asarray(cov_m2, float).reshape(-1, 2, 2)
+    half_trace = (cov[:, 0, 0] + cov[:, 1, 1]) / 2
+    det = cov[:, 0, 0] * cov[:, 1, 1] - cov[:, 0, 1] * cov[:, 1, 0]
+    return np.sqrt(half_trace + np.sqrt(np.maximum(half_trace**2 - det, 0.0)))
+
+
+def as_xy(z: np.ndarray) -> np.ndarray:
+    """(k, 2) x, y view of complex positions x + iy."""
+    return np.ascontiguousarray(z).view(np.float64).reshape(-1, 2)
+
+
+class Motion:
+    """Positions z(t) = z0 + v tau + a tau^2 / 2 along the heading (complex x + iy), tau = min(t - t0,
+    stop time): constant acceleration from the last SUMO step, and a braking vehicle stops rather than
+    reversing (DESIGN step 4: positions between SUMO steps are extrapolated from the last step)."""
+
+    __slots__ = ("t0_s", "z0_m", "v", "half_a", "stop_s", "first_stop_s")
+
+    def __init__(self, t0_s: float, z0_m: np.ndarray, speed_mps, accel_mps2, heading_rad):
+        direction = np.cos(heading_rad) + 1j * np.sin(heading_rad)
+        self.t0_s, self.z0_m = t0_s, z0_m
+        self.v = direction * speed_mps
+        self.half_a = direction * (0.5 * accel_mps2) if np.any(accel_mps2) else None
+        braking = accel_mps2 < 0.0
+        self.stop_s = np.full(len(speed_mps), np.inf)
+        self.stop_s[braking] = np.maximum(speed_mps[braking], 0.0) / -accel_mps2[braking]
+        self.first_stop_s = float(self.stop_s.min(initial=np.inf))
+
+    def at(self, t_s: float) -> np.ndarray:
+        """(k,) complex positions x + iy at t_s (not before t0)."""
+        dt_s = max(t_s - self.t0_s, 0.0)
+        if self.half_a is None:  # constant speeds
+            return self.v * dt_s + self.z0_m
+        if dt_s <= self.first_stop_s:  # nobody has stopped yet: one scalar time for all
+            return (self.half_a * dt_s + self.v) * dt_s + self.z0_m
+        tau_s = np.minimum(dt_s, self.stop_s)
+        return (self.half_a * tau_s + self.v) * tau_s + self.z0_m

@@ -1,0 +1,129 @@
+"""Typed records that the radio's elements hand each other (DESIGN step 4).
+
+sender -> Outgoing -> router -> DsrcSend / CellularSend -> DSRC or cellular path -> Delivered ->
+RSU relay or subscribed applications. The recording tap observes Transmitted, Receptions and Hops.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from desim.messages import Superframe
+from desim.net.frames import Frame, Message
+
+
+@dataclass(frozen=True, slots=True)
+class Outgoing:
+    """A message a vehicle sends now, before the router chooses its path."""
+
+    message: Message
+    device: int
+    """The sender's device index (desim.net.devices.DeviceTable)."""
+    row: int
+    """The sender's World row (its position and lane, for zones and the cellular geocast)."""
+    superframe: Superframe | None = None
+    """The object list of a superframe message (the router's split policy reduces it)."""
+
+
+@dataclass(frozen=True, slots=True)
+class DsrcSend:
+    """A message to queue at a device on the DSRC channel of its class."""
+
+    message: Message
+    device: int
+
+
+@dataclass(frozen=True, slots=True)
+class CellularSend:
+    """A message to send up the cellular path and down to the receivers near `origin_xy_m`."""
+
+    message: Message
+    origin_xy_m: tuple[float, float]
+    sender_in_hole: bool
+    """The sender is in a coverage hole: it reaches nobody (outcome dead_zone)."""
+    uplink: object = None
+    """A latency model replacing the uplink's (an RSU's wired backhaul), or None."""
+
+
+@dataclass(frozen=True, slots=True)
+class Aired:
+    """A DSRC frame that ended, with the medium's verdict for every candidate receiver."""
+
+    frame: Frame
+    t_start_s: float
+    t_end_s: float
+    channel: int
+    """US DSRC channel number (178, 172, ...)."""
+    candidates: np.ndarray
+    """(n,) device indices, ascending."""
+    outcome: np.ndarray
+    """(n,) int8 outcome codes (desim.net.frames.OUTCOMES)."""
+    arrival_s: np.ndarray
+    """(n,) end of the frame at each receiver (propagation included)."""
+    distance_m: np.ndarray
+    mean_rx_dbm: np.ndarray
+    """(n,) received power with path loss and shadowing, without fading."""
+    rx_power_dbm: np.ndarray
+    """(n,) received power of this frame (fading included)."""
+    sinr_db: np.ndarray
+
+
+@dataclass(frozen=True, slots=True)
+class Delivered:
+    """One accepted delivery of a message to one device, at the host at `t_s`."""
+
+    message: Message
+    receiver_id: str
+    device: int
+    t_s: float
+
+
+@dataclass(frozen=True, slots=True)
+class Transmitted:
+    """One transmission, for the `messages` table (event "tx")."""
+
+    message: Message
+    path: str
+    """"dsrc" or "cellular"."""
+    channel: int
+    """DSRC channel number, 0 for cellular."""
+    t_start_s: float
+    payload_bytes: int
+    frame_bytes: int
+    outcome: str = "sent"
+    """"sent", or "queue_drop" / "dead_zone" for a transmission that never left."""
+    relay: str = ""
+    """The RSU that rebroadcast it, else ""."""
+
+
+@dataclass(frozen=True, slots=True)
+class Receptions:
+    """Candidate receptions of one transmission, for the `messages` table (event "rx"); arrays are
+    aligned with `receivers`. Power columns are None where the path has none (cellular)."""
+
+    message: Message
+    path: str
+    channel: int
+    t_start_s: float
+    receivers: list[str]
+    outcome: np.ndarray
+    """(n,) int8 outcome codes."""
+    arrival_s: np.ndarray
+    """(n,) host arrival times (used where delivered)."""
+    payload_bytes: int
+    frame_bytes: int
+    distance_m: np.ndarray | None = None
+    rx_power_dbm: np.ndarray | None = None
+    sinr_db: np.ndarray | None = None
+    relay: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class Hops:
+    """Latency hops of a delivered message, for the `latency` table: with `receiver` a list, one array
+    per hop aligned with it; with a string ("" before the receivers part), one float per hop."""
+
+    message: Message
+    path: str
+    receiver: str | list[str]
+    hops: dict[str, object]

@@ -1,0 +1,130 @@
+"""Delivery at a receiver: decode once, drop stale copies (thesis 6.1.1), time the hand-over to the host.
+
+At each receiver a copy is accepted only if it is newer than the last accepted message of that sender
+and class (for a simulated BSM: of the vehicle it reports), or is the full-resolution correction of the
+low-resolution copy of the same generation; other copies become `stale`. A payload is decoded (once
+per message) only if an application subscribes to its class; one that fails is `decode_error`.
+Accepted deliveries go to the RSU relay when the receiver is an RSU, else to the subscriptions.
+"""
+
+import numpy as np
+
+from desim.net.batches import Delivered
+from desim.net.frames import DECODE_ERROR, DELIVERED, STALE, Message
+
+RESOLUTION_CODE = {"low": 1, "full": 2}
+
+
+class StaleFilter:
+    """Last accepted generation time and resolution per (sender, receiver) device pair, per class;
+    simulated BSMs per (receiver, tracked vehicle they report), as an AV sends several at once."""
+
+    def __init__(self):
+        self._t_gen: dict[str, np.ndarray] = {}  # class -> [sender, receiver]
+        self._res: dict[str, np.ndarray] = {}
+        self._keyed: dict[str, dict[int, tuple[float, int]]] = {}
+
+    def _grow(self, cls: str, n: int) -> None:
+        t, r = self._t_gen.get(cls), self._res.get(cls)
+        if t is None or len(t) < n:
+            size = max(n, 2 * (0 if t is None else len(t)), 16)
+            new_t, new_r = np.full((size, size), -np.inf), np.zeros((size, size), dtype=np.int8)
+            if t is not None:
+                new_t[: len(t), : len(t)], new_r[: len(r), : len(r)] = t, r
+            self._t_gen[cls], self._res[cls] = new_t, new_r
+
+    def accept(
+        self, cls: str, sender: int, receivers: np.ndarray, t_gen_s: float, resolution: str
+    ) -> np.ndarray:
+        """Boolean per receiver: accepted (and remembered) or stale."""
+        self._grow(cls, max(sender, int(receivers.max(initial=0))) + 1)
+        sender_t, sender_r = self._t_gen[cls][sender], self._res[cls][sender]  # views of the sender's row
+        last_t, last_r = sender_t[receivers], sender_r[receivers]
+        code = RESOLUTION_CODE[resolution]
+        ok = (t_gen_s > last_t) | ((t_gen_s == last_t) & (code > last_r))
+        accepted = receivers[ok]
+        sender_t[accepted] = t_gen_s
+        sender_r[accepted] = code
+        return ok
+
+    def accept_keyed(self, key: str, receivers: np.ndarray, t_gen_s: float, resolution: str) -> np.ndarray:
+        """`accept` for a sender named by a key (a simulated BSM's tracked vehicle)."""
+        last = self._keyed.setdefault(key, {})
+        code = RESOLUTION_CODE[resolution]
+        ok = np.zeros(len(receivers), dtype=bool)
+        for i, receiver in enumerate(receivers.tolist()):
+            t, r = last.get(receiver, (-np.inf, 0))
+            if t_gen_s > t or (t_gen_s == t and code > r):
+                ok[i] = True
+                last[receiver] = (t_gen_s, code)
+        return ok
+
+
+def decode_once(message: Message, decoder) -> bool:
+    """Decode a message's payload the first time it is delivered; False if it is malformed."""
+    if message.decoded is None and not message.decode_failed:
+        try:
+            message.decoded = decoder(message.payload)
+        except ValueError:  # desim.messages.DecodeError
+            message.decode_failed = True
+    return not message.decode_failed
+
+
+def filter_delivered(
+    outcome: np.ndarray,
+    message: Message,
+    stale: StaleFilter,
+    *,
+    sender: int,
+    receivers: np.ndarray,
+    decoder=None,
+) -> np.ndarray:
+    """Turn delivered receptions into decode_error or stale where they are; returns the new outcomes.
+
+    With a `decoder` the payload is decoded first (once per message); without, it is not decoded.
+    """
+    delivered = outcome == DELIVERED
+    if not delivered.any():
+        return outcome
+    outcome = outcome.copy()
+    if decoder is not None and not decode_once(message, decoder):
+        outcome[delivered] = DECODE_ERROR
+        return outcome
+    idx = np.flatnonzero(delivered)
+    if message.simulated:
+        ok = stale.accept_keyed(message.simulated_for, receivers[idx], message.t_gen_s, message.resolution)
+    else:
+        ok = stale.accept(message.cls, sender, receivers[idx], message.t_gen_s, message.resolution)
+    outcome[idx[~ok]] = STALE
+    return outcome
+
+
+class Delivery:
+    """Receptions the channel delivered -> accepted deliveries; put(Delivered) passes each one on."""
+
+    def __init__(self, *, kernel, devices, codec, subscriptions, relay, host_latency, host_rng):
+        """`relay` takes deliveries to RSUs, `subscriptions` those to vehicles; `host_latency` is the
+        OBU -> host hop model (thesis Table 5: DSRC OBU - ROS) drawn from `host_rng`."""
+        self.kernel, self.devices, self.codec = kernel, devices, codec
+        self.subscriptions, self.relay = subscriptions, relay
+        self.host_latency, self.host_rng = host_latency, host_rng
+        self.stale = StaleFilter()
+
+    def accept(self, message: Message, outcome: np.ndarray, receivers: np.ndarray) -> np.ndarray:
+        """Outcomes after decoding and the stale filter, for receiver device indices `receivers`."""
+        wanted = self.subscriptions.wants(message.cls)
+        decoder = self.codec.decoder(message.cls, self.kernel.now) if wanted else None
+        sender = self.devices.index[message.sender_id]
+        return filter_delivered(
+            outcome, message, self.stale, sender=sender, receivers=receivers, decoder=decoder
+        )
+
+    def host_latency_s(self, n: int) -> np.ndarray:
+        """OBU -> host latency of n accepted receptions."""
+        return self.host_latency.sample_s(n, self.host_rng)
+
+    def put(self, item: Delivered) -> None:
+        if self.devices.is_rsu[item.device]:
+            self.relay.put(item)
+        elif self.subscriptions.wants(item.message.cls):
+            self.subscriptions.put(item)

@@ -1,0 +1,63 @@
+"""BSM Part 1 (SAE J2735 BSMcoreData) of every connected vehicle and AV due at a `bsm` schedule instant.
+
+With SAE J2945/1 congestion control a vehicle sends only when its density-based inter-transmit time
+has passed (desim.net.congestion). The AVs among the senders then send their simulated BSMs, if the
+run has them (thesis 6.2.2).
+"""
+
+import numpy as np
+
+from desim import messages
+from desim.net.batches import Outgoing
+from desim.net.codec import Codec
+from desim.net.congestion import CongestionControl
+from desim.net.devices import DeviceTable
+from desim.net.frames import Message
+from desim.net.senders.numbering import Numbering
+from desim.roles import Role
+from desim.world import World
+
+
+class BsmSender:
+    """Schedule handler: one encoded BSM per due vehicle, handed to `out` (the router)."""
+
+    def __init__(
+        self,
+        *,
+        world: World,
+        devices: DeviceTable,
+        codec: Codec,
+        numbering: Numbering,
+        out,
+        congestion: CongestionControl | None = None,
+        simulated=None,
+    ):
+        self.world, self.devices, self.codec, self.numbering = world, devices, codec, numbering
+        self.out, self.congestion, self.simulated = out, congestion, simulated
+        """`simulated`: a SimulatedBsmSender, given the AVs that sent now."""
+
+    def on_schedule(self, now_s: float, rows: np.ndarray) -> None:
+        w = self.world
+        if self.congestion is not None:
+            devices = np.array([self.devices.index[w.ids[r]] for r in rows])
+            xy = np.column_stack((w.x_m, w.y_m))
+            rows = rows[self.congestion.admit(now_s, devices, xy[rows], xy)]
+        ids = [w.ids[r] for r in rows]
+        fields = messages.bsm_fields(
+            ids,
+            x_m=w.x_m[rows],
+            y_m=w.y_m[rows],
+            heading_rad=w.heading_rad[rows],
+            speed_mps=w.speed_mps[rows],
+            accel_mps2=w.accel_mps2[rows],
+            length_m=w.length_m[rows],
+            width_m=w.width_m[rows],
+            t_s=now_s,
+            msg_count=np.array([self.numbering.next_count(v) for v in ids]),
+            geo=self.codec.geo,
+        )
+        for i, vid in enumerate(ids):
+            message = Message(self.numbering.next_id(), "bsm", vid, now_s, messages.encode_bsm(fields, i))
+            self.out.put(Outgoing(message, self.devices.index[vid], int(rows[i])))
+        if self.simulated is not None:
+            self.simulated.on_schedule(now_s, rows[w.role[rows] == int(Role.AV)])

@@ -1,0 +1,44 @@
+"""Applications' subscriptions: each gets the accepted deliveries of its message classes, at the host.
+
+handler(receiver_id, message, t_s) runs at the delivery's host arrival time (a DELIVER event);
+message.decoded holds the decoded payload. Only what the radio delivered and accepted is handed over.
+"""
+
+from collections.abc import Callable
+
+from desim.kernel.env import Priority
+from desim.net.batches import Delivered
+
+Handler = Callable[[str, object, float], None]
+
+
+class Subscriptions:
+    """subscribe(cls, handler); put(Delivered) schedules the hand-over to every handler of the class."""
+
+    def __init__(self, kernel):
+        self.kernel = kernel
+        self.handlers: dict[str, list[Handler]] = {"bsm": [], "superframe": []}
+
+    def subscribe(self, cls: str, handler: Handler) -> None:
+        """handler(receiver_id, message, t_s) for every accepted delivery of class `cls`."""
+        if cls not in self.handlers:
+            raise ValueError(f"subscribe: unknown message class {cls!r}; allowed: {', '.join(self.handlers)}")
+        self.handlers[cls].append(handler)
+
+    def wants(self, cls: str) -> bool:
+        """Whether anyone subscribes to the class (a message nobody reads is not decoded)."""
+        return bool(self.handlers[cls])
+
+    def put(self, item: Delivered) -> None:
+        handlers, receiver_id, message, t_s = (
+            self.handlers[item.message.cls],
+            item.receiver_id,
+            item.message,
+            item.t_s,
+        )
+
+        def call(_event):
+            for handler in handlers:
+                handler(receiver_id, message, t_s)
+
+        self.kernel.at(t_s, Priority.DELIVER, "app.deliver").callbacks.append(call)
