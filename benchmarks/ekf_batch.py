@@ -18,7 +18,8 @@ from filterpy.kalman import ExtendedKalmanFilter
 
 from desim.perception import ekf
 
-DT_S = ekf.SENSOR_PERIOD_S
+DT_S = 0.1  # thesis 4.1: sensors at 10 Hz
+Q_M2PS3 = ekf.process_noise_q_m2ps3(DT_S)
 
 
 def hx(x, sensor_xy):
@@ -66,7 +67,7 @@ def batched_s(x, P, scans) -> tuple[float, np.ndarray]:
     """Seconds per step of ekf.predict + ekf.update on all tracks at once, and the final states."""
     start = time.perf_counter()
     for z, R, sensor_xy in scans:
-        x, P = ekf.predict(x, P, DT_S)
+        x, P = ekf.predict(x, P, DT_S, Q_M2PS3)
         x, P = ekf.update(x, P, z, R, sensor_xy)
     return (time.perf_counter() - start) / len(scans), x
 
@@ -78,7 +79,7 @@ def filterpy_loop_s(x, P, scans) -> tuple[float, np.ndarray]:
         f = ExtendedKalmanFilter(dim_x=4, dim_z=2)
         f.x, f.P = x[i].copy(), P[i].copy()
         f.F = np.eye(4) + np.eye(4, k=2) * DT_S
-        f.Q = Q_continuous_white_noise(2, DT_S, ekf.Q_ACCEL_M2PS3, block_size=2, order_by_dim=False)
+        f.Q = Q_continuous_white_noise(2, DT_S, Q_M2PS3, block_size=2, order_by_dim=False)
         filters.append(f)
     start = time.perf_counter()
     for z, R, sensor_xy in scans:

@@ -39,9 +39,9 @@ def bare_stepping_s(config, routes: Path, folder: Path) -> tuple[float, int]:
     bridge = SumoBridge(
         config.scenario.sumo_config,
         config.simulation.step_length_s,
-        streams.integer("sumo"),
-        folder / "bare.log",
-        [routes],
+        seed=streams.integer("sumo"),
+        log_path=folder / "bare.log",
+        route_files=[routes],
     )
     libsumo.start(["sumo", *bridge.args, "--end", "-1"])
     libsumo.simulation.subscribe(list(SIM_VARS))

@@ -121,13 +121,11 @@ class _Frame:
 class AutonomousControl:
     """Component of a run (after Perception and CooperativeFusion); see the module docstring."""
 
-    def __init__(self, ctx):
-        self.cfg, self.world, self.bridge, self.kernel = ctx.config.control, ctx.world, ctx.bridge, ctx.kernel
-        parts = {type(p).__name__: p for p in ctx.parts}
-        self.perception, self.fusion = parts.get("Perception"), parts.get("CooperativeFusion")
-        self.active = bool(self.cfg.enabled and self.perception is not None and self.perception.enabled)
-        self.period_s = ctx.schedules.sensing.period_s
-        self.table = ctx.recorder.table("control", CONTROL_SCHEMA)
+    def __init__(
+        self, cfg, *, world, bridge, table, period_s: float, perception, corrections, fusion_window_s: float
+    ):
+        self.cfg, self.world, self.bridge, self.table, self.period_s = cfg, world, bridge, table, period_s
+        self.perception, self.corrections, self.fusion_window_s = perception, corrections, fusion_window_s
         self.avs: dict[str, _Av] = {}
         self.lanes: dict[str, dict] = {}
         self.counts = dict.fromkeys(ACTIONS, 0)
@@ -136,15 +134,14 @@ class AutonomousControl:
         self._static_key, self._static = None, {}
         bias = self.cfg.keep_right_bias_mps2
         self._bias = np.array([[bias], [-bias]])  # of the left and right sides: left needs more gain
-        if self.active:
-            ctx.stepper.departure_hooks.append(self._depart)
-            ctx.stepper.arrival_hooks.append(lambda vid, _t: self.avs.pop(vid, None))
-            ctx.schedules.sensing.subscribe(self._frame)
 
-    def _depart(self, d) -> None:
+    def on_departure(self, d) -> None:
         if d.role == Role.AV:
             p = self.bridge.driver_params(d.vehicle_id)
-            self.avs[d.vehicle_id] = _Av(tuple(p[k] for k in PARAMS), self.kernel.now, d.stop_runner)
+            self.avs[d.vehicle_id] = _Av(tuple(p[k] for k in PARAMS), d.t_s, d.stop_runner)
+
+    def on_arrival(self, vehicle_id: str, t_s: float) -> None:
+        self.avs.pop(vehicle_id, None)
 
     def _lane(self, lane_id: str) -> dict:
         info = self.lanes.get(lane_id)
@@ -169,8 +166,8 @@ class AutonomousControl:
         dt_s = now_s - tracks.t_s if tracks.t_s is not None else 0.0
         parts = [(k_of[conf], x[:, :2] + x[:, 2:] * dt_s, x[:, 2:])]
         n_local = len(conf)
-        if self.fusion is not None and self.fusion.active:
-            window_s, corrections = self.fusion.cfg.window_s, self.fusion.corrections
+        if self.corrections is not None:
+            window_s, corrections = self.fusion_window_s, self.corrections
             for i, vid in enumerate(ids):
                 c = corrections.get(vid)
                 if c is not None and len(c[1]) and now_s - c[0] <= window_s:
@@ -180,7 +177,7 @@ class AutonomousControl:
         )
         return owner, xy, vel, np.arange(len(owner)) >= n_local
 
-    def _frame(self, now_s: float, rows: np.ndarray) -> None:
+    def on_frame(self, now_s: float, rows: np.ndarray) -> None:
         """One control step of every AV in `rows` (see the module docstring)."""
         w, avs, takeover_s = self.world, self.avs, self.cfg.takeover_delay_s - 1e-9
         chosen = []

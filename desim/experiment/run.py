@@ -9,7 +9,6 @@ import os
 import shutil
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import pyarrow as pa
@@ -17,88 +16,23 @@ import tomli_w
 
 from desim import __version__
 from desim.config import ScenarioConfig
-from desim.control.loop import AutonomousControl
 from desim.errors import ConfigError
-from desim.experiment.radio_assembly import assemble_radio
-from desim.fleet import VEHICLES_SCHEMA, Fleet
-from desim.fusion.loop import CooperativeFusion
+from desim.experiment.assemble import RunParts, assemble
 from desim.kernel.env import Kernel
-from desim.perception.oracle import OracleObjects
-from desim.perception.pipeline import Perception
-from desim.recorder import Recorder, write_summary
-from desim.roles import RoleAssigner
-from desim.schedules import Schedules, standard_schedules
+from desim.recorder import write_summary
 from desim.sumo.bridge import SumoBridge, sumo_version
 from desim.sumo.demand import write_routes
-from desim.sumo.stepper import SumoStepper
-from desim.truth.collisions import CollisionLog
-from desim.truth.positions import PositionLog
-from desim.truth.ssm import ConflictLog, ssm_args
-from desim.world import World
+from desim.truth.ssm import ssm_args
 
 Progress = Callable[[float, int], None]
 """Called about once per simulated second with (sim_time_s, vehicles in the network)."""
 
 TRACE_SCHEMA = {"time_s": pa.float64(), "priority": pa.int8(), "label": pa.string()}
 
-
-@dataclass
-class RunContext:
-    """Everything a component of a run plugs into."""
-
-    config: ScenarioConfig
-    kernel: Kernel
-    world: World
-    bridge: SumoBridge
-    stepper: SumoStepper
-    schedules: Schedules
-    recorder: Recorder
-    folder: Path
-    planned_ids: list[str] | None
-    """Vehicle ids of the generated demand (None when the SUMO files bring their own vehicles)."""
-    parts: list = field(default_factory=list)
-    """The components built so far, in order (a later component can find an earlier one here)."""
-
-
-Component = Callable[[RunContext], object]
-"""Builds one part of a run from its context. The part hooks itself onto the stepper or the
-schedules; its `finish()`, if any, is called after the run and its `summary()` adds keys."""
-
-
-def _radio(ctx):
-    perception = next(p for p in ctx.parts if isinstance(p, Perception))
-    cfg = ctx.config.radio
-    objects = (
-        perception
-        if perception.enabled
-        else OracleObjects(ctx.world, ctx.kernel.rng.stream("perception.oracle"))
-    )
-    radio = assemble_radio(
-        cfg,
-        kernel=ctx.kernel,
-        world=ctx.world,
-        recorder=ctx.recorder,
-        geo_origin_deg=ctx.bridge.geo_origin_deg,
-        objects=objects,
-        tracks=perception if perception.enabled and cfg.simulated_bsms else None,
-    )
-    if radio.enabled:
-        ctx.stepper.departure_hooks.append(radio.on_departure)
-        ctx.stepper.arrival_hooks.append(radio.on_arrival)
-        ctx.schedules.bsm.subscribe(radio.bsm_sender.on_schedule)
-        ctx.schedules.superframe.subscribe(radio.superframe_sender.on_schedule)
-    return radio
-
-
-BUILTIN_COMPONENTS: tuple[Component, ...] = (
-    CollisionLog,
-    ConflictLog,
-    PositionLog,
-    Perception,
-    _radio,
-    CooperativeFusion,
-    AutonomousControl,
-)
+Component = Callable[[RunParts], object]
+"""Builds a user part of a run from the built parts (typed: RunParts) before SUMO starts; it hooks
+itself on (stepper hooks, schedules, radio subscriptions). Its `finish()`, if any, is called after the
+run and its `summary()` adds keys to summary.json (a key another part already gives is an error)."""
 
 
 def run_one(
@@ -108,7 +42,7 @@ def run_one(
     progress: Progress | None = None,
     components: tuple[Component, ...] = (),
 ) -> dict[str, object]:
-    """Run one scenario into `out_dir` with the built-in and the given components; returns the summary."""
+    """Run one scenario into `out_dir` with the given user components; returns the summary."""
     out_dir = Path(out_dir).resolve()
     if out_dir.exists() and not overwrite:
         raise ConfigError(f"--out: {out_dir} already exists; choose another folder or pass --overwrite")
@@ -116,7 +50,7 @@ def run_one(
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
     try:
-        summary = _simulate(config, tmp, progress, BUILTIN_COMPONENTS + tuple(components))
+        summary = _simulate(config, tmp, progress, tuple(components))
         if out_dir.exists():
             shutil.rmtree(out_dir)
         tmp.rename(out_dir)
@@ -132,82 +66,94 @@ def _simulate(
     resolved = config.model_dump(mode="json", exclude_none=True)
     (folder / "config.resolved.toml").write_text(tomli_w.dumps(resolved))
     kernel = Kernel(config.simulation.seed, trace=config.output.trace)
-    sumocfg = config.scenario.sumo_config
     planned_ids, route_files = None, []
     if config.demand is not None:
         route_files = [folder / "routes.rou.xml"]
-        planned_ids = write_routes(config.demand, sumocfg, kernel.rng.stream("demand"), route_files[0])
+        planned_ids = write_routes(
+            config.demand, config.scenario.sumo_config, kernel.rng.stream("demand"), route_files[0]
+        )
     bridge = SumoBridge(
-        sumocfg,
+        config.scenario.sumo_config,
         config.simulation.step_length_s,
-        kernel.rng.integer("sumo"),
-        folder / "sumo.log",
-        route_files,
-        config.sumo.collision_action,
-        config.sumo.check_junctions,
-        ssm_args(config.truth, folder) + list(config.sumo.extra_args),
+        seed=kernel.rng.integer("sumo"),
+        log_path=folder / "sumo.log",
+        route_files=route_files,
+        collision_action=config.sumo.collision_action,
+        check_junctions=config.sumo.check_junctions,
+        extra_args=ssm_args(config.truth, folder) + list(config.sumo.extra_args),
     )
-    world, recorder = World(), Recorder()
-    roles = config.roles
-    quota_ids = planned_ids if roles.assignment == "quota" else None
-    assigner = RoleAssigner(
-        roles.av_share, roles.connected_share, roles.bad_sensor_share, kernel.rng, quota_ids
-    )
-    fleet = Fleet(
-        assigner,
-        config.traffic.stop_runner_share,
-        kernel.rng,
-        bridge,
-        recorder.table("vehicles", VEHICLES_SCHEMA),
-    )
-    stepper = SumoStepper(kernel, bridge, world, config.simulation.duration_s, fleet)
-    schedules = standard_schedules(kernel, world, config.schedules)
-    stepper.column_hooks.append(schedules.phase_columns)
-    stepper.arrival_hooks.append(fleet.on_arrival)
-    ctx = RunContext(config, kernel, world, bridge, stepper, schedules, recorder, folder, planned_ids)
-    ctx.parts.append(fleet)
-    for build in components:
-        ctx.parts.append(build(ctx))
-    parts = ctx.parts
+    parts = assemble(config, kernel=kernel, bridge=bridge, folder=folder, planned_ids=planned_ids)
+    parts.extra.extend(build(parts) for build in components)
     if progress is not None:
-        _report_progress(ctx, progress)
+        _report_progress(parts, progress)
     wall_start = time.perf_counter()
     bridge.start()
     try:
-        stepper.start()
-        kernel.run(until=stepper.finished)
+        parts.stepper.start()
+        kernel.run(until=parts.stepper.finished)
     finally:
         bridge.close()
     wall_s = time.perf_counter() - wall_start
-    for part in parts:
+    for part in parts.reporting():
         if hasattr(part, "finish"):
             part.finish()
     if kernel.trace is not None:
         times, priorities, labels = zip(*kernel.trace, strict=True) if kernel.trace else ((), (), ())
-        recorder.table("trace", TRACE_SCHEMA).extend(time_s=times, priority=priorities, label=labels)
+        parts.recorder.table("trace", TRACE_SCHEMA).extend(time_s=times, priority=priorities, label=labels)
     summary = {
         "scenario": config.scenario.name,
         "seed": config.simulation.seed,
         "sim_time_s": round(kernel.now, 6),
-        "steps": stepper.steps,
+        "steps": parts.stepper.steps,
         "step_length_s": config.simulation.step_length_s,
-        "ended_by": stepper.ended_by,
+        "ended_by": parts.stepper.ended_by,
         "wall_time_s": round(wall_s, 3),
         "real_time_factor": round(kernel.now / wall_s, 2) if wall_s > 0 else None,
-        **{k: v for part in parts if hasattr(part, "summary") for k, v in part.summary().items()},
+        **merged_summaries(parts.reporting()),
         "desim_version": __version__,
         "sumo_version": sumo_version(),
     }
-    recorder.write(folder)
+    parts.recorder.write(folder)
     write_summary(folder, summary)
     return summary
 
 
-def _report_progress(ctx: RunContext, progress: Progress) -> None:
-    every = max(int(round(1.0 / ctx.stepper.step_length_s)), 1)
+def merged_summaries(parts: list) -> dict[str, object]:
+    """The summary() keys of every part, in order; a key two parts give is an error naming both."""
+    merged: dict[str, object] = {}
+    owner: dict[str, str] = {}
+    for part in parts:
+        if not hasattr(part, "summary"):
+            continue
+        for key, value in part.summary().items():
+            if key in owner or key in RUN_KEYS:
+                first = owner.get(key, "the run")
+                raise ValueError(f"summary key {key!r} is given by both {first} and {type(part).__name__}")
+            merged[key], owner[key] = value, type(part).__name__
+    return merged
+
+
+RUN_KEYS = frozenset(
+    (
+        "scenario",
+        "seed",
+        "sim_time_s",
+        "steps",
+        "step_length_s",
+        "ended_by",
+        "wall_time_s",
+        "real_time_factor",
+    )
+    + ("desim_version", "sumo_version")
+)
+"""summary.json keys the run itself writes."""
+
+
+def _report_progress(parts: RunParts, progress: Progress) -> None:
+    every = max(int(round(1.0 / parts.stepper.step_length_s)), 1)
 
     def hook(_data) -> None:
-        if ctx.stepper.steps % every == 0:
-            progress(ctx.kernel.now, ctx.world.n)
+        if parts.stepper.steps % every == 0:
+            progress(parts.kernel.now, parts.world.n)
 
-    ctx.stepper.step_hooks.append(hook)
+    parts.stepper.step_hooks.append(hook)

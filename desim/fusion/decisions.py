@@ -45,6 +45,7 @@ def decide(
     local_var,
     other_mean,
     other_var,
+    *,
     other_weight=None,
     method="mdt",
     **options,
@@ -111,6 +112,7 @@ def combinatorial_compare(
     local_var,
     contrib_mean,
     contrib_var,
+    *,
     contrib_weight=None,
     method="mdt",
     max_contributors: int = MAX_CONTRIBUTORS,
@@ -174,6 +176,7 @@ def decide_combinatorial(
     local_var,
     other_mean,
     other_var,
+    *,
     other_weight=None,
     method="mdt",
     max_contributors: int = MAX_CONTRIBUTORS,
@@ -187,7 +190,16 @@ def decide_combinatorial(
     of local and that subset's fusion. Returns the decisions and a weight per received point (its
     health weight, 0 where it is outside its object's chosen subset) for fusing the 2-D map the same way.
     """
-    base = decide(assoc, local_mean, local_var, other_mean, other_var, other_weight, method, **options)
+    base = decide(
+        assoc,
+        local_mean,
+        local_var,
+        other_mean,
+        other_var,
+        other_weight=other_weight,
+        method=method,
+        **options,
+    )
     lm, lv = np.asarray(local_mean, float).reshape(-1), np.asarray(local_var, float).reshape(-1)
     om, ov = np.asarray(other_mean, float).reshape(-1), np.asarray(other_var, float).reshape(-1)
     g = assoc.group_of_other
@@ -206,7 +218,16 @@ def decide_combinatorial(
     k = int(rank.max()) + 1
     cm, cv, cw = np.zeros((len(objects), k)), np.full((len(objects), k), np.inf), np.ones((len(objects), k))
     cm[row, rank], cv[row, rank], cw[row, rank] = om[order], ov[order], w[order]
-    comb = combinatorial_compare(lm[objects], lv[objects], cm, cv, cw, method, max_contributors, **options)
+    comb = combinatorial_compare(
+        lm[objects],
+        lv[objects],
+        cm,
+        cv,
+        contrib_weight=cw,
+        method=method,
+        max_contributors=max_contributors,
+        **options,
+    )
     point_weight[order] *= comb.subset[row, rank]
     better = comb.var < lv[objects]
     code, mean, var = base.code.copy(), base.mean.copy(), base.var.copy()

@@ -18,9 +18,14 @@ import numpy as np
 
 from desim.geometry import wrap_rad
 
-SENSOR_PERIOD_S = 0.1  # thesis 4.1: sensors at 10 Hz
 SIGMA_ACCEL_MPS2 = 2.0  # unverified: typical spread of an urban car's acceleration, not in the thesis
-Q_ACCEL_M2PS3 = SIGMA_ACCEL_MPS2**2 * SENSOR_PERIOD_S  # velocity noise sqrt(q T) = sigma_a T over one period
+
+
+def process_noise_q_m2ps3(sensing_period_s: float, sigma_accel_mps2: float = SIGMA_ACCEL_MPS2) -> float:
+    """CWNA power spectral density q whose velocity noise over one sensing period is sigma_a T
+    (sqrt(q T) = sigma_a T, so q = sigma_a^2 T): the tracker's, from the sensing period (design choice)."""
+    return sigma_accel_mps2**2 * sensing_period_s
+
 
 # Q = q [[dt^3/3, dt^2/2], [dt^2/2, dt]] kron I2 (per axis x, y), split by power of dt, flattened
 _Q_TERMS = np.stack(
@@ -34,7 +39,7 @@ _ADJUGATE, _ADJUGATE_SIGN = np.array([3, 1, 2, 0]), np.array([1.0, -1.0, -1.0, 1
 
 
 def predict(
-    x: np.ndarray, P: np.ndarray, dt_s: np.ndarray | float, q_m2ps3: np.ndarray | float = Q_ACCEL_M2PS3
+    x: np.ndarray, P: np.ndarray, dt_s: np.ndarray | float, q_m2ps3: np.ndarray | float
 ) -> tuple[np.ndarray, np.ndarray]:
     """Prior of x (N,4), P (N,4,4) after dt_s (scalar or (N,)), CWNA noise q (Bar-Shalom et al. 6.2.2)."""
     dt = np.asarray(dt_s, dtype=float).reshape(-1, 1)  # (1, 1) for a scalar: broadcast, not copied

@@ -7,23 +7,30 @@ track of every AV (thesis 3.2.2). `superframe(row, t_s)` gives an AV's confirmed
 superframe the radio layer sends (thesis 4.1: every 10 frames).
 
 BSM labels (thesis 4.1: connected vehicles' BSMs let an AV "correct and associate particular clusters
-with the corresponding connected vehicles"): `receive_bsm` keeps each AV's latest received BSM per
+with the corresponding connected vehicles"): `heard` keeps each AV's latest received BSM per
 vehicle (simulated BSMs alike). At each superframe, every confirmed track lying within LABEL_GATE_M
 of the box a fresh BSM reports (predicted to now at its speed; one track per BSM, nearest first) is
 labelled with that vehicle's TemporaryID and updated with its BSM velocity (a Kalman update,
 `ekf.update_velocity`). A LIDAR centroid gives position well but velocity poorly for new or
 close-range tracks; the corrected velocity is what receivers predict superframe objects with.
 The label is not sent: the superframe's ObjectType has no "connected" value (superframe_subset.asn).
+
+The ground truth of each frame (which box each beam hit) goes to `frame_truth` (desim.truth.visibility);
+perception keeps none.
 """
 
 import numpy as np
 
-from desim.geometry import box_distance_m, largest_sigma_m
-from desim.messages import Superframe, heard
+from desim.config import PerceptionSection
+from desim.geometry import box_distance_m, largest_sigma_m, wrap_rad
+from desim.messages import Superframe
+from desim.messages.heard_bsms import HeardBsms
 from desim.perception import lidar, noise, segmentation
-from desim.perception.ekf import SIGMA_ACCEL_MPS2, wrap_rad
+from desim.perception.ekf import SIGMA_ACCEL_MPS2
 from desim.perception.objects import superframe_of
+from desim.perception.records import LidarFrame
 from desim.perception.tracking import Measurements, TrackTable, greedy_assign
+from desim.world import World
 
 BSM_MAX_AGE_S = 0.3
 """Design choice: a BSM labels tracks for three BSM periods (10 Hz, SAE J2945/1), two lost in a row."""
@@ -38,29 +45,24 @@ objects up to fusion.window_s (1.5 s) ahead with the sent velocity: 1 m/s keeps 
 
 
 class Perception:
-    """Component of a run: sensing subscribed to the schedule, tracks kept for superframes."""
+    """Sensing handler of the `sensing` schedule; tracks kept for superframes, control and fusion."""
 
-    def __init__(self, ctx):
-        self.cfg, self.world, self.kernel = ctx.config.perception, ctx.world, ctx.kernel
-        self.enabled = self.cfg.enabled
-        self.tracks = TrackTable()
-        self.rng = ctx.kernel.rng.stream("perception.noise")
+    def __init__(
+        self, cfg: PerceptionSection, *, world: World, rng: np.random.Generator, q_m2ps3: float, frame_truth
+    ):
+        """`rng`: the noise stream; `q_m2ps3`: the tracker's process noise (desim.perception.ekf);
+        `frame_truth`: takes each frame's ground truth, put(LidarFrame) (desim.truth.visibility)."""
+        self.cfg, self.world, self.rng, self.frame_truth = cfg, world, rng, frame_truth
+        self.enabled = cfg.enabled
+        self.tracks = TrackTable(q_m2ps3)
         self.owner: dict[str, int] = {}
-        # last frame, for `visible`: AV -> row, noisy ranges, box index of each beam's hit, World ids
-        self._last_frame: tuple[dict[str, int], np.ndarray, np.ndarray, list[str]] = (
-            {},
-            np.zeros((0, 0)),
-            np.zeros((0, 0), int),
-            [],
-        )
+        """AV id -> its index in the track table."""
+        self.heard = HeardBsms(lambda receiver: receiver in self.owner, simulated=True)
+        """The BSMs each AV received (simulated ones alike), for BSM labels: subscribed when bsm_labels."""
         self.frames = 0
         self.measurements = 0
-        self.bsms: dict[str, dict[int, tuple]] = {}  # AV -> TemporaryID -> (t, x, y, speed, heading, L, W)
         self.labelled = 0
         self.sent = 0
-        self.seen_at_superframe: dict[str, tuple[float, set[str]]] = {}
-        if self.enabled:
-            ctx.schedules.sensing.subscribe(self.sense)
 
     def _owners(self, ids: list[str]) -> np.ndarray:
         return np.array([self.owner.setdefault(v, len(self.owner)) for v in ids], dtype=int)
@@ -100,7 +102,7 @@ class Perception:
         clusters = segmentation.segment(noisy, angle_offsets, range_sigma_m=sigma_r, angle_sigma_rad=sigma_a)
         sensed_ids = [w.ids[r] for r in rows]
         owners = self._owners(sensed_ids)
-        self._last_frame = ({v: i for i, v in enumerate(sensed_ids)}, noisy, labels, list(w.ids))
+        self.frame_truth.put(LidarFrame(sensed_ids, noisy, labels, list(w.ids)))
         s = clusters.sensor
         self.tracks.step(
             now_s,
@@ -115,17 +117,6 @@ class Perception:
         self.frames += 1
         self.measurements += len(s)
 
-    def visible(self, vehicle_id: str) -> set[str]:
-        """Vehicles the AV's last LIDAR frame hit after noise (for the `occluded` flag of FN events)."""
-        index, noisy, labels, ids = self._last_frame
-        i = index.get(vehicle_id)
-        return set() if i is None else {ids[b] for b in np.unique(labels[i][np.isfinite(noisy[i])]) if b >= 0}
-
-    def seen_by(self, vehicle_id: str, t_s: float) -> set[str]:
-        """Vehicles the AV's LIDAR hit in the frame of its superframe of t_s (ground truth; else empty)."""
-        t_seen, seen = self.seen_at_superframe.get(vehicle_id, (None, set()))
-        return seen if t_seen is not None and abs(t_seen - t_s) < 1e-6 else set()
-
     @property
     def tracks_t_s(self) -> float | None:
         """The instant every track is predicted to (the last LIDAR frame), None before the first."""
@@ -135,15 +126,9 @@ class Perception:
         """The confirmed tracks of an AV (tracking.Gaussians), empty if it has not sensed yet."""
         return self.tracks.confirmed(self.owner.get(vehicle_id, -1))
 
-    def receive_bsm(self, receiver_id: str, message, t_s: float) -> None:
-        """RadioLayer handler: keep the latest BSM of each vehicle an AV heard (simulated BSMs alike)."""
-        d = message.decoded
-        if receiver_id in self.owner and d is not None and "x_m" in d:
-            self.bsms.setdefault(receiver_id, {})[d["id"]] = heard(d)
-
     def label_tracks(self, vehicle_id: str, now_s: float) -> int:
         """Label the AV's confirmed tracks with the fresh BSMs it holds and correct their velocity."""
-        held = self.bsms.get(vehicle_id)
+        held = self.heard.of(vehicle_id)
         rows = self.tracks.confirmed_rows(self.owner.get(vehicle_id, -1))
         if not held or not len(rows):
             return 0
@@ -165,10 +150,10 @@ class Perception:
         return len(t)
 
     def superframe(self, row: int, t_s: float) -> Superframe:
+        """The AV's confirmed tracks at t_s whose velocity is known well enough, as its superframe."""
         w = self.world
         if self.cfg.bsm_labels:
             self.labelled += self.label_tracks(w.ids[row], t_s)
-        self.seen_at_superframe[w.ids[row]] = (t_s, self.visible(w.ids[row]))
         owner = self.owner.get(w.ids[row], -1)
         g = self.tracks.confirmed(owner, at_s=t_s)  # the estimates at t_s, whenever the last frame was
         known = (

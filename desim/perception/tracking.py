@@ -98,7 +98,8 @@ _COLUMNS = (
 class TrackTable:
     """Every track of every AV as arrays, advanced by one vectorised step per sensor scan."""
 
-    def __init__(self, q_m2ps3: float = ekf.Q_ACCEL_M2PS3):
+    def __init__(self, q_m2ps3: float):
+        """`q_m2ps3`: process noise (ekf.process_noise_q_m2ps3 of the sensing period)."""
         self.q_m2ps3 = q_m2ps3
         self.t_s: float | None = None  # instant all tracks are predicted to
         self.owner = np.zeros(0, int)  # AV index

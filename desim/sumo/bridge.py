@@ -95,6 +95,7 @@ class SumoBridge:
         self,
         sumocfg: Path,
         step_length_s: float,
+        *,
         seed: int,
         log_path: Path,
         route_files: list[Path] = (),

@@ -22,10 +22,10 @@ COLLISIONS_SCHEMA = {
 class CollisionLog:
     """Step hook writing the `collisions` table."""
 
-    def __init__(self, ctx):
-        self.table = ctx.recorder.table("collisions", COLLISIONS_SCHEMA)
+    def __init__(self, table):
+        """`table`: recorder.table("collisions", COLLISIONS_SCHEMA)."""
+        self.table = table
         self._seen: set[tuple[str, str]] = set()
-        ctx.stepper.step_hooks.append(self.on_step)
 
     def on_step(self, data: StepData) -> None:
         for c in data.collisions:

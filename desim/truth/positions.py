@@ -18,14 +18,12 @@ POSITIONS_SCHEMA = {
 
 
 class PositionLog:
-    """Step hook writing the `positions` table (off with output.positions = false)."""
+    """Step hook writing the `positions` table (wired unless output.positions = false)."""
 
-    def __init__(self, ctx):
-        self.world, self.offset_s = ctx.world, ctx.config.fusion.evaluation_delay_s
-        self.half_step_s = ctx.config.simulation.step_length_s / 2
-        self.table = ctx.recorder.table("positions", POSITIONS_SCHEMA)
-        if ctx.config.output.positions:
-            ctx.stepper.step_hooks.append(self.on_step)
+    def __init__(self, *, world, offset_s: float, step_length_s: float, table):
+        """`offset_s`: fusion.evaluation_delay_s; `table`: recorder.table("positions", POSITIONS_SCHEMA)."""
+        self.world, self.offset_s, self.table = world, offset_s, table
+        self.half_step_s = step_length_s / 2
 
     def on_step(self, data) -> None:
         t_s = data.states.t_s

@@ -48,10 +48,11 @@ def ssm_args(truth: TruthSection, folder: Path) -> list[str]:
 class ConflictLog:
     """Turns the SSM log into the `conflicts` table and the min_ttc_s / conflicts summary keys."""
 
-    def __init__(self, ctx):
-        self.enabled = ctx.config.truth.ssm
-        self.path = ctx.folder / SSM_FILE
-        self.table = ctx.recorder.table("conflicts", CONFLICTS_SCHEMA)
+    def __init__(self, *, enabled: bool, folder, table):
+        """`folder`: the run folder SUMO writes its SSM log into; `table`: the `conflicts` table."""
+        self.enabled = enabled
+        self.path = folder / SSM_FILE
+        self.table = table
         self.min_ttc_s: float | None = None
         self.pairs = 0
 

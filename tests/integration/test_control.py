@@ -126,11 +126,10 @@ class PerceivedProbe:
     """Test part: at every LIDAR frame, control's batched view of each AV against `perceived_one`."""
 
     def __init__(self, ctx):
-        parts = {type(p).__name__: p for p in ctx.parts}
         self.control, self.fusion, self.perception, self.world = (
-            parts["AutonomousControl"],
-            parts["CooperativeFusion"],
-            parts["Perception"],
+            ctx.control,
+            ctx.fusion,
+            ctx.perception,
             ctx.world,
         )
         self.checked = self.fused = 0

@@ -7,7 +7,6 @@ import pytest
 from desim.config import load_scenario
 from desim.experiment.run import run_one
 from desim.geometry import box_distance_m
-from desim.net.radio import Radio
 from desim.roles import Role
 
 RADIO_KEYS = [
@@ -54,7 +53,7 @@ class Listener:
 
     def __init__(self, ctx):
         self.got = []
-        radio = next(p for p in ctx.parts if isinstance(p, Radio))
+        radio = ctx.radio
         radio.subscribe(
             "superframe", lambda receiver, message, t_s: self.got.append((receiver, message, t_s))
         )
@@ -168,7 +167,7 @@ class SimulatedBsmProbe:
 
     def __init__(self, ctx):
         self.world, self.got, self.real = ctx.world, [], 0
-        radio = next(p for p in ctx.parts if isinstance(p, Radio))
+        radio = ctx.radio
         radio.subscribe("bsm", self.on_bsm)
 
     def on_bsm(self, receiver, message, t_s):

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from desim.fusion.loop import received_objects
+from desim.fusion.received import received_objects
 from desim.messages import Superframe
 
 Q_M2PS3 = 0.5  # test value
@@ -33,7 +33,10 @@ def box(x_m, y_m):
 def test_objects_are_predicted_from_the_superframe_time_whatever_their_age():
     # a track coasting for 0.4 s at 20 m/s was already predicted to t_s by its sender: now - t_s = 0.3 s more
     sf = superframe([[10.0, 0.0], [50.0, 3.0]], [[20.0, 0.0], [0.0, -10.0]], [0.4, 0.0])
-    xy_m, cov_m2, _ = received_objects(sf, 5.3, Q_M2PS3, None, box(-100.0, 0.0), 2.5)
+    r = received_objects(
+        sf, 5.3, q_m2ps3=Q_M2PS3, own_box_then=None, own_box_now=box(-100.0, 0.0), self_gate_m=2.5
+    )
+    xy_m, cov_m2 = r.xy_m, r.cov_m2
     np.testing.assert_allclose(xy_m, [[16.0, 0.0], [50.0, 0.0]], atol=1e-12)
     np.testing.assert_allclose(cov_m2[:, 0, 0], 1.0 + Q_M2PS3 * 0.3**3 / 3)  # CWNA growth over 0.3 s
 
@@ -43,7 +46,11 @@ def test_the_receiver_is_recognised_by_where_it_was_when_the_superframe_was_sent
     # it lands 8.25 m ahead of the receiver's box now (receiver at x = 30) but sat on the box then
     sf = superframe([[0.5, 0.2], [0.5, 5.0]], [[40.0, 0.0], [30.0, 0.0]], [0.0, 0.0])
     then, now = box(0.0, 0.0), box(30.0, 0.0)
-    *_, itself = received_objects(sf, 6.0, Q_M2PS3, then, now, 2.5)
+    itself = received_objects(
+        sf, 6.0, q_m2ps3=Q_M2PS3, own_box_then=then, own_box_now=now, self_gate_m=2.5
+    ).itself
     assert itself.tolist() == [True, False]  # the second is 4.1 m to the side of the box then: another car
-    *_, itself_without_pose = received_objects(sf, 6.0, Q_M2PS3, None, now, 2.5)
+    itself_without_pose = received_objects(
+        sf, 6.0, q_m2ps3=Q_M2PS3, own_box_then=None, own_box_now=now, self_gate_m=2.5
+    ).itself
     assert itself_without_pose.tolist() == [False, False]  # 8.25 m ahead of the box now; 4.1 m aside

@@ -3,19 +3,29 @@
 import numpy as np
 import pytest
 
+from desim.config import PerceptionSection
+from desim.perception.ekf import process_noise_q_m2ps3
 from desim.perception.pipeline import Perception
-from desim.perception.tracking import TrackTable
+from desim.world import World
 
 
 class Message:
+    simulated = False
+
     def __init__(self, decoded):
         self.decoded = decoded
 
 
 def perception_with_two_tracks():
     """AV "av" (owner 0) with confirmed tracks at (10, 0) and (10, 3.2) (next lane), velocity 0 +- 2 m/s."""
-    p = Perception.__new__(Perception)
-    p.tracks, p.owner, p.bsms = TrackTable(), {"av": 0}, {}
+    p = Perception(
+        PerceptionSection(bsm_labels=True),
+        world=World(),
+        rng=np.random.default_rng(1),
+        q_m2ps3=process_noise_q_m2ps3(0.1),
+        frame_truth=None,
+    )
+    p.owner["av"] = 0
     p.tracks._birth(
         np.array([0, 0]),
         np.array([[10.0, 0.0], [10.0, 3.2]]),
@@ -45,7 +55,7 @@ def bsm(t_s, x_m, speed_mps=20.0, vehicle=77):
 
 def test_a_fresh_bsm_labels_the_track_on_its_box_and_corrects_its_velocity():
     p = perception_with_two_tracks()
-    p.receive_bsm("av", bsm(0.9, 10.2), 0.9)  # predicted to t = 1.0: centre (12.2, 0), box x 9.95..14.45
+    p.heard("av", bsm(0.9, 10.2), 0.9)  # predicted to t = 1.0: centre (12.2, 0), box x 9.95..14.45
     assert p.label_tracks("av", 1.0) == 1
     assert p.tracks.label.tolist() == [77, -1]  # the next-lane track is 3.2 - 0.9 = 2.3 m from the box
     # BSM velocity sigma 2 m/s^2 x 0.3 s = 0.6 m/s: Kalman gain 4 / (4 + 0.36) on the measured 20 m/s
@@ -54,9 +64,9 @@ def test_a_fresh_bsm_labels_the_track_on_its_box_and_corrects_its_velocity():
 
 def test_a_stale_bsm_or_an_unknown_receiver_labels_nothing():
     p = perception_with_two_tracks()
-    p.receive_bsm("av", bsm(0.5, 10.2), 0.5)  # 0.5 s old at t = 1.0: beyond BSM_MAX_AGE_S (0.3 s)
-    p.receive_bsm("not-an-av", bsm(1.0, 10.0), 1.0)
-    assert "not-an-av" not in p.bsms
+    p.heard("av", bsm(0.5, 10.2), 0.5)  # 0.5 s old at t = 1.0: beyond BSM_MAX_AGE_S (0.3 s)
+    p.heard("not-an-av", bsm(1.0, 10.0), 1.0)
+    assert p.heard.of("not-an-av") == {}
     assert p.label_tracks("av", 1.0) == 0 and (p.tracks.label == -1).all()
 
 
@@ -64,5 +74,5 @@ def test_one_track_per_bsm_nearest_first():
     p = perception_with_two_tracks()
     p.tracks.x[0, :2] = [9.5, 0.0]  # 0.45 m behind the box (x 9.95..14.45): within the 1 m gate
     p.tracks.x[1, :2] = [11.0, 0.5]  # inside the box: distance 0, the nearer
-    p.receive_bsm("av", bsm(1.0, 12.2), 1.0)
+    p.heard("av", bsm(1.0, 12.2), 1.0)
     assert p.label_tracks("av", 1.0) == 1 and p.tracks.label.tolist() == [-1, 77]

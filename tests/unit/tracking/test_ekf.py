@@ -76,12 +76,15 @@ def test_batched_ekf_matches_filterpy_track_by_track():
 
 def test_predict_noise_is_consistent_when_dt_is_split():
     x, P = np.array([[1.0, 2.0, 3.0, -4.0]]), np.diag([1.0, 2.0, 3.0, 4.0])[None]
-    x1, P1 = ekf.predict(x, P, 0.2)
-    x2, P2 = ekf.predict(*ekf.predict(x, P, 0.1), 0.1)
+    q = ekf.process_noise_q_m2ps3(0.1)
+    x1, P1 = ekf.predict(x, P, 0.2, q)
+    x2, P2 = ekf.predict(*ekf.predict(x, P, 0.1, q), 0.1, q)
     np.testing.assert_allclose(x1, x2)
     np.testing.assert_allclose(P1, P2)
 
 
 def test_default_q_gives_sigma_a_times_period_of_velocity_noise_per_period():
-    _, P = ekf.predict(np.zeros((1, 4)), np.zeros((1, 4, 4)), ekf.SENSOR_PERIOD_S)
-    assert np.sqrt(P[0, 2, 2]) == pytest.approx(ekf.SIGMA_ACCEL_MPS2 * ekf.SENSOR_PERIOD_S)
+    period_s = 0.1  # thesis 4.1: sensors at 10 Hz
+    q = ekf.process_noise_q_m2ps3(period_s)
+    _, P = ekf.predict(np.zeros((1, 4)), np.zeros((1, 4, 4)), period_s, q)
+    assert np.sqrt(P[0, 2, 2]) == pytest.approx(ekf.SIGMA_ACCEL_MPS2 * period_s)

@@ -4,6 +4,8 @@ import pytest
 from desim.perception import ekf, tracking
 from desim.perception.tracking import Measurements, TrackTable, greedy_assign, same_owner_pairs
 
+Q_M2PS3 = ekf.process_noise_q_m2ps3(0.1)  # the tracker's at 10 Hz sensing (thesis 4.1)
+
 SIGMA = np.array([0.3, 0.005])  # range m, bearing rad: test values, angle error low as in thesis 4.1
 R = np.diag(SIGMA**2)
 DT_S = 0.1  # thesis 4.1: 10 Hz scans
@@ -47,7 +49,7 @@ def test_greedy_assign_equals_a_sequential_cheapest_first_loop():
 
 
 def test_birth_from_an_unassigned_measurement():
-    table = TrackTable()
+    table = TrackTable(Q_M2PS3)
     sensor = np.array([5.0, -2.0])
     m = Measurements(np.array([4]), np.array([20.0]), np.array([np.pi / 2]), R[None], sensor[None])
     table.step(0.0, m)
@@ -63,7 +65,7 @@ def test_birth_from_an_unassigned_measurement():
 
 def test_straight_moving_target_is_confirmed_and_within_3_sigma():
     rng = np.random.default_rng(11)
-    table = TrackTable()
+    table = TrackTable(Q_M2PS3)
     target, v = np.array([30.0, 10.0]), np.array([12.0, -3.0])
     sensor, v_sensor = np.array([0.0, 0.0]), np.array([8.0, 0.0])  # the AV moves too
     for k in range(21):  # birth, then 20 updates
@@ -79,7 +81,7 @@ def test_straight_moving_target_is_confirmed_and_within_3_sigma():
 
 def test_confirmed_tracks_asked_for_a_later_instant_are_predicted_and_aged_to_it():
     rng = np.random.default_rng(5)
-    table = TrackTable()
+    table = TrackTable(Q_M2PS3)
     for k in range(6):  # confirmed after 3 hits
         table.step(k * DT_S, scan(rng, [0], [0.0, 0.0], [40.0 + 20.0 * k * DT_S, 3.0]))
     now = table.confirmed(0)
@@ -95,7 +97,7 @@ def test_confirmed_tracks_asked_for_a_later_instant_are_predicted_and_aged_to_it
 
 def test_crossing_targets_keep_separate_ids():
     rng = np.random.default_rng(5)
-    table = TrackTable()
+    table = TrackTable(Q_M2PS3)
     start = np.array([[0.0, -20.0], [-25.0, 0.0]])  # paths cross at the origin 0.5 s apart, 3.5 m at closest
     v = np.array([[0.0, 10.0], [10.0, 0.0]])
     sensor = np.array([10.0, -30.0])
@@ -114,7 +116,7 @@ def test_crossing_targets_keep_separate_ids():
 
 
 def test_target_unseen_for_k_scans_is_deleted():
-    table = TrackTable()
+    table = TrackTable(Q_M2PS3)
     for k in range(20):
         table.step(k * DT_S, scan(None, [0], [0.0, 0.0], [20.0 + k, 5.0]))  # noise-free: hit every scan
     assert table.is_confirmed.tolist() == [True]
@@ -127,7 +129,7 @@ def test_target_unseen_for_k_scans_is_deleted():
 
 
 def test_tentative_track_with_exploding_covariance_is_deleted_before_k_misses():
-    table = TrackTable()
+    table = TrackTable(Q_M2PS3)
     table.step(0.0, scan(np.random.default_rng(0), [0], [0.0, 0.0], [20.0, 0.0]))
     steps = 0
     while len(table.x):
@@ -137,7 +139,7 @@ def test_tentative_track_with_exploding_covariance_is_deleted_before_k_misses():
 
 
 def test_owners_never_take_each_others_measurements():
-    table = TrackTable()
+    table = TrackTable(Q_M2PS3)
     targets, v = np.array([[20.0, 5.0], [25.0, -5.0]]), np.array([10.0, 0.0])
     sensors = np.array([[0.0, 0.0], [2.0, 1.0], [2.0, 1.0], [0.0, 0.0]])  # AVs 0 and 1 both see both targets
     for k in range(10):  # noise-free (rng None), so every measurement gates with its own owner's track
@@ -153,14 +155,14 @@ def test_owners_never_take_each_others_measurements():
 
 
 def test_empty_table_and_empty_scan_step():
-    table = TrackTable()
+    table = TrackTable(Q_M2PS3)
     table.step(0.0, no_measurements())
     assert len(table.x) == 0 and len(table.confirmed(0).track_ids) == 0
 
 
 def range_offset_measurement(table, now_s, d2):
     """AV 0's noise-free measurement of its track 0, pushed out in range to squared distance d2."""
-    x, P = ekf.predict(table.x[:1], table.P[:1], now_s - table.t_s)
+    x, P = ekf.predict(table.x[:1], table.P[:1], now_s - table.t_s, Q_M2PS3)
     sensor = np.zeros((1, 2))
     h, _ = ekf.measure(x[:, :2], sensor)
     _, S = ekf.innovation(x[:, :2], P[:, :2, :2], h, R[None], sensor)
@@ -169,7 +171,7 @@ def range_offset_measurement(table, now_s, d2):
 
 
 def test_measurement_just_outside_a_missed_tracks_gate_births_nothing():
-    table = TrackTable()
+    table = TrackTable(Q_M2PS3)
     for k in range(10):
         table.step(k * DT_S, scan(None, [0], [0.0, 0.0], [20.0 + k, 5.0]))
     table.step(1.0, range_offset_measurement(table, 1.0, 12.0))  # between GATE_CHI2 and NO_BIRTH_CHI2
@@ -179,7 +181,7 @@ def test_measurement_just_outside_a_missed_tracks_gate_births_nothing():
 
 
 def test_step_back_in_time_is_refused():
-    table = TrackTable()
+    table = TrackTable(Q_M2PS3)
     table.step(1.0, no_measurements())
     with pytest.raises(ValueError, match="before"):
         table.step(0.9, no_measurements())
@@ -205,7 +207,7 @@ def test_bsm_velocity_update_moves_position_through_the_cross_covariance():
 
 
 def test_correct_velocity_labels_the_rows():
-    table = TrackTable()
+    table = TrackTable(Q_M2PS3)
     table._birth(
         np.array([0, 0]),
         np.array([[10.0, 0.0], [20.0, 0.0]]),

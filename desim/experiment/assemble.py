@@ -1,0 +1,211 @@
+"""The composition root of a run: every part built with the collaborators it uses, and wired.
+
+This is the only place that knows how the parts fit. Wiring order matters where parts share an instant:
+  - sensing schedule: perception first, then control (it drives on the tracks of this frame);
+  - bsm schedule: the radio's BSM sender (with the simulated BSMs of the AVs that sent);
+  - superframe schedule: the radio's superframe sender (perception labels tracks and builds the object
+    list), then the LIDAR truth snapshot, then fusion (it evaluates evaluation_delay_s later);
+  - departures: the fleet draws each vehicle's role first (the stepper's Assigner), then the radio gives
+    it a device and control takes AVs on.
+A part that is off is still built, unwired, so that its summary keys exist.
+"""
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from desim.config import ScenarioConfig
+from desim.control.loop import CONTROL_SCHEMA, AutonomousControl
+from desim.experiment.radio_assembly import assemble_radio
+from desim.fleet import VEHICLES_SCHEMA, Fleet
+from desim.fusion.loop import CooperativeFusion
+from desim.kernel.env import Kernel
+from desim.net.radio import Radio
+from desim.perception.ekf import process_noise_q_m2ps3
+from desim.perception.oracle import OracleObjects
+from desim.perception.pipeline import Perception
+from desim.recorder import Recorder
+from desim.roles import RoleAssigner
+from desim.schedules import Schedules, standard_schedules
+from desim.sumo.bridge import SumoBridge
+from desim.sumo.stepper import SumoStepper
+from desim.truth.collisions import COLLISIONS_SCHEMA, CollisionLog
+from desim.truth.fn_events import DETECTIONS_SCHEMA, HEALTH_SCHEMA, FnGrading
+from desim.truth.positions import POSITIONS_SCHEMA, PositionLog
+from desim.truth.ssm import CONFLICTS_SCHEMA, ConflictLog
+from desim.truth.visibility import Visibility
+from desim.world import World
+
+
+@dataclass
+class RunParts:
+    """The built parts of one run, typed: what a user component (run_one(components=...)) may use."""
+
+    config: ScenarioConfig
+    kernel: Kernel
+    world: World
+    bridge: SumoBridge
+    stepper: SumoStepper
+    schedules: Schedules
+    recorder: Recorder
+    folder: Path
+    fleet: Fleet
+    perception: Perception
+    radio: Radio
+    fusion: CooperativeFusion
+    grading: FnGrading
+    control: AutonomousControl
+    logs: tuple = ()
+    """CollisionLog, ConflictLog, PositionLog."""
+    extra: list = field(default_factory=list)
+    """User components, in the order given."""
+
+    def reporting(self) -> list:
+        """The parts whose summary() and finish() the run calls, in summary-key order."""
+        return [
+            self.fleet,
+            *self.logs,
+            self.perception,
+            self.radio,
+            self.grading,
+            self.fusion,
+            self.control,
+            *self.extra,
+        ]
+
+
+def assemble(
+    config: ScenarioConfig, *, kernel: Kernel, bridge: SumoBridge, folder: Path, planned_ids
+) -> RunParts:
+    """Build and wire every part of a run (SUMO not started yet). `planned_ids`: the generated demand's
+    vehicle ids (role quotas), None when the SUMO files bring their own vehicles."""
+    world, recorder = World(), Recorder()
+    fleet = _fleet(config, kernel, bridge, recorder, planned_ids)
+    stepper = SumoStepper(kernel, bridge, world, config.simulation.duration_s, fleet)
+    schedules = standard_schedules(kernel, world, config.schedules)
+    stepper.column_hooks.append(schedules.phase_columns)
+    stepper.arrival_hooks.append(fleet.on_arrival)
+    logs = _truth_logs(config, world, stepper, recorder, folder)
+    visibility = Visibility(world)
+    q_m2ps3 = process_noise_q_m2ps3(schedules.sensing.period_s)
+    perception = Perception(
+        config.perception,
+        world=world,
+        rng=kernel.rng.stream("perception.noise"),
+        q_m2ps3=q_m2ps3,
+        frame_truth=visibility,
+    )
+    if perception.enabled:
+        schedules.sensing.subscribe(perception.sense)
+    radio = _radio(config, kernel, world, bridge, recorder, perception, stepper, schedules)
+    grading = FnGrading(
+        world=world,
+        visibility=visibility,
+        range_m=config.perception.max_range_m,
+        detections=recorder.table("detections", DETECTIONS_SCHEMA),
+        health=recorder.table("health", HEALTH_SCHEMA),
+    )
+    fusion = CooperativeFusion(
+        config.fusion,
+        kernel=kernel,
+        world=world,
+        local_maps=perception,
+        range_m=config.perception.max_range_m,
+        q_m2ps3=q_m2ps3,
+        out=grading,
+    )
+    fusion_active = perception.enabled and radio.enabled
+    if fusion_active:
+        if config.perception.bsm_labels:
+            radio.subscribe("bsm", perception.heard)
+        radio.subscribe("superframe", fusion.on_superframe)
+        schedules.superframe.subscribe(visibility.on_superframe_instant)
+        schedules.superframe.subscribe(fusion.on_superframe_instant)
+    control = AutonomousControl(
+        config.control,
+        world=world,
+        bridge=bridge,
+        table=recorder.table("control", CONTROL_SCHEMA),
+        period_s=schedules.sensing.period_s,
+        perception=perception,
+        corrections=fusion.corrections if fusion_active else None,
+        fusion_window_s=config.fusion.window_s,
+    )
+    if config.control.enabled and perception.enabled:
+        stepper.departure_hooks.append(control.on_departure)
+        stepper.arrival_hooks.append(control.on_arrival)
+        schedules.sensing.subscribe(control.on_frame)
+    return RunParts(
+        config,
+        kernel,
+        world,
+        bridge,
+        stepper,
+        schedules,
+        recorder,
+        folder,
+        fleet,
+        perception,
+        radio,
+        fusion,
+        grading,
+        control,
+        logs,
+    )
+
+
+def _fleet(
+    config: ScenarioConfig, kernel: Kernel, bridge: SumoBridge, recorder: Recorder, planned_ids
+) -> Fleet:
+    roles = config.roles
+    assigner = RoleAssigner(
+        roles.av_share,
+        roles.connected_share,
+        roles.bad_sensor_share,
+        kernel.rng,
+        planned_ids if roles.assignment == "quota" else None,
+    )
+    table = recorder.table("vehicles", VEHICLES_SCHEMA)
+    return Fleet(assigner, config.traffic.stop_runner_share, kernel.rng, bridge, table)
+
+
+def _truth_logs(
+    config: ScenarioConfig, world: World, stepper: SumoStepper, recorder: Recorder, folder: Path
+) -> tuple:
+    """Collisions, SSM conflicts and positions from SUMO (step hooks)."""
+    collisions = CollisionLog(recorder.table("collisions", COLLISIONS_SCHEMA))
+    stepper.step_hooks.append(collisions.on_step)
+    conflicts = ConflictLog(
+        enabled=config.truth.ssm, folder=folder, table=recorder.table("conflicts", CONFLICTS_SCHEMA)
+    )
+    positions = PositionLog(
+        world=world,
+        offset_s=config.fusion.evaluation_delay_s,
+        step_length_s=config.simulation.step_length_s,
+        table=recorder.table("positions", POSITIONS_SCHEMA),
+    )
+    if config.output.positions:
+        stepper.step_hooks.append(positions.on_step)
+    return collisions, conflicts, positions
+
+
+def _radio(config, kernel, world, bridge, recorder, perception, stepper, schedules) -> Radio:
+    """The radio with superframes of tracks (or, perception off, of the oracle), wired to the schedules."""
+    cfg = config.radio
+    objects = (
+        perception if perception.enabled else OracleObjects(world, kernel.rng.stream("perception.oracle"))
+    )
+    radio = assemble_radio(
+        cfg,
+        kernel=kernel,
+        world=world,
+        recorder=recorder,
+        geo_origin_deg=bridge.geo_origin_deg,
+        objects=objects,
+        tracks=perception if perception.enabled and cfg.simulated_bsms else None,
+    )
+    if radio.enabled:
+        stepper.departure_hooks.append(radio.on_departure)
+        stepper.arrival_hooks.append(radio.on_arrival)
+        schedules.bsm.subscribe(radio.bsm_sender.on_schedule)
+        schedules.superframe.subscribe(radio.superframe_sender.on_schedule)
+    return radio

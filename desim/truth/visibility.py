@@ -1,0 +1,41 @@
+"""Which vehicles each AV's LIDAR really hit (ground truth from the ray caster's box labels).
+
+Grading needs it twice: the vehicles the AV's last frame hit (the `occluded` flag of an FN event) and
+those the frame of each superframe instant hit (`seen_by_avs`: which contributors really saw a vehicle).
+Perception hands each frame over (`put(LidarFrame)`); the superframe schedule takes the snapshots.
+"""
+
+import numpy as np
+
+from desim.perception.records import LidarFrame
+
+
+class Visibility:
+    """put(LidarFrame) keeps the last frame; on_superframe_instant keeps what the AVs saw at that instant."""
+
+    def __init__(self, world):
+        self.world = world
+        self._frame = LidarFrame([], np.zeros((0, 0)), np.zeros((0, 0), int), [])
+        self._index: dict[str, int] = {}
+        self._at_superframe: dict[str, tuple[float, set[str]]] = {}
+
+    def put(self, frame: LidarFrame) -> None:
+        self._frame, self._index = frame, {v: i for i, v in enumerate(frame.sensors)}
+
+    def visible(self, vehicle_id: str) -> set[str]:
+        """Vehicles the AV's last LIDAR frame hit after noise."""
+        i, f = self._index.get(vehicle_id), self._frame
+        if i is None:
+            return set()
+        return {f.row_ids[b] for b in np.unique(f.hit_rows[i][np.isfinite(f.ranges_m[i])]) if b >= 0}
+
+    def on_superframe_instant(self, now_s: float, rows: np.ndarray) -> None:
+        """Schedule handler: what each AV due now saw in its frame of this instant."""
+        for row in rows:
+            vid = self.world.ids[row]
+            self._at_superframe[vid] = (now_s, self.visible(vid))
+
+    def seen_by(self, vehicle_id: str, t_s: float) -> set[str]:
+        """Vehicles the AV's LIDAR hit in the frame of its superframe of t_s (empty if not that one)."""
+        t_seen, seen = self._at_superframe.get(vehicle_id, (None, set()))
+        return seen if t_seen is not None and abs(t_seen - t_s) < 1e-6 else set()
