@@ -42,6 +42,7 @@ import networkx as nx
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from analysis.plotting import new_figure, save_figure
 from desim.config import ModelSpec, format_validation_error, read_toml
 from desim.errors import ConfigError
 from desim.kernel.rng import RngStreams
@@ -611,17 +612,8 @@ def format_latency_table(result: dict) -> str:
     return "\n".join(lines)
 
 
-def _figure(size):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=size, layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
-
-
 def _plot_cdf(path: Path, result: dict) -> None:
-    fig = _figure((9.0, 5.5))
+    fig = new_figure(9.0, 5.5)
     ax = fig.subplots()
     for i, (name, total) in enumerate(result["path_totals_s"].items()):
         x = np.sort(total) * 1e3
@@ -640,7 +632,7 @@ def _plot_cdf(path: Path, result: dict) -> None:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="lower right")
     ax.set_title("End-to-end latency per path")
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
 
 
 def _plot_stack(path: Path, result: dict) -> None:
@@ -648,7 +640,7 @@ def _plot_stack(path: Path, result: dict) -> None:
 
     contributions = result["contributions_ms"]
     hop_names = list(dict.fromkeys(h for c in contributions.values() for h in c))
-    fig = _figure((10.0, 1.2 + 0.6 * max(len(contributions), 1)))
+    fig = new_figure(10.0, 1.2 + 0.6 * max(len(contributions), 1))
     ax = fig.subplots()
     cmap = colormaps["tab20"]
     colors = {h: cmap(i % 20) for i, h in enumerate(hop_names)}
@@ -668,4 +660,4 @@ def _plot_stack(path: Path, result: dict) -> None:
     ax.set_title("Mean latency contribution of each hop per path")
     ax.grid(alpha=0.3, axis="x")
     ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.plotting import new_figure, save_figure
 from desim.config import ChannelSection, ModelSpec, RadioSection
 from desim.messages import (
     PSID_BSM,
@@ -298,11 +299,7 @@ def _wrap(text: str, width: int = 70) -> str:
 
 
 def _plot(path: Path, radio: RadioSection, curves: dict[str, dict], summary: dict) -> None:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(13.0, 9.0), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = new_figure(13.0, 9.0)
     axes = fig.subplots(2, 2, sharex=True)
     for col, kind in enumerate(("cch", "sch")):
         cfg, c = getattr(radio, kind), curves[kind]
@@ -346,7 +343,7 @@ def _plot(path: Path, radio: RadioSection, curves: dict[str, dict], summary: dic
         bottom.legend(fontsize=8, loc="upper right")
         bottom.grid(alpha=0.3)
     fig.suptitle("DSRC channels: isolated-frame reception and mean received power against distance")
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
 
 
 def write_radio_report(

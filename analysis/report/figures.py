@@ -1,34 +1,22 @@
-"""The report's figures: matplotlib Figure + Agg canvas (no pyplot, no display), saved as PNG."""
+"""The report's figures, each drawn from a reduced table and saved as PNG (analysis.plotting)."""
 
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from analysis.plotting import new_figure, save_figure
 from analysis.report.stats import wilson
 from analysis.report.thesis import FIG21_MIN_AVS, FIG21_SHARE
 
-DPI = 110
-
-
-def _figure(width: float = 7.0, height: float = 4.2):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(width, height), layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def _save(fig, path: Path) -> Path:
-    fig.savefig(path, dpi=DPI)
-    return path
+SIZE_IN = (7.0, 4.2)
+"""Width and height (inches) of a one-panel figure."""
 
 
 def sensitivity(curves: dict[str, pd.DataFrame], path: Path) -> Path:
     """Fig. 21: share of FN events passed against interaction size, one line per group; bars: 95 % Wilson
     interval of the pooled share (with event counts), else the 95 % CI over runs."""
-    fig = _figure()
+    fig = new_figure(*SIZE_IN)
     ax = fig.add_subplot()
     for label, t in curves.items():
         share = t["share"].to_numpy(float)
@@ -48,11 +36,11 @@ def sensitivity(curves: dict[str, pd.DataFrame], path: Path) -> Path:
         title="Interaction sensitivity (thesis Fig. 21)",
     )
     ax.legend(fontsize=7)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def success_over_time(curves: dict[str, pd.DataFrame], bin_s: float, path: Path) -> Path:
-    fig = _figure()
+    fig = new_figure(*SIZE_IN)
     ax = fig.add_subplot()
     for label, t in curves.items():
         ax.step(t["t_s"] + bin_s / 2, t["share"], where="mid", marker=".", label=f"{label}")
@@ -63,13 +51,13 @@ def success_over_time(curves: dict[str, pd.DataFrame], bin_s: float, path: Path)
         title="FN success over time",
     )
     ax.legend(fontsize=7)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def pdr_distance(pdr: pd.DataFrame, bin_m: float, path: Path) -> Path:
     """PDR against distance per variant, one panel per (message class, channel), 95 % CI bands."""
     panels = list(pdr.groupby(["cls", "channel"], sort=True))
-    fig = _figure(6.0 * len(panels), 4.2)
+    fig = new_figure(6.0 * len(panels), 4.2)
     for i, ((cls, channel), g) in enumerate(panels):
         ax = fig.add_subplot(1, len(panels), i + 1)
         for variant, v in g.groupby("variant", sort=True):
@@ -89,12 +77,12 @@ def pdr_distance(pdr: pd.DataFrame, bin_m: float, path: Path) -> Path:
             title=f"{cls} on channel {channel}",
         )
         ax.legend(fontsize=6, loc="upper right")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def latency_cdfs(end_to_end: dict[str, np.ndarray], hops: dict[str, np.ndarray], path: Path) -> Path:
     """Empirical CDFs: generation-to-host latency per path/channel, and per recorded hop."""
-    fig = _figure(12.0, 4.4)
+    fig = new_figure(12.0, 4.4)
     for i, (title, curves) in enumerate((("end to end (messages)", end_to_end), ("per hop (latency)", hops))):
         ax = fig.add_subplot(1, 2, i + 1)
         for label, values_s in curves.items():
@@ -103,11 +91,11 @@ def latency_cdfs(end_to_end: dict[str, np.ndarray], hops: dict[str, np.ndarray],
                 ax.plot(x, np.arange(1, x.size + 1) / x.size, label=f"{label} (n={x.size})")
         ax.set(xscale="log", xlabel="latency (ms)", ylabel="CDF", ylim=(0, 1.01), title=title)
         ax.legend(fontsize=6, loc="lower right")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def success_vs_parameter(key: str, t: pd.DataFrame, path: Path) -> Path:
-    fig = _figure()
+    fig = new_figure(*SIZE_IN)
     ax = fig.add_subplot()
     numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v in t["value"])
     x = t["value"].to_numpy(float) if numeric else np.arange(len(t))
@@ -115,4 +103,4 @@ def success_vs_parameter(key: str, t: pd.DataFrame, path: Path) -> Path:
     if not numeric:
         ax.set_xticks(x, [s[:28] for s in t["label"]], rotation=20, fontsize=7)
     ax.set(xlabel=key, ylabel="FN success % (mean, 95 % CI)", title=f"FN success against {key}")
-    return _save(fig, path)
+    return save_figure(fig, path)

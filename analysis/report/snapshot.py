@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from analysis.plotting import new_figure, save_figure
 from analysis.report.aggregate import size_column
-from analysis.report.figures import _figure, _save
 from analysis.report.readers import read_receptions, read_table
 
 RANGE_M = 120.0  # thesis 4.1: LIDAR range (desim.truth.grading.RANGE_M)
@@ -72,7 +72,7 @@ def draw(snapshot: Snapshot, title: str, path: Path) -> Path:
 
 
 def _draw_range_view(s: Snapshot, title: str, path: Path) -> Path:
-    fig = _figure(6.4, 6.4)
+    fig = new_figure(6.4, 6.4)
     ax = fig.add_subplot()
     e = s.event
     ax.add_patch(_circle((0, 0), RANGE_M, ls="--", fill=False, color="grey", label="LIDAR range 120 m"))
@@ -114,7 +114,7 @@ def _draw_range_view(s: Snapshot, title: str, path: Path) -> Path:
 def _draw_top_view(s: Snapshot, title: str, path: Path) -> Path:
     from matplotlib.patches import Polygon
 
-    fig = _figure(6.4, 6.4)
+    fig = new_figure(6.4, 6.4)
     ax = fig.add_subplot()
     e, p = s.event, s.positions.set_index("vehicle_id")
     cx, cy = p.loc[e["av"], ["x_m", "y_m"]] if e["av"] in p.index else (0.0, 0.0)
@@ -156,7 +156,7 @@ def _finish(fig, ax, centre_xy, lim: float, labels: tuple[str, str], title: str,
         title=title,
     )
     ax.legend(fontsize=7, loc="lower left")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _box(row) -> np.ndarray:

@@ -355,11 +355,11 @@ def test_discover_reads_a_folder_of_run_folders(tmp_path):
 
 
 def test_document_markdown_and_self_contained_html(tmp_path):
-    from analysis.report.figures import _figure, _save
+    from analysis.plotting import new_figure, save_figure
 
-    fig = _figure(2, 2)
+    fig = new_figure(2, 2)
     fig.add_subplot().plot([0, 1])
-    _save(fig, tmp_path / "f.png")
+    save_figure(fig, tmp_path / "f.png")
     doc = Document("t")
     doc.heading("S")
     doc.table(["a", "b|c"], [[1, "<x>"]])
