@@ -1,0 +1,93 @@
+"""Airtime of a typical BSM and of superframes of 0..50 objects under a scenario's radio settings."""
+
+import numpy as np
+
+from desim.config import RadioSection
+from desim.messages import (
+    PSID_BSM,
+    PSID_SUPERFRAME,
+    GeoReference,
+    ObjectType,
+    Superframe,
+    bsm_fields,
+    encode_bsm,
+    encode_superframe,
+    frame_bytes,
+    temporary_id,
+)
+from radio_models.phy80211p import airtime_s
+
+SUPERFRAME_OBJECTS = (0, 1, 5, 10, 20, 50)
+
+
+def _typical_bsm_payload(geo: GeoReference) -> bytes:
+    """BSMcoreData of a passenger car 120 m east of the origin at 50 km/h (values are illustrative)."""
+    fields = bsm_fields(
+        ["veh_0"],
+        np.array([120.0]),
+        np.array([-40.0]),
+        np.array([0.3]),  # heading, rad counter-clockwise from east
+        np.array([13.9]),  # 50 km/h
+        np.array([0.4]),
+        np.array([4.6]),  # length
+        np.array([1.8]),  # width
+        12.3,
+        5,
+        geo,
+    )
+    return encode_bsm(fields, 0)
+
+
+def _typical_superframe(n_objects: int, seed: int = 0) -> Superframe:
+    """An AV's object list: n vehicles within 120 m LIDAR range (thesis 4.1), 0.3 m position sigma."""
+    g = np.random.default_rng(seed)
+    ref = np.array([812.3, -95.7])
+    radius = 120.0 * np.sqrt(g.uniform(0.0, 1.0, n_objects))
+    angle = g.uniform(0.0, 2.0 * np.pi, n_objects)
+    heading = g.choice([0.0, np.pi / 2, np.pi, -np.pi / 2], n_objects) + g.normal(0.0, 0.05, n_objects)
+    speed = g.uniform(0.0, 30.0, n_objects)
+    cov = np.zeros((n_objects, 2, 2))
+    cov[:, 0, 0], cov[:, 1, 1] = g.uniform(0.05, 0.4, n_objects), g.uniform(0.05, 0.4, n_objects)
+    cov[:, 0, 1] = cov[:, 1, 0] = 0.3 * np.sqrt(cov[:, 0, 0] * cov[:, 1, 1]) * g.uniform(-1.0, 1.0, n_objects)
+    return Superframe(
+        sender_id=temporary_id("av_0"),
+        t_s=12.3,
+        ref_x_m=float(ref[0]),
+        ref_y_m=float(ref[1]),
+        ref_heading_rad=0.3,
+        object_ids=g.integers(0, 65536, n_objects),
+        xy_m=ref + np.column_stack((radius * np.cos(angle), radius * np.sin(angle))),
+        vel_mps=np.column_stack((speed * np.cos(heading), speed * np.sin(heading))),
+        cov_m2=cov,
+        age_s=g.uniform(0.0, 0.3, n_objects),
+        obj_type=np.full(n_objects, int(ObjectType.VEHICLE)),
+        msg_count=7,
+    )
+
+
+def _airtime_row(cls, channel, objects, payload_bytes, radio: RadioSection, psid: int) -> dict:
+    cfg = radio.cch if channel == "cch" else radio.sch
+    mpdu = frame_bytes(
+        payload_bytes, security=radio.security, certificate_bytes=radio.certificate_bytes, psid=psid
+    )
+    return {
+        "cls": cls,
+        "channel": channel,
+        "objects": objects,
+        "payload_bytes": int(payload_bytes),
+        "mpdu_bytes": int(mpdu),
+        "rate_mbps": float(cfg.rate_mbps),
+        "airtime_us": float(np.round(airtime_s(mpdu, cfg.rate_mbps) * 1e6, 6)),
+    }
+
+
+def airtimes(radio: RadioSection, geo: GeoReference | None = None) -> list[dict]:
+    """Airtime of a BSM (CCH rate) and of superframes with 0..50 objects (SCH rate), with the configured
+    IEEE 1609.2 security; rows {cls, channel, objects (None for the BSM), payload_bytes, mpdu_bytes,
+    rate_mbps, airtime_us}."""
+    geo = geo or GeoReference()
+    rows = [_airtime_row("bsm", "cch", None, len(_typical_bsm_payload(geo)), radio, PSID_BSM)]
+    for k in SUPERFRAME_OBJECTS:
+        payload = encode_superframe(_typical_superframe(k), geo)
+        rows.append(_airtime_row("superframe", "sch", k, len(payload), radio, PSID_SUPERFRAME))
+    return rows
