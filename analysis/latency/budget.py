@@ -91,6 +91,7 @@ def make_budget(
     paths: dict[str, list[str]] | None = None,
     source: str | None = None,
     sink: str | None = None,
+    *,
     interactions: int = INTERACTIONS,
     deadline_s: float = DEADLINE_S,
     seed: int = 1,
@@ -98,6 +99,29 @@ def make_budget(
     recorded_totals_s: dict[str, np.ndarray] | None = None,
 ) -> Budget:
     """A checked budget: explicit `paths` (name -> nodes), else every simple path source -> sink."""
+    _check_hops(hops)
+    g = hop_graph(hops)
+    known = ", ".join(g.nodes) or "(none)"
+    for key, node in (("source", source), ("sink", sink)):
+        if node is not None and node not in g:
+            raise ConfigError(f"budget.{key}: unknown node {node!r}; nodes: {known}")
+    if paths:
+        resolved = {name: _checked_path(g, f"path[{i}]", p) for i, (name, p) in enumerate(paths.items())}
+    else:
+        resolved = _every_path(g, source, sink)
+    return Budget(
+        hops={h.name: h for h in hops},
+        paths=resolved,
+        interactions=int(interactions),
+        deadline_s=float(deadline_s),
+        seed=int(seed),
+        origin=origin,
+        recorded_totals_s=dict(recorded_totals_s or {}),
+    )
+
+
+def _check_hops(hops: list[Hop]) -> None:
+    """Each hop has its own name, two different endpoints, and an edge no other hop has."""
     names = [h.name for h in hops]
     dup = next((n for n in names if names.count(n) > 1), None)
     if dup is not None:
@@ -113,35 +137,19 @@ def make_budget(
                 f"hop {hop.name!r}: edge {hop.src} -> {hop.dst} is already hop {other!r}; "
                 f"name it {other!r} to override it"
             )
-    g = hop_graph(hops)
-    known = ", ".join(g.nodes) or "(none)"
-    for key, node in (("source", source), ("sink", sink)):
-        if node is not None and node not in g:
-            raise ConfigError(f"budget.{key}: unknown node {node!r}; nodes: {known}")
-    resolved: dict[str, tuple[str, ...]] = {}
-    if paths:
-        for i, (name, nodes) in enumerate(paths.items()):
-            resolved[name] = _checked_path(g, f"path[{i}]", nodes)
-    else:
-        if source is None or sink is None:
-            raise ConfigError("budget.source/budget.sink: required without [[path]] (or a preset)")
-        found = sorted(nx.all_simple_paths(g, source, sink), key=lambda p: (len(p), p))
-        if not found:
-            raise ConfigError(f"budget: no path from {source!r} to {sink!r}; nodes: {known}")
-        if len(found) > MAX_PATHS:
-            raise ConfigError(
-                f"budget: more than {MAX_PATHS} paths from {source!r} to {sink!r}; list [[path]]"
-            )
-        resolved = {">".join(p): tuple(p) for p in found}
-    return Budget(
-        hops={h.name: h for h in hops},
-        paths=resolved,
-        interactions=int(interactions),
-        deadline_s=float(deadline_s),
-        seed=int(seed),
-        origin=origin,
-        recorded_totals_s=dict(recorded_totals_s or {}),
-    )
+
+
+def _every_path(g: nx.DiGraph, source: str | None, sink: str | None) -> dict[str, tuple[str, ...]]:
+    """Every simple path source -> sink (shortest first), named by its nodes joined with ">"."""
+    if source is None or sink is None:
+        raise ConfigError("budget.source/budget.sink: required without [[path]] (or a preset)")
+    found = sorted(nx.all_simple_paths(g, source, sink), key=lambda p: (len(p), p))
+    if not found:
+        known = ", ".join(g.nodes) or "(none)"
+        raise ConfigError(f"budget: no path from {source!r} to {sink!r}; nodes: {known}")
+    if len(found) > MAX_PATHS:
+        raise ConfigError(f"budget: more than {MAX_PATHS} paths from {source!r} to {sink!r}; list [[path]]")
+    return {">".join(p): tuple(p) for p in found}
 
 
 def _checked_path(g: nx.DiGraph, where: str, nodes) -> tuple[str, ...]:

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from analysis.latency.budget import Budget
+from analysis.latency.budget import Budget, Hop
 from desim.kernel.rng import RngStreams
 
 QUANTILES = {"p50_ms": 0.5, "p95_ms": 0.95, "p99_ms": 0.99}
@@ -39,40 +39,13 @@ def analyse(budget: Budget) -> dict:
     deadline), dominant_hop and its dominant_share of the mean, and recorded_* from a run (else None).
     """
     samples = sample_hops(budget)
-    hop_rows = []
-    for name, hop in budget.hops.items():
-        params = hop.latency.params
-        hop_rows.append(
-            {
-                "hop": name,
-                "from": hop.src,
-                "to": hop.dst,
-                "model": hop.latency.type,
-                "origin": hop.origin,
-                "n_samples": len(params["samples_s"]) if hop.latency.type == "empirical" else None,
-                **_stats_ms(samples[name]),
-                "reference_max_ms": None if hop.reference_max_s is None else hop.reference_max_s * 1e3,
-            }
-        )
+    hop_rows = [_hop_row(name, hop, samples[name]) for name, hop in budget.hops.items()]
     path_rows, totals, contributions = [], {}, {}
     for path, nodes in budget.paths.items():
         names = budget.path_hops(path)
-        total = np.sum([samples[h] for h in names], axis=0)
-        totals[path] = total
-        means = {h: float(samples[h].mean()) * 1e3 for h in names}
-        contributions[path] = means
-        dominant = max(names, key=lambda h: means[h])
-        row = {
-            "path": path,
-            "nodes": list(nodes),
-            "hops": names,
-            **_stats_ms(total),
-            "deadline_ms": budget.deadline_s * 1e3,
-            "share_over_deadline": float(np.mean(total > budget.deadline_s)),
-            "dominant_hop": dominant,
-            "dominant_share": means[dominant] / sum(means.values()) if sum(means.values()) > 0 else None,
-            **_recorded_stats(budget.recorded_totals_s.get(path), budget.deadline_s),
-        }
+        totals[path] = np.sum([samples[h] for h in names], axis=0)
+        contributions[path] = {h: float(samples[h].mean()) * 1e3 for h in names}
+        row = _path_row(budget, path, nodes, totals[path], contributions[path])
         path_rows.append(row)
     return {
         "interactions": budget.interactions,
@@ -85,6 +58,38 @@ def analyse(budget: Budget) -> dict:
         "path_totals_s": totals,
         "contributions_ms": contributions,
         "recorded_totals_s": dict(budget.recorded_totals_s),
+    }
+
+
+def _hop_row(name: str, hop: Hop, samples_s: np.ndarray) -> dict:
+    """One row of hops.csv: the hop, its model and where it comes from, quantiles of its draws."""
+    params = hop.latency.params
+    return {
+        "hop": name,
+        "from": hop.src,
+        "to": hop.dst,
+        "model": hop.latency.type,
+        "origin": hop.origin,
+        "n_samples": len(params["samples_s"]) if hop.latency.type == "empirical" else None,
+        **_stats_ms(samples_s),
+        "reference_max_ms": None if hop.reference_max_s is None else hop.reference_max_s * 1e3,
+    }
+
+
+def _path_row(budget: Budget, path: str, nodes, total_s: np.ndarray, means_ms: dict[str, float]) -> dict:
+    """One row of paths.csv: quantiles of the path's totals, the deadline share, the dominant hop."""
+    names = list(means_ms)
+    dominant = max(names, key=lambda h: means_ms[h])
+    return {
+        "path": path,
+        "nodes": list(nodes),
+        "hops": names,
+        **_stats_ms(total_s),
+        "deadline_ms": budget.deadline_s * 1e3,
+        "share_over_deadline": float(np.mean(total_s > budget.deadline_s)),
+        "dominant_hop": dominant,
+        "dominant_share": means_ms[dominant] / sum(means_ms.values()) if sum(means_ms.values()) > 0 else None,
+        **_recorded_stats(budget.recorded_totals_s.get(path), budget.deadline_s),
     }
 
 

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from desim.config import RadioSection
+from desim.config import PerceptionSection, RadioSection
 from desim.messages import (
     PSID_BSM,
     PSID_SUPERFRAME,
@@ -18,31 +18,33 @@ from desim.messages import (
 from radio_models.phy80211p import airtime_s
 
 SUPERFRAME_OBJECTS = (0, 1, 5, 10, 20, 50)
+LIDAR_RANGE_M = PerceptionSection.model_fields["max_range_m"].default
+"""Objects of the typical superframes lie within the default LIDAR range (thesis 4.1: 120 m)."""
 
 
 def _typical_bsm_payload(geo: GeoReference) -> bytes:
     """BSMcoreData of a passenger car 120 m east of the origin at 50 km/h (values are illustrative)."""
     fields = bsm_fields(
-        ["veh_0"],
-        np.array([120.0]),
-        np.array([-40.0]),
-        np.array([0.3]),  # heading, rad counter-clockwise from east
-        np.array([13.9]),  # 50 km/h
-        np.array([0.4]),
-        np.array([4.6]),  # length
-        np.array([1.8]),  # width
-        12.3,
-        5,
-        geo,
+        ids=["veh_0"],
+        x_m=np.array([120.0]),
+        y_m=np.array([-40.0]),
+        heading_rad=np.array([0.3]),  # counter-clockwise from east
+        speed_mps=np.array([13.9]),  # 50 km/h
+        accel_mps2=np.array([0.4]),
+        length_m=np.array([4.6]),
+        width_m=np.array([1.8]),
+        t_s=12.3,
+        msg_count=5,
+        geo=geo,
     )
     return encode_bsm(fields, 0)
 
 
 def _typical_superframe(n_objects: int, seed: int = 0) -> Superframe:
-    """An AV's object list: n vehicles within 120 m LIDAR range (thesis 4.1), 0.3 m position sigma."""
+    """An AV's object list: n vehicles within the default LIDAR range (PerceptionSection.max_range_m)."""
     g = np.random.default_rng(seed)
     ref = np.array([812.3, -95.7])
-    radius = 120.0 * np.sqrt(g.uniform(0.0, 1.0, n_objects))
+    radius = LIDAR_RANGE_M * np.sqrt(g.uniform(0.0, 1.0, n_objects))
     angle = g.uniform(0.0, 2.0 * np.pi, n_objects)
     heading = g.choice([0.0, np.pi / 2, np.pi, -np.pi / 2], n_objects) + g.normal(0.0, 0.05, n_objects)
     speed = g.uniform(0.0, 30.0, n_objects)

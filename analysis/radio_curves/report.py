@@ -79,51 +79,54 @@ def _wrap(text: str, width: int = 70) -> str:
 
 
 def _plot(path: Path, radio: RadioSection, curves: dict[str, dict], summary: dict) -> None:
+    """radio.png: per channel (columns), reception probability (top) and mean received power (bottom)."""
     fig = new_figure(13.0, 9.0)
     axes = fig.subplots(2, 2, sharex=True)
     for col, kind in enumerate(("cch", "sch")):
-        cfg, c = getattr(radio, kind), curves[kind]
-        ch = build_channel(cfg)
-        d, p = c["distance_m"], c["reception_probability"]
-        top, bottom = axes[0, col], axes[1, col]
-        label = "closed form" if c["method"] == CLOSED_FORM else "Monte Carlo"
-        top.plot(d, p, color="C0", label=f"reception probability ({label})")
-        if "monte_carlo_sigma" in c:
-            s = c["monte_carlo_sigma"]
-            top.fill_between(
-                d, p - 2 * s, p + 2 * s, color="C0", alpha=0.25, lw=0, label="+-2 standard errors"
-            )
-        for level, style in zip(LEVELS, (":", "--"), strict=True):
-            at = summary[kind][f"below_{level:g}_m"]
-            top.axhline(level, color="grey", lw=0.8, ls=style)
-            if at is not None:
-                top.axvline(at, color="grey", lw=0.8, ls=style, label=f"first P < {level:g} at {at:g} m")
-        top.set_ylim(-0.02, 1.02)
-        top.set_ylabel("reception probability (no interference)")
-        top.set_title(_wrap(describe_channel(kind, cfg)), fontsize=9)
-        top.legend(fontsize=8, loc="upper right")
-        top.grid(alpha=0.3)
-
-        finite = np.isfinite(c["mean_rx_dbm"])
-        bottom.plot(d[finite], c["mean_rx_dbm"][finite], color="C1", label="mean received power (Pt - PL)")
-        bottom.axhline(
-            ch.sensitivity_dbm, color="C3", ls="--", label=f"sensitivity {ch.sensitivity_dbm:g} dBm"
-        )
-        threshold = threshold_dbm(ch)
-        if threshold is not None and threshold > ch.sensitivity_dbm + 1e-9:
-            bottom.axhline(
-                threshold, color="C2", ls="-.", label=f"noise + SINR threshold {threshold:.1f} dBm"
-            )
-        bottom.axhline(ch.noise_dbm, color="grey", ls=":", label=f"noise floor {ch.noise_dbm:.1f} dBm")
-        if finite.any():
-            low = min(float(c["mean_rx_dbm"][finite].min()), ch.noise_dbm) - 5.0
-            bottom.set_ylim(max(low, ch.noise_dbm - 40.0), float(c["mean_rx_dbm"][finite].max()) + 5.0)
-        bottom.set_xlabel("distance (m)")
-        bottom.set_ylabel("mean received power (dBm)")
-        bottom.legend(fontsize=8, loc="upper right")
-        bottom.grid(alpha=0.3)
+        cfg = getattr(radio, kind)
+        _plot_reception(axes[0, col], curves[kind], summary[kind], describe_channel(kind, cfg))
+        _plot_power(axes[1, col], curves[kind], build_channel(cfg))
     fig.suptitle("DSRC channels: isolated-frame reception and mean received power against distance")
     save_figure(fig, path)
+
+
+def _plot_reception(ax, c: dict, summary: dict, title: str) -> None:
+    """Reception probability against distance, its Monte Carlo error band and the LEVELS' crossings."""
+    d, p = c["distance_m"], c["reception_probability"]
+    label = "closed form" if c["method"] == CLOSED_FORM else "Monte Carlo"
+    ax.plot(d, p, color="C0", label=f"reception probability ({label})")
+    if "monte_carlo_sigma" in c:
+        s = c["monte_carlo_sigma"]
+        ax.fill_between(d, p - 2 * s, p + 2 * s, color="C0", alpha=0.25, lw=0, label="+-2 standard errors")
+    for level, style in zip(LEVELS, (":", "--"), strict=True):
+        at = summary[f"below_{level:g}_m"]
+        ax.axhline(level, color="grey", lw=0.8, ls=style)
+        if at is not None:
+            ax.axvline(at, color="grey", lw=0.8, ls=style, label=f"first P < {level:g} at {at:g} m")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_ylabel("reception probability (no interference)")
+    ax.set_title(_wrap(title), fontsize=9)
+    ax.legend(fontsize=8, loc="upper right")
+    ax.grid(alpha=0.3)
+
+
+def _plot_power(ax, c: dict, ch) -> None:
+    """Mean received power against distance beside the sensitivity, SINR threshold and noise floor."""
+    d = c["distance_m"]
+    finite = np.isfinite(c["mean_rx_dbm"])
+    ax.plot(d[finite], c["mean_rx_dbm"][finite], color="C1", label="mean received power (Pt - PL)")
+    ax.axhline(ch.sensitivity_dbm, color="C3", ls="--", label=f"sensitivity {ch.sensitivity_dbm:g} dBm")
+    threshold = threshold_dbm(ch)
+    if threshold is not None and threshold > ch.sensitivity_dbm + 1e-9:
+        ax.axhline(threshold, color="C2", ls="-.", label=f"noise + SINR threshold {threshold:.1f} dBm")
+    ax.axhline(ch.noise_dbm, color="grey", ls=":", label=f"noise floor {ch.noise_dbm:.1f} dBm")
+    if finite.any():
+        low = min(float(c["mean_rx_dbm"][finite].min()), ch.noise_dbm) - 5.0
+        ax.set_ylim(max(low, ch.noise_dbm - 40.0), float(c["mean_rx_dbm"][finite].max()) + 5.0)
+    ax.set_xlabel("distance (m)")
+    ax.set_ylabel("mean received power (dBm)")
+    ax.legend(fontsize=8, loc="upper right")
+    ax.grid(alpha=0.3)
 
 
 def write_radio_report(
