@@ -1,11 +1,17 @@
 """A budget from a run folder's recorded hops (`desim latency RUN_DIR`): each recorded hop becomes an
-`empirical` model of its recorded delays, and the recorded per-interaction totals are kept beside it."""
+`empirical` model of its recorded delays, and the recorded per-interaction totals are kept beside it.
+
+latency.parquet is required (without it there is nothing to budget); messages.parquet only to select a
+message class (`cls`). Either, when present, must be a readable table with the columns listed here
+(analysis.run_files.read_table), else a one-line ConfigError names it.
+"""
 
 from pathlib import Path
 
 import numpy as np
 
 from analysis.latency.budget import DEADLINE_S, Budget, Hop, make_budget
+from analysis.run_files import read_table
 from desim.config import ModelSpec
 from desim.errors import ConfigError
 from desim.net.cellular import INTERACTIONS
@@ -28,6 +34,8 @@ RUN_HOPS = {
 """Recorded hops of each path in order (desim.net.records), and the node each one reaches."""
 RUN_SOURCE, RUN_SINK = "obu_tx", "rx"
 """A run budget's paths go from the sender's OBU to the receiver after the last recorded hop."""
+LATENCY_COLUMNS = ["msg_id", "path", "receiver", "hop", "latency_s"]
+CLASS_COLUMNS = ["msg_id", "cls"]
 
 
 def budget_from_run(
@@ -46,16 +54,12 @@ def budget_from_run(
     hops only counts one interaction per msg_id (an RSU rebroadcast adds its hops to the same msg_id).
     """
     import pandas as pd
-    import pyarrow.parquet as pq
 
     run_dir = Path(run_dir)
     file = run_dir / "latency.parquet"
-    if not file.is_file():
+    df = read_table(run_dir, "latency", LATENCY_COLUMNS, all_columns=True)
+    if df is None:
         raise ConfigError(f"{run_dir}: no latency.parquet (not a run folder?)")
-    df = pq.read_table(file).to_pandas()
-    missing = {"msg_id", "path", "receiver", "hop", "latency_s"} - set(df.columns)
-    if missing:
-        raise ConfigError(f"{file}: missing columns {', '.join(sorted(missing))}")
     if cls is not None:
         df = df[df["msg_id"].isin(_msg_ids_of_class(run_dir, cls))]
     df = df[np.isfinite(df["latency_s"].to_numpy(dtype=float))].copy()
@@ -92,12 +96,9 @@ def budget_from_run(
 
 
 def _msg_ids_of_class(run_dir: Path, cls: str) -> np.ndarray:
-    import pyarrow.parquet as pq
-
-    file = run_dir / "messages.parquet"
-    if not file.is_file():
+    messages = read_table(run_dir, "messages", CLASS_COLUMNS)
+    if messages is None:
         raise ConfigError(f"{run_dir}: no messages.parquet to select cls {cls!r}")
-    messages = pq.read_table(file, columns=["msg_id", "cls"]).to_pandas()
     classes = sorted(messages["cls"].dropna().unique())
     if cls not in classes:
         raise ConfigError(f"cls: {cls!r} is not in the run; classes: {', '.join(classes) or '(none)'}")

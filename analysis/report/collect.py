@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 
 from analysis.report import aggregate
-from analysis.report.readers import read_detections, read_receptions, read_table
+from analysis.report.readers import read_detections, read_hops, read_receptions, read_transmissions
 
 PDR_BIN_M = 50.0
 MAX_SAMPLES_PER_RUN = 5_000
@@ -62,13 +62,13 @@ def _radio(out: Collected, rx: pd.DataFrame, variant: str, run_id: str) -> None:
 
 
 def _hops(out: Collected, folder: Path, keep: bool) -> None:
-    hops = read_table(folder, "latency", ["msg_id", "path", "hop", "latency_s"])
+    hops = read_hops(folder)
     if hops is None:
         return
     out.runs_with["latency"] += 1
     if not keep:
         return
-    tx = read_table(folder, "messages", ["msg_id", "channel", "relay"], filters=[("event", "=", "tx")])
+    tx = read_transmissions(folder)
     if tx is not None:
         channel = tx[tx["relay"].fillna("") == ""].drop_duplicates("msg_id").set_index("msg_id")["channel"]
         hops = hops.assign(channel=hops["msg_id"].map(channel))

@@ -7,23 +7,39 @@
 One row per run: folder, source (sweep name), run_id, scenario, experiment, setting, repetition, seed,
 sharing (fusion.enabled), point (grid values other than fusion.enabled), point_label, variant, and
 every summary key.
+
+Which files may be absent: summary.json makes a run folder and runs.parquet a sweep folder; a sweep's
+run without summary.json takes its row of runs.parquet; without config.resolved.toml fusion.enabled
+takes desim.config's default; without sweep.resolved.toml the grid keys are runs.parquet's columns
+between `seed` and the first summary key. A file that is present is read in full and must be valid
+(analysis.run_files): a summary is a JSON object with at least SUMMARY_KEYS.
 """
 
 import json
+import math
 import re
-import tomllib
 from pathlib import Path
 
 import pandas as pd
 
+from analysis.run_files import (
+    SUMMARY_FILE,
+    config_value,
+    read_json_object,
+    read_run_config,
+    read_table,
+    read_toml_table,
+)
 from desim.errors import ConfigError
 
 SHARING_KEY = "fusion.enabled"
 SETTING_NAME = re.compile(r"^(?P<experiment>.+)/setting(?P<setting>\d+)$")
+SUMMARY_KEYS = ("scenario", "seed")
+"""What the report cannot group or pair runs without (desim.recorder writes both into every summary)."""
 
 
 def is_run(folder: Path) -> bool:
-    return (folder / "summary.json").is_file()
+    return (folder / SUMMARY_FILE).is_file()
 
 
 def is_sweep(folder: Path) -> bool:
@@ -64,13 +80,16 @@ def discover(folder: str | Path) -> pd.DataFrame:
 
 
 def _sweep_rows(folder: Path) -> list[dict]:
-    table = pd.read_parquet(folder / "runs.parquet")
+    table = read_table(folder, "runs", ["run_id"], all_columns=True)
     keys = _grid_keys(folder, table)
     rows = []
     for record in table.to_dict("records"):
         point = {k: _plain(record.get(k)) for k in keys}
         run_folder = folder / "runs" / str(record["run_id"])
-        summary = _read_summary(run_folder) or {k: _plain(v) for k, v in record.items() if k not in keys}
+        summary = _read_summary(run_folder)
+        if summary is None:
+            fallback = {k: _plain(v) for k, v in record.items() if k not in keys}
+            summary = _checked_summary(fallback, folder / "runs.parquet")
         rows.append(
             _row(run_folder, folder.name, summary, point, record.get("repetition"), str(record["run_id"]))
         )
@@ -88,9 +107,6 @@ def _row(folder: Path, source: str, summary: dict, point: dict, repetition, run_
     if sharing is None:
         sharing = _config_sharing(folder)
     label = ", ".join(f"{k}={_show(v)}" for k, v in sorted(point.items()))
-    sensitivity = summary.get("interaction_sensitivity")
-    if isinstance(sensitivity, str):
-        summary = {**summary, "interaction_sensitivity": json.loads(sensitivity)}
     return {
         **summary,
         "folder": str(folder),
@@ -110,28 +126,53 @@ def _row(folder: Path, source: str, summary: dict, point: dict, repetition, run_
 
 def _grid_keys(folder: Path, table: pd.DataFrame) -> list[str]:
     """Grid keys from sweep.resolved.toml, else the columns between `seed` and the summary's first key."""
-    try:
-        return list(tomllib.loads((folder / "sweep.resolved.toml").read_text()).get("grid", {}))
-    except (OSError, tomllib.TOMLDecodeError):
-        columns = list(table.columns)
-        start = columns.index("seed") + 1 if "seed" in columns else 0
-        end = columns.index("scenario") if "scenario" in columns else start
-        return columns[start:end]
+    path = folder / "sweep.resolved.toml"
+    sweep = read_toml_table(path)
+    if sweep is not None:
+        grid = sweep.get("grid", {})
+        if not isinstance(grid, dict):
+            raise ConfigError(f"{path}: grid: expected a table of keys and values, got {grid!r}")
+        return list(grid)
+    columns = list(table.columns)
+    start = columns.index("seed") + 1 if "seed" in columns else 0
+    end = columns.index("scenario") if "scenario" in columns else start
+    return columns[start:end]
 
 
-def _read_summary(folder: Path) -> dict:
-    try:
-        return json.loads((folder / "summary.json").read_text())
-    except (OSError, json.JSONDecodeError):
-        return {}
+def _read_summary(folder: Path) -> dict | None:
+    """The run's summary.json, checked (None if the run has none)."""
+    path = folder / SUMMARY_FILE
+    summary = read_json_object(path)
+    return None if summary is None else _checked_summary(summary, path)
+
+
+def _checked_summary(summary: dict, path: Path) -> dict:
+    """SUMMARY_KEYS present; interaction_sensitivity (JSON text in runs.parquet) as a dict of AVs -> share."""
+    missing = [k for k in SUMMARY_KEYS if k not in summary]
+    if missing:
+        raise ConfigError(f"{path}: no {', '.join(missing)} (a run's summary has {', '.join(SUMMARY_KEYS)})")
+    sensitivity = summary.get("interaction_sensitivity")
+    if isinstance(sensitivity, str):
+        try:
+            sensitivity = json.loads(sensitivity)
+        except json.JSONDecodeError as exc:
+            raise ConfigError(f"{path}: interaction_sensitivity: invalid JSON ({exc})") from None
+        summary = {**summary, "interaction_sensitivity": sensitivity}
+    if not (sensitivity is None or isinstance(sensitivity, dict) or _is_nan(sensitivity)):
+        raise ConfigError(
+            f"{path}: interaction_sensitivity: expected an object of AVs -> share, got {sensitivity!r}"
+        )
+    return summary
+
+
+def _is_nan(value) -> bool:
+    return isinstance(value, float) and math.isnan(value)
 
 
 def _config_sharing(folder: Path) -> bool:
-    try:
-        config = tomllib.loads((folder / "config.resolved.toml").read_text())
-    except (OSError, tomllib.TOMLDecodeError):
-        return True
-    return bool(config.get("fusion", {}).get("enabled", True))
+    """fusion.enabled of the run's config.resolved.toml (desim.config's default without one)."""
+    config, path = read_run_config(folder)
+    return bool(config_value(config, SHARING_KEY, path))
 
 
 def _plain(value):

@@ -38,7 +38,8 @@ def overview(doc: Document, runs: pd.DataFrame, folder: Path, data: Collected) -
     rows = []
     for variant, g in runs.groupby("variant", sort=True):
         seeds = ", ".join(str(s) for s in g["seed"].head(4)) + (" ..." if len(g) > 4 else "")
-        rows.append([variant, g["source"].iloc[0] or "-", len(g), fmt_spread(spread(g["sim_time_s"])), seeds])
+        sim_time = fmt_spread(spread(g.get("sim_time_s", [])))
+        rows.append([variant, g["source"].iloc[0] or "-", len(g), sim_time, seeds])
     doc.table(["variant", "sweep", "runs", "simulated s", "seeds"], rows)
 
 

@@ -1,13 +1,13 @@
 """A top view of one FN event: the AV, the vehicle it missed, and the AVs whose superframes reached it.
 
-Runs record no vehicle trajectories yet. With a `positions` table (t_s, vehicle_id, x_m, y_m,
-heading_rad) in the run folder the figure is a true top view of every vehicle at the event time;
-without one it is a range view: the distances the detection (AV -> target) and the messages
-(sender -> AV) recorded, at arbitrary bearings.
+With a `positions` table (t_s, vehicle_id, x_m, y_m, heading_rad; output.positions) in the run folder
+the figure is a true top view of every vehicle at the event time; without one it is a range view: the
+distances the detection (AV -> target) and the messages (sender -> AV) recorded, at arbitrary bearings.
+The LIDAR range and the fusion window are the run's own (config.resolved.toml: perception.max_range_m,
+fusion.window_s; desim.config's defaults where the file or the key is absent).
 """
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,12 +16,10 @@ import pandas as pd
 
 from analysis.plotting import new_figure, save_figure
 from analysis.report.aggregate import size_column
-from analysis.report.readers import read_receptions, read_table
+from analysis.report.readers import DEFAULT_SIZE_M, read_positions, read_receptions, read_sizes
+from analysis.run_files import config_value, read_run_config
 
-RANGE_M = 120.0  # thesis 4.1: LIDAR range (desim.truth.grading.RANGE_M)
-SHARED_RANGE_M = 2 * RANGE_M
-"""A sender farther than this shares no object with the AV (both must be within 120 m of it)."""
-DEFAULT_WINDOW_S = 1.5  # desim.config FusionSection.window_s default
+RANGE_KEY, WINDOW_KEY = "perception.max_range_m", "fusion.window_s"
 
 
 @dataclass
@@ -33,6 +31,13 @@ class Snapshot:
     """Superframe senders heard by the AV in the fusion window: sender, distance_m, outcome (latest)."""
     positions: pd.DataFrame | None
     """Vehicles at the event time (vehicle_id, x_m, y_m, heading_rad, length_m, width_m), if recorded."""
+    range_m: float
+    """The run's LIDAR range (perception.max_range_m)."""
+
+    @property
+    def shared_range_m(self) -> float:
+        """A sender farther than this shares no object with the AV (both must be within range_m of it)."""
+        return 2 * self.range_m
 
 
 def pick_event(detections: pd.DataFrame) -> dict | None:
@@ -58,11 +63,13 @@ def load_snapshot(detections: pd.DataFrame) -> tuple[Snapshot, Path] | None:
     if event is None:
         return None
     folder = Path(event["folder"])
+    config, config_path = read_run_config(folder)
     rx = read_receptions(folder)
-    window_s = _window_s(folder)
+    window_s = config_value(config, WINDOW_KEY, config_path)
     empty = pd.DataFrame(columns=["sender", "distance_m", "outcome", "path"])
     senders = empty if rx is None else superframe_senders(rx, event["av"], event["t_s"], window_s)
-    return Snapshot(event, senders, _positions_at(folder, event["t_s"])), folder
+    range_m = config_value(config, RANGE_KEY, config_path)
+    return Snapshot(event, senders, _positions_at(folder, event["t_s"]), range_m), folder
 
 
 def draw(snapshot: Snapshot, title: str, path: Path) -> Path:
@@ -75,9 +82,11 @@ def _draw_range_view(s: Snapshot, title: str, path: Path) -> Path:
     fig = new_figure(6.4, 6.4)
     ax = fig.add_subplot()
     e = s.event
-    ax.add_patch(_circle((0, 0), RANGE_M, ls="--", fill=False, color="grey", label="LIDAR range 120 m"))
+    ax.add_patch(
+        _circle((0, 0), s.range_m, ls="--", fill=False, color="grey", label=f"LIDAR range {s.range_m:g} m")
+    )
     ax.plot([0], [0], "s", color="tab:blue", ms=10, label=f"AV {e['av']}")
-    near = s.senders[s.senders["distance_m"].astype(float) <= SHARED_RANGE_M]
+    near = s.senders[s.senders["distance_m"].astype(float) <= s.shared_range_m]
     n = len(near) + 1
     angles = np.pi / 2 + 2 * np.pi * np.arange(n) / n
     colour = "tab:green" if e["verdict"] == "passed" else "tab:red"
@@ -106,9 +115,10 @@ def _draw_range_view(s: Snapshot, title: str, path: Path) -> Path:
     ax.plot([], [], "^", color="lightgrey", label="superframe lost")
     far = len(s.senders) - len(near)
     if far:
-        ax.plot([], [], " ", label=f"{far} more sender(s) beyond {SHARED_RANGE_M:g} m (no common objects)")
-    lim = max(RANGE_M, float(np.nanmax([e["distance_m"], *near["distance_m"].astype(float)]))) * 1.15
-    return _finish(fig, ax, (0.0, 0.0), lim, ("m (bearing not recorded)", "m"), title, path)
+        ax.plot([], [], " ", label=f"{far} more sender(s) beyond {s.shared_range_m:g} m (no common objects)")
+    lim = max(s.range_m, float(np.nanmax([e["distance_m"], *near["distance_m"].astype(float)]))) * 1.15
+    labels = ("m (bearing not recorded)", "m")
+    return _finish(fig, ax, centre_xy=(0.0, 0.0), lim=lim, labels=labels, title=title, path=path)
 
 
 def _draw_top_view(s: Snapshot, title: str, path: Path) -> Path:
@@ -132,7 +142,7 @@ def _draw_top_view(s: Snapshot, title: str, path: Path) -> Path:
         ax.add_patch(Polygon(_box(row), closed=True, color=colour))
         if colour != "lightgrey":
             ax.text(row.x_m, row.y_m, f" {vid}", fontsize=7)
-    ax.add_patch(_circle((cx, cy), RANGE_M, ls="--", fill=False, color="grey"))
+    ax.add_patch(_circle((cx, cy), s.range_m, ls="--", fill=False, color="grey"))
     for label, colour in (
         ("AV", "tab:blue"),
         (f"FN {e['target']}: {e['verdict']}", "tab:red"),
@@ -140,11 +150,11 @@ def _draw_top_view(s: Snapshot, title: str, path: Path) -> Path:
         ("other vehicles", "lightgrey"),
     ):
         ax.plot([], [], "s", color=colour, label=label)
-    lim = RANGE_M * 1.15
-    return _finish(fig, ax, (cx, cy), lim, ("x (m)", "y (m)"), title, path)
+    lim = s.range_m * 1.15
+    return _finish(fig, ax, centre_xy=(cx, cy), lim=lim, labels=("x (m)", "y (m)"), title=title, path=path)
 
 
-def _finish(fig, ax, centre_xy, lim: float, labels: tuple[str, str], title: str, path: Path) -> Path:
+def _finish(fig, ax, *, centre_xy, lim: float, labels: tuple[str, str], title: str, path: Path) -> Path:
     """Square axes of half-width lim around centre_xy, labels, legend; the figure saved to path."""
     cx, cy = centre_xy
     ax.set(
@@ -175,20 +185,12 @@ def _circle(xy, radius, **kw):
 
 def _positions_at(folder: Path, t_s: float) -> pd.DataFrame | None:
     """Vehicles at the recorded instant nearest t_s, with their sizes (None without a positions table)."""
-    positions = read_table(folder, "positions", ["t_s", "vehicle_id", "x_m", "y_m", "heading_rad"])
+    positions = read_positions(folder)
     if positions is None or positions.empty:
         return None
     nearest = positions["t_s"].iloc[int(np.argmin(np.abs(positions["t_s"].to_numpy(float) - t_s)))]
     at = positions[positions["t_s"] == nearest]
-    sizes = read_table(folder, "vehicles", ["vehicle_id", "length_m", "width_m"])
+    sizes = read_sizes(folder)
     if sizes is None:
-        return at.assign(length_m=5.0, width_m=1.8)
-    return at.merge(sizes, on="vehicle_id", how="left").fillna({"length_m": 5.0, "width_m": 1.8})
-
-
-def _window_s(folder: Path) -> float:
-    try:
-        config = tomllib.loads((folder / "config.resolved.toml").read_text())
-    except (OSError, tomllib.TOMLDecodeError):
-        return DEFAULT_WINDOW_S
-    return float(config.get("fusion", {}).get("window_s", DEFAULT_WINDOW_S))
+        return at.assign(**DEFAULT_SIZE_M)
+    return at.merge(sizes, on="vehicle_id", how="left").fillna(DEFAULT_SIZE_M)
