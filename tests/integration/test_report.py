@@ -1,9 +1,11 @@
 """`desim report` on real runs: a small sweep (sharing on/off x 2 repetitions), a radio sweep, a folder of
-both and a single run folder; every section, table and figure is there, the HTML is self-contained."""
+both and a single run folder; every section, table and figure is there, the HTML is self-contained.
+A file of a real run or sweep folder that is corrupt is a one-line error naming it (Python and CLI)."""
 
 import json
 import re
 
+import pyarrow.parquet as pq
 import pytest
 
 from desim.experiment.executors import run_sweep
@@ -222,3 +224,133 @@ def test_report_of_a_relative_folder(sweeps, cli, tmp_path, monkeypatch):
     out = tmp_path / "runs" / "baseline"
     check_figures(out, FIGURES)
     check_html(out, len(FIGURES))
+
+
+# -- unreadable files: one line naming the file, from the Python function and the CLI (exit 2) ---------
+
+
+@pytest.fixture(scope="module")
+def real_run(tmp_path_factory):
+    """One short real run folder with graded FN events: lane change setting 1, 12 vehicles, 30 s."""
+    from desim.config import load_scenario
+    from desim.experiment.run import run_one
+
+    config, _ = load_scenario("lane_change/setting1", [*SHORT, "simulation.seed=3"])
+    folder = tmp_path_factory.mktemp("real") / "run"
+    run_one(config, folder)
+    return folder
+
+
+def text(content: str):
+    return lambda path: path.write_text(content)
+
+
+def garbage(path):
+    path.write_bytes(b"this is not a Parquet file\n" * 4)
+
+
+def truncate(path):
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 2])
+
+
+def drop(column: str):
+    def corrupt(path):
+        table = pq.read_table(path)
+        pq.write_table(table.drop_columns([column]), path)
+
+    return corrupt
+
+
+NOT_PARQUET = "not a readable Parquet table"
+CORRUPTIONS = {
+    "summary-truncated": ("summary.json", text('{"scenario": "lane_change/setting1", '), "invalid JSON"),
+    "summary-list": ("summary.json", text("[]\n"), "expected a JSON object"),
+    "summary-no-seed": ("summary.json", text('{"scenario": "lane_change/setting1"}'), "no seed"),
+    "config-syntax": ("config.resolved.toml", text("[fusion\nwindow_s = 1.5\n"), "TOML syntax error"),
+    "config-type": ("config.resolved.toml", text("[fusion]\nwindow_s = 'long'\n"), "fusion.window_s"),
+    "messages-garbage": ("messages.parquet", garbage, NOT_PARQUET),
+    "messages-column": ("messages.parquet", drop("outcome"), "missing columns outcome"),
+    "detections-truncated": ("detections.parquet", truncate, NOT_PARQUET),
+    "detections-column": ("detections.parquet", drop("verdict"), "missing columns verdict"),
+    "latency-garbage": ("latency.parquet", garbage, NOT_PARQUET),
+    "latency-column": ("latency.parquet", drop("hop"), "missing columns hop"),
+    "positions-truncated": ("positions.parquet", truncate, NOT_PARQUET),
+    "positions-column": ("positions.parquet", drop("x_m"), "missing columns x_m"),
+    "vehicles-garbage": ("vehicles.parquet", garbage, NOT_PARQUET),
+}
+
+
+def corrupted_copy(source, tmp_path, name: str, corrupt):
+    """A copy of the folder `source` with its file `name` corrupted; returns (copy, corrupted file)."""
+    import shutil
+
+    folder = tmp_path / "corrupt"
+    shutil.copytree(source, folder)
+    corrupt(folder / name)
+    return folder, folder / name
+
+
+def check_one_line_error(cli, call, command: list, file, expected: str) -> None:
+    """The Python call raises a one-line ConfigError naming `file`; the CLI prints it alone and exits 2."""
+    from desim.errors import ConfigError
+
+    with pytest.raises(ConfigError) as info:
+        call()
+    message = str(info.value)
+    assert "\n" not in message and message.startswith(f"{file}: ") and expected in message, message
+    status, stdout, stderr = cli(*command)
+    assert (status, stdout, stderr) == (2, "", f"desim: error: {message}\n")
+
+
+def test_the_real_run_reads_every_file_the_corruptions_break(real_run, tmp_path):
+    from analysis.report import write_report
+
+    write_report(real_run, tmp_path)
+    md = (tmp_path / "report.md").read_text()
+    assert "not available" not in md.split("## Baseline")[0] and "Top view of one FN event" in md
+    for name, *_ in CORRUPTIONS.values():
+        assert (real_run / name).is_file()
+
+
+@pytest.mark.parametrize("case", CORRUPTIONS)
+def test_an_unreadable_run_file_is_one_line_naming_it(real_run, cli, tmp_path, case):
+    from analysis.report import write_report
+
+    name, corrupt, expected = CORRUPTIONS[case]
+    folder, file = corrupted_copy(real_run, tmp_path, name, corrupt)
+    out = tmp_path / "out"
+    command = ["report", folder, "--out", out]
+    check_one_line_error(cli, lambda: write_report(folder, out), command, file, expected)
+    assert not (out / "report.md").exists()
+
+
+@pytest.mark.parametrize("case", ["latency-garbage", "latency-column"])
+def test_desim_latency_of_an_unreadable_run_is_one_line_naming_it(real_run, cli, tmp_path, case):
+    from analysis.latency import load_budget
+
+    name, corrupt, expected = CORRUPTIONS[case]
+    folder, file = corrupted_copy(real_run, tmp_path, name, corrupt)
+    command = ["latency", folder, "--out", tmp_path / "out"]
+    check_one_line_error(cli, lambda: load_budget(folder), command, file, expected)
+
+
+SWEEP_CORRUPTIONS = {
+    "runs-garbage": ("runs.parquet", garbage, NOT_PARQUET),
+    "runs-column": ("runs.parquet", drop("run_id"), "missing columns run_id"),
+    "sweep-syntax": ("sweep.resolved.toml", text("[grid\n"), "TOML syntax error"),
+    "run-summary": ("runs/{run}/summary.json", text("{"), "invalid JSON"),
+    "run-detections": ("runs/{run}/detections.parquet", truncate, NOT_PARQUET),
+}
+
+
+@pytest.mark.parametrize("case", SWEEP_CORRUPTIONS)
+def test_an_unreadable_sweep_file_is_one_line_naming_it(sweeps, cli, tmp_path, case):
+    from analysis.report import write_report
+
+    name, corrupt, expected = SWEEP_CORRUPTIONS[case]
+    run = sorted(p.name for p in (sweeps / "radio" / "runs").iterdir())[0]
+    folder, file = corrupted_copy(sweeps / "radio", tmp_path, name.format(run=run), corrupt)
+    out = tmp_path / "out"
+    command = ["report", folder, "--out", out]
+    check_one_line_error(cli, lambda: write_report(folder, out), command, file, expected)
