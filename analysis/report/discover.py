@@ -35,7 +35,7 @@ from desim.errors import ConfigError
 SHARING_KEY = "fusion.enabled"
 SETTING_NAME = re.compile(r"^(?P<experiment>.+)/setting(?P<setting>\d+)$")
 SUMMARY_KEYS = ("scenario", "seed")
-"""What the report cannot group or pair runs without (desim.recorder writes both into every summary)."""
+"""What the report cannot group or pair runs without (desim.experiment.run writes both into every summary)."""
 
 
 def is_run(folder: Path) -> bool:
