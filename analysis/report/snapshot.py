@@ -64,11 +64,11 @@ def load_snapshot(detections: pd.DataFrame) -> tuple[Snapshot, Path] | None:
         return None
     folder = Path(event["folder"])
     config, config_path = read_run_config(folder)
-    rx = read_receptions(folder)
     window_s = config_value(config, WINDOW_KEY, config_path)
+    range_m = config_value(config, RANGE_KEY, config_path)
+    rx = read_receptions(folder)
     empty = pd.DataFrame(columns=["sender", "distance_m", "outcome", "path"])
     senders = empty if rx is None else superframe_senders(rx, event["av"], event["t_s"], window_s)
-    range_m = config_value(config, RANGE_KEY, config_path)
     return Snapshot(event, senders, _positions_at(folder, event["t_s"]), range_m), folder
 
 
