@@ -8,7 +8,15 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from analysis.latency import analyse, budget_from_run, budget_from_toml, load_budget, write_latency_report
+from analysis.latency import (
+    analyse,
+    budget_from_run,
+    budget_from_toml,
+    format_latency_table,
+    load_budget,
+    make_budget,
+    write_latency_report,
+)
 from desim.errors import ConfigError
 
 STUDY = Path(__file__).resolve().parents[3] / "scenarios" / "studies" / "latency_thesis.toml"
@@ -321,3 +329,20 @@ def test_report_writes_tables_and_figures(tmp_path):
         paths = {p["nodes"]: p for p in csv.DictReader(f)}
     assert float(paths["a>c>d"]["share_over_deadline"]) == 1.0
     assert paths["a>c>d"]["dominant_hop"] == "ac"
+
+
+def test_printed_tables_list_every_hop_and_path(tmp_path):
+    result = analyse(budget_from_toml(write(tmp_path, CONSTANT_BUDGET)))
+    lines = format_latency_table(result).splitlines()
+    assert lines[0].split()[:3] == ["hop", "p50", "ms"]
+    assert [line.split()[0] for line in lines[1:5]] == ["ab", "bd", "ac", "cd"]
+    assert lines[6].startswith("path") and ">100ms" in lines[6]
+    assert lines[7].split()[0] == "a>b>d" and lines[7].split()[-1] == "ab"
+
+
+def test_make_budget_takes_sampling_options_by_keyword_only():
+    hops = budget_from_toml(STUDY).hops.values()
+    with pytest.raises(TypeError):
+        make_budget(list(hops), None, "rsu", "host_remote", 100)
+    budget = make_budget(list(hops), None, "rsu", "host_remote", interactions=100, seed=4)
+    assert (budget.interactions, budget.seed) == (100, 4) and len(budget.paths) == 3
