@@ -16,7 +16,6 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-RANGE_M = 120.0  # thesis §4.1: LIDAR range
 DISTANCE_GATE_M = 2.5  # project default (config): under a 3.2-3.5 m lane width, lane neighbours apart
 ANGLE_GATE_RAD = np.radians(2.0)  # project default (config): four 0.5 deg LIDAR beams (thesis §4.1)
 RANGE_GATE_M = 2.5  # project default (config): the distance gate, along the line of sight
@@ -118,7 +117,7 @@ def associate(
     return Association(n_local=len(local), group_of_other=group, n_groups=len(local) + count)
 
 
-def common_region(points_xy, own_sensor_xy, other_sensors_xy, range_m: float = RANGE_M) -> np.ndarray:
+def common_region(points_xy, own_sensor_xy, other_sensors_xy, *, range_m: float) -> np.ndarray:
     """Mask (n,) of points within `range_m` of their own sensor and of at least one other (thesis §4.1).
 
     The region of overlap: for local points own = the local sensor, others = the senders; for points

@@ -13,10 +13,12 @@ from functools import cache
 
 import numpy as np
 
-BEAMS = 720
-"""Beams per revolution (thesis 4.1: 360 deg at 0.5 deg)."""
-MAX_RANGE_M = 120.0
-"""Maximum range (thesis 4.1)."""
+from desim.config import PerceptionSection
+
+BEAMS = PerceptionSection().beams
+"""Beams per revolution for direct callers: the scenario default (thesis 4.1: 360 deg at 0.5 deg)."""
+MAX_RANGE_M = PerceptionSection().max_range_m
+"""Maximum range for direct callers: the scenario default (thesis 4.1: 120 m)."""
 CHUNK_TRIPLES = 1 << 20
 """(sensor, box, beam) triples evaluated at once: bounds temporary memory to ~0.2 GB (tuning choice)."""
 _CORNER_X, _CORNER_Y = np.array([1.0, 1.0, -1.0, -1.0]), np.array([1.0, -1.0, 1.0, -1.0])  # times half L, W
@@ -91,6 +93,7 @@ def scan(
     box_headings_rad,
     box_lengths_m,
     box_widths_m,
+    *,
     beams=BEAMS,
     max_range_m=MAX_RANGE_M,
     self_index=None,
@@ -118,30 +121,47 @@ def scan(
         origins_xy, centers_xy, np.hypot(half_l_m, half_w_m), max_range_m, self_index
     )
     if len(box):  # else no box is within range of any sensor
-        cos_b, sin_b = np.cos(box_h_rad[box]), np.sin(box_h_rad[box])
-        rel_x, rel_y = (origins_xy[sensor] - centers_xy[box]).T
-        ox_m, oy_m = rel_x * cos_b + rel_y * sin_b, -rel_x * sin_b + rel_y * cos_b  # sensor in the box frame
-        beam0_rad = headings_rad[sensor] - box_h_rad[box]  # beam 0 in the box frame
-        hl_m, hw_m = half_l_m[box], half_w_m[box]
-        first, count = _beam_intervals(ox_m, oy_m, hl_m, hw_m, beam0_rad, beams)
-        faces_m = (-hl_m - ox_m, hl_m - ox_m, -hw_m - oy_m, hw_m - oy_m)
-        cos0, sin0 = np.cos(beam0_rad), np.sin(beam0_rad)
-        cos_k, sin_k = _beam_directions(beams)  # beam k: beam 0 rotated by these
-        ends = count.cumsum()
-        cuts = ends.searchsorted(np.arange(CHUNK_TRIPLES, ends[-1], CHUNK_TRIPLES))
-        bounds = (0, *cuts, len(count))
-        for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
-            c = count[lo:hi]
-            pair = np.arange(lo, hi).repeat(c)
-            beam = (np.arange(len(pair)) + (first[lo:hi] - (c.cumsum() - c)).repeat(c)) % beams
-            c0, s0, ck, sk = cos0[lo:hi].repeat(c), sin0[lo:hi].repeat(c), cos_k[beam], sin_k[beam]
-            faces = (f[lo:hi].repeat(c) for f in faces_m)  # repeat: faster than gathering by pair
-            t_m = _slab_range_m(*faces, c0 * ck - s0 * sk, s0 * ck + c0 * sk)
-            keep = (t_m <= max_range_m).nonzero()[0]
-            pair, t_m = pair[keep], t_m[keep]
-            cell = sensor[pair] * beams + beam[keep]
-            np.minimum.at(ranges_m, cell, t_m)  # occlusion: the nearest hit of each beam so far
-            nearest = t_m == ranges_m[cell]  # a later chunk's nearer hit overwrites the box
-            hit_index[cell[nearest]] = box[pair[nearest]]
+        boxes = (centers_xy, box_h_rad, half_l_m, half_w_m)
+        _trace(
+            origins_xy,
+            headings_rad,
+            boxes,
+            (sensor, box),
+            beams=beams,
+            max_range_m=max_range_m,
+            out=(ranges_m, hit_index),
+        )
     ranges_m = ranges_m.reshape(n, beams)
     return (ranges_m, hit_index.reshape(n, beams)) if return_index else ranges_m
+
+
+def _trace(origins_xy, headings_rad, boxes, pairs, *, beams: int, max_range_m: float, out) -> None:
+    """Trace every beam of every candidate (sensor, box) pair, in chunks, into `out` = (ranges_m,
+    hit_index), flat (n * beams,): the nearest hit of each beam, and the box it hit."""
+    centers_xy, box_h_rad, half_l_m, half_w_m = boxes
+    (sensor, box), (ranges_m, hit_index) = pairs, out
+    cos_b, sin_b = np.cos(box_h_rad[box]), np.sin(box_h_rad[box])
+    rel_x, rel_y = (origins_xy[sensor] - centers_xy[box]).T
+    ox_m, oy_m = rel_x * cos_b + rel_y * sin_b, -rel_x * sin_b + rel_y * cos_b  # sensor in the box frame
+    beam0_rad = headings_rad[sensor] - box_h_rad[box]  # beam 0 in the box frame
+    hl_m, hw_m = half_l_m[box], half_w_m[box]
+    first, count = _beam_intervals(ox_m, oy_m, hl_m, hw_m, beam0_rad, beams)
+    faces_m = (-hl_m - ox_m, hl_m - ox_m, -hw_m - oy_m, hw_m - oy_m)
+    cos0, sin0 = np.cos(beam0_rad), np.sin(beam0_rad)
+    cos_k, sin_k = _beam_directions(beams)  # beam k: beam 0 rotated by these
+    ends = count.cumsum()
+    cuts = ends.searchsorted(np.arange(CHUNK_TRIPLES, ends[-1], CHUNK_TRIPLES))
+    bounds = (0, *cuts, len(count))
+    for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
+        c = count[lo:hi]
+        pair = np.arange(lo, hi).repeat(c)
+        beam = (np.arange(len(pair)) + (first[lo:hi] - (c.cumsum() - c)).repeat(c)) % beams
+        c0, s0, ck, sk = cos0[lo:hi].repeat(c), sin0[lo:hi].repeat(c), cos_k[beam], sin_k[beam]
+        faces = (f[lo:hi].repeat(c) for f in faces_m)  # repeat: faster than gathering by pair
+        t_m = _slab_range_m(*faces, c0 * ck - s0 * sk, s0 * ck + c0 * sk)
+        keep = (t_m <= max_range_m).nonzero()[0]
+        pair, t_m = pair[keep], t_m[keep]
+        cell = sensor[pair] * beams + beam[keep]
+        np.minimum.at(ranges_m, cell, t_m)  # occlusion: the nearest hit of each beam so far
+        nearest = t_m == ranges_m[cell]  # a later chunk's nearer hit overwrites the box
+        hit_index[cell[nearest]] = box[pair[nearest]]

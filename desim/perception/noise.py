@@ -7,21 +7,17 @@ reading of infinite variance: here a bad sensor drops every beam of a missed veh
 
 import numpy as np
 
+from desim.config import PerceptionSection
 from desim.perception.lidar import MAX_RANGE_M
 
-SIGMA_M = 0.03
-"""Range sigma of a regular sensor: typical automotive LIDAR range accuracy, 3 cm (unverified)."""
-BAD_VARIANCE_FACTOR = 4.0
-"""Variance of a bad sensor over a regular one (thesis 4.2)."""
-ANGLE_SIGMA_RAD = 1e-4
-"""Beam angle sigma of a regular sensor, ~0.006 deg: "very low angle noise" (thesis 4.1; value unverified)."""
-BEAM_DROPOUT = 0.0
-"""Probability that a regular sensor loses a beam: thesis 4.1 models range noise only."""
-BAD_BEAM_DROPOUT = 0.01
-"""Probability that a bad sensor loses a beam (unverified)."""
-BAD_OBJECT_MISS = 0.05
-"""Probability that a bad sensor misses a whole vehicle in a frame (thesis 4.1.1: a true false negative;
-rate unverified)."""
+_DEFAULT = PerceptionSection()
+"""Defaults for direct callers are the scenario's (desim.config.PerceptionSection, with their sources)."""
+SIGMA_M = _DEFAULT.sigma_m
+BAD_VARIANCE_FACTOR = _DEFAULT.bad_variance_factor
+ANGLE_SIGMA_RAD = _DEFAULT.angle_sigma_rad
+BEAM_DROPOUT = _DEFAULT.beam_dropout
+BAD_BEAM_DROPOUT = _DEFAULT.bad_beam_dropout
+BAD_OBJECT_MISS = _DEFAULT.bad_object_miss
 
 
 def sensor_sigmas(
@@ -39,6 +35,7 @@ def apply_noise(
     ranges_m,
     bad_sensor,
     rng: np.random.Generator,
+    *,
     sigma_m=SIGMA_M,
     bad_variance_factor=BAD_VARIANCE_FACTOR,
     angle_sigma_rad=ANGLE_SIGMA_RAD,

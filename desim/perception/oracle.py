@@ -1,7 +1,7 @@
 """Oracle object lists: the vehicles truly within sensor range, with Gaussian position error.
 
-The interim content of superframes until LIDAR + EKF tracking (issue 4) replaces it: it lets
-the radio layer carry object lists whose size follows traffic. Range 120 m (thesis 4.1);
+What superframes carry when perception is off (perception.enabled = false): object lists whose size
+follows traffic, for radio studies without the cost of LIDAR and tracking. Range: the LIDAR's;
 position sigma of a good sensor `sigma_m`, a bad one twice it (variance 4x, thesis 4.2).
 """
 
@@ -12,8 +12,8 @@ import numpy as np
 from desim.messages import Superframe
 from desim.perception.objects import superframe_of
 
-RANGE_M = 120.0  # thesis 4.1: LIDAR range
 SIGMA_GOOD_M = 0.3
+"""Position sigma of a good sensor's oracle objects (design choice, unverified)."""
 
 
 def object_id(vehicle_id: str) -> int:
@@ -24,9 +24,7 @@ def object_id(vehicle_id: str) -> int:
 class OracleObjects:
     """Builds the superframe of one AV from the World."""
 
-    def __init__(
-        self, world, rng: np.random.Generator, range_m: float = RANGE_M, sigma_m: float = SIGMA_GOOD_M
-    ):
+    def __init__(self, world, rng: np.random.Generator, *, range_m: float, sigma_m: float = SIGMA_GOOD_M):
         self.world, self.rng, self.range_m, self.sigma_m = world, rng, range_m, sigma_m
 
     def superframe(self, row: int, t_s: float) -> Superframe:

@@ -71,6 +71,7 @@ def _per_sensor(value, n: int) -> np.ndarray:
 def segment(
     ranges_m,
     angle_offsets_rad=None,
+    *,
     range_sigma_m=SIGMA_M,
     angle_sigma_rad=ANGLE_SIGMA_RAD,
     hit_labels=None,
@@ -85,17 +86,49 @@ def segment(
     """
     ranges_m = np.asarray(ranges_m, dtype=float)
     n, beams = ranges_m.shape
-    step_rad = 2 * np.pi / beams
     cell = np.isfinite(ranges_m).ravel().nonzero()[0]  # row-major: by sensor, then angular order
     if not len(cell):  # no hit: skips the fifty-odd array calls below
         none = np.zeros(0, dtype=np.int64)
         return Clusters(none, np.zeros(0), np.zeros(0), np.zeros((0, 2, 2)), none, none)
-    sensor, beam = np.divmod(cell, beams)
-    r_m = ranges_m.ravel()[cell]
-    theta_rad = beam * step_rad
-    if angle_offsets_rad is not None:
-        theta_rad = theta_rad + np.asarray(angle_offsets_rad).ravel()[cell]
-    x_m, y_m = r_m * np.cos(theta_rad), r_m * np.sin(theta_rad)
+    pts = _Points(ranges_m, angle_offsets_rad, cell)
+    cid = _cluster_ids(pts, gap_m=gap_m, gap_factor=gap_factor, max_missing_beams=max_missing_beams)
+    k = int(cid.max()) + 1
+    n_points = np.bincount(cid, minlength=k)
+    cx_m, cy_m = np.bincount(cid, pts.x_m, k) / n_points, np.bincount(cid, pts.y_m, k) / n_points
+    bearing_rad = np.arctan2(cy_m, cx_m)
+    c_sensor = np.zeros(k, dtype=np.int64)
+    c_sensor[cid] = pts.sensor
+    cov = _covariances(
+        pts,
+        cid,
+        bearing_rad,
+        _per_sensor(range_sigma_m, n)[c_sensor],
+        _per_sensor(angle_sigma_rad, n)[c_sensor],
+    )
+    label = np.full(k, -1, dtype=np.int64) if hit_labels is None else _labels(hit_labels, cell, cid, k)
+    return Clusters(c_sensor, np.hypot(cx_m, cy_m), bearing_rad, cov, n_points, label)
+
+
+class _Points:
+    """The hits of every scan as flat arrays, by sensor then in angular order."""
+
+    def __init__(self, ranges_m: np.ndarray, angle_offsets_rad, cell: np.ndarray):
+        beams = ranges_m.shape[1]
+        self.step_rad = 2 * np.pi / beams
+        self.beams = beams
+        self.sensor, self.beam = np.divmod(cell, beams)
+        self.r_m = ranges_m.ravel()[cell]
+        theta_rad = self.beam * self.step_rad
+        if angle_offsets_rad is not None:
+            theta_rad = theta_rad + np.asarray(angle_offsets_rad).ravel()[cell]
+        self.theta_rad = theta_rad
+        self.x_m, self.y_m = self.r_m * np.cos(theta_rad), self.r_m * np.sin(theta_rad)
+
+
+def _cluster_ids(pts: _Points, *, gap_m: float, gap_factor: float, max_missing_beams: int) -> np.ndarray:
+    """Cluster id of each point: a point joins its predecessor's cluster if compatible (thesis 3.2.1);
+    the last cluster of a scan merges into its first across the 0/360 deg seam if compatible."""
+    x_m, y_m, r_m, beam, sensor, step_rad = pts.x_m, pts.y_m, pts.r_m, pts.beam, pts.sensor, pts.step_rad
 
     def compatible(a, b, beams_apart):
         """Whether point b may join the cluster whose last point is a (indices or slices)."""
@@ -111,39 +144,43 @@ def segment(
     cid = new.cumsum() - 1
     first = starts_sensor.nonzero()[0]
     last = np.concatenate((first[1:], [len(r_m)])) - 1
-    wrap = (cid[first] != cid[last]) & compatible(last, first, beam[first] + beams - beam[last])
+    wrap = (cid[first] != cid[last]) & compatible(last, first, beam[first] + pts.beams - beam[last])
     merged = cid[last[wrap]]  # each into the first cluster of its sensor; the other ids close up
     gone = np.zeros(len(r_m), dtype=np.int64)
     gone[merged] = 1
     remap = np.arange(len(r_m)) - gone.cumsum()
     remap[merged] = remap[cid[first[wrap]]]
-    cid = remap[cid]
+    return remap[cid]
 
-    k = int(cid.max()) + 1
-    n_points = np.bincount(cid, minlength=k)
-    cx_m, cy_m = np.bincount(cid, x_m, k) / n_points, np.bincount(cid, y_m, k) / n_points
-    bearing_rad = np.arctan2(cy_m, cx_m)
-    rel_rad = _wrap_rad(theta_rad - bearing_rad[cid])
+
+def _covariances(
+    pts: _Points, cid: np.ndarray, bearing_rad: np.ndarray, range_sigma_m, angle_sigma_rad
+) -> np.ndarray:
+    """(k, 2, 2) covariance of [range, bearing] per cluster: the sensor's noise plus the spread of its
+    points (uniform over the range and angle extents: extent^2 / 12)."""
+    k = len(bearing_rad)
+    rel_rad = _wrap_rad(pts.theta_rad - bearing_rad[cid])
     lo_rad, hi_rad = np.full(k, np.inf), np.full(k, -np.inf)
     np.minimum.at(lo_rad, cid, rel_rad)
     np.maximum.at(hi_rad, cid, rel_rad)
-    c_sensor = np.zeros(k, dtype=np.int64)
-    c_sensor[cid] = sensor
     cov = np.zeros((k, 2, 2))
     r_lo_m, r_hi_m = np.full(k, np.inf), np.full(k, -np.inf)
-    np.minimum.at(r_lo_m, cid, r_m)
-    np.maximum.at(r_hi_m, cid, r_m)
-    cov[:, 0, 0] = _per_sensor(range_sigma_m, n)[c_sensor] ** 2 + (r_hi_m - r_lo_m) ** 2 / 12
-    cov[:, 1, 1] = (hi_rad - lo_rad + step_rad) ** 2 / 12 + _per_sensor(angle_sigma_rad, n)[c_sensor] ** 2
+    np.minimum.at(r_lo_m, cid, pts.r_m)
+    np.maximum.at(r_hi_m, cid, pts.r_m)
+    cov[:, 0, 0] = range_sigma_m**2 + (r_hi_m - r_lo_m) ** 2 / 12
+    cov[:, 1, 1] = (hi_rad - lo_rad + pts.step_rad) ** 2 / 12 + angle_sigma_rad**2
+    return cov
 
+
+def _labels(hit_labels, cell: np.ndarray, cid: np.ndarray, k: int) -> np.ndarray:
+    """Most frequent box index among each cluster's points (ground truth), -1 for none."""
     label = np.full(k, -1, dtype=np.int64)
-    if hit_labels is not None:
-        point_label = np.asarray(hit_labels).ravel()[cell].astype(np.int64) + 1  # 0: no box
-        width = int(point_label.max(initial=0)) + 1
-        keys, counts = np.unique(cid * width + point_label, return_counts=True)
-        order = np.lexsort((-counts, keys // width))  # by cluster, most frequent label first
-        owner = keys[order] // width
-        top = np.ones(len(keys), dtype=bool)
-        top[1:] = owner[1:] != owner[:-1]
-        label[owner[top]] = keys[order][top] % width - 1
-    return Clusters(c_sensor, np.hypot(cx_m, cy_m), bearing_rad, cov, n_points, label)
+    point_label = np.asarray(hit_labels).ravel()[cell].astype(np.int64) + 1  # 0: no box
+    width = int(point_label.max(initial=0)) + 1
+    keys, counts = np.unique(cid * width + point_label, return_counts=True)
+    order = np.lexsort((-counts, keys // width))  # by cluster, most frequent label first
+    owner = keys[order] // width
+    top = np.ones(len(keys), dtype=bool)
+    top[1:] = owner[1:] != owner[:-1]
+    label[owner[top]] = keys[order][top] % width - 1
+    return label

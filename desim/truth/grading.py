@@ -3,8 +3,9 @@
 An estimate matches a real vehicle when it lies within `tolerance_m` of the vehicle's rectangle
 (a LIDAR cluster's centroid sits on the visible side of a vehicle, not at its centre, so the
 distance is to the box, 0 inside it).
-- Local miss: a real vehicle within `range_m` of the AV whose local map has no estimate matching it
-  (missed), or whose best local estimate is uncertain beyond `sigma_tolerance_m` (mis-estimated).
+- Local miss: a real vehicle within `range_m` (the LIDAR range, perception.max_range_m) of the AV whose
+  local map has no estimate matching it (missed), or whose best local estimate is uncertain beyond
+  `sigma_tolerance_m` (mis-estimated).
   Every local miss is recorded in `detections`, with `covering_avs` (AVs whose superframe reached
   the AV within fusion.window_s and whose reference position is within `range_m` of the vehicle)
   and `seen_by_avs` (those of them whose LIDAR hit the vehicle in the frame of that superframe).
@@ -21,9 +22,6 @@ distance is to the box, 0 inside it).
 
 import numpy as np
 
-from desim.geometry import box_distance_m, largest_sigma_m  # noqa: F401 (re-exported for callers)
-
-RANGE_M = 120.0  # thesis 4.1: LIDAR range; FN events are graded within it
 TOLERANCE_M = 1.5
 """Design choice: an estimate within 1.5 m of a vehicle's box is that vehicle (half a lane width)."""
 SIGMA_TOLERANCE_M = 2.0

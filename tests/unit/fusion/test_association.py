@@ -77,8 +77,14 @@ def test_empty_sides_and_bad_metric():
 def test_common_region():
     # Local sensor at the origin, another at (150, 0), both 120 m range.
     points = [[100.0, 0.0], [10.0, 0.0], [140.0, 0.0]]
-    assert common_region(points, (0.0, 0.0), [[150.0, 0.0]]).tolist() == [True, False, False]
+    assert common_region(points, (0.0, 0.0), [[150.0, 0.0]], range_m=120.0).tolist() == [True, False, False]
     # Points received from the other sender (own sensor per point), seen against the local sensor.
-    assert common_region(points, [[150.0, 0.0]] * 3, [[0.0, 0.0]]).tolist() == [True, False, False]
+    assert common_region(points, [[150.0, 0.0]] * 3, [[0.0, 0.0]], range_m=120.0).tolist() == [
+        True,
+        False,
+        False,
+    ]
     # At least one of several senders is enough.
-    assert common_region([[10.0, 0.0]], (0.0, 0.0), [[150.0, 0.0], [0.0, 50.0]]).tolist() == [True]
+    assert common_region([[10.0, 0.0]], (0.0, 0.0), [[150.0, 0.0], [0.0, 50.0]], range_m=120.0).tolist() == [
+        True
+    ]

@@ -62,8 +62,8 @@ def test_matches_brute_force_on_random_scenes(seed, beams, max_range_m):
         box_h,
         lengths,
         widths,
-        beams,
-        max_range_m,
+        beams=beams,
+        max_range_m=max_range_m,
         self_index=own,
         return_index=True,
     )

@@ -74,7 +74,7 @@ def test_one_box_is_not_split_at_typical_ranges(range_m, lateral_m, box_heading_
     noisy, offsets = apply_noise(ranges, bad, rng, bad_beam_dropout=0.0, bad_object_miss=0.0)
     for scan_m, offsets_rad in ((ranges, None), (noisy, offsets)):
         sigma_m, sigma_rad = sensor_sigmas(bad)
-        clusters = segment(scan_m, offsets_rad, sigma_m, sigma_rad)
+        clusters = segment(scan_m, offsets_rad, range_sigma_m=sigma_m, angle_sigma_rad=sigma_rad)
         assert len(clusters.sensor) == 1 and clusters.n_points[0] == np.isfinite(ranges).sum()
 
 
@@ -166,8 +166,10 @@ def test_highway_scene_split_and_merge_rates():
         )
         bad = np.arange(30) < 10
         noisy, offsets = apply_noise(ranges, bad, rng, bad_object_miss=0.0)
+        sigma_r, sigma_a = sensor_sigmas(bad)
+        labels_hit = np.where(np.isfinite(noisy), labels, -1)
         clusters = segment(
-            noisy, offsets, *sensor_sigmas(bad), hit_labels=np.where(np.isfinite(noisy), labels, -1)
+            noisy, offsets, range_sigma_m=sigma_r, angle_sigma_rad=sigma_a, hit_labels=labels_hit
         )
         seen = np.unique(np.nonzero(np.isfinite(noisy))[0] * 1000 + labels[np.isfinite(noisy)])
         keys, n_clusters = np.unique(clusters.sensor * 1000 + clusters.label, return_counts=True)
