@@ -1,6 +1,9 @@
+from pathlib import Path
+
 import pytest
 
-from desim.config import apply_override, builtin_scenarios, load_scenario, parse_override
+import desim.config
+from desim.config import SCENARIO_ROOT, apply_override, builtin_scenarios, load_scenario, parse_override
 from desim.errors import ConfigError
 
 
@@ -55,3 +58,16 @@ def test_thesis_settings_values():
 def test_overrides_apply_and_validate():
     c, _ = load_scenario("lane_change/setting1", ["roles.av_share=0.5", "simulation.seed=42"])
     assert c.roles.av_share == 0.5 and c.simulation.seed == 42
+
+
+def test_package_reexports_its_public_names():
+    missing = [name for name in desim.config.__all__ if not hasattr(desim.config, name)]
+    assert missing == []
+    for name in ("ScenarioConfig", "ModelSpec", "ChannelSection", "Zone", "load_scenario", "read_toml"):
+        assert name in desim.config.__all__
+
+
+def test_scenario_root_is_the_shipped_scenarios_folder():
+    shipped = Path(__file__).resolve().parents[2] / "scenarios"
+    assert shipped == SCENARIO_ROOT
+    assert (SCENARIO_ROOT / "lane_change" / "setting1.toml").is_file()

@@ -1,0 +1,114 @@
+"""What is simulated: scenario, SUMO, demand, roles, schedules, truth and output; ScenarioConfig, the root."""
+
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field, model_validator
+
+from desim.config.av import ControlSection, FusionSection, PerceptionSection
+from desim.config.radio import RadioSection
+from desim.config.section import Section
+
+DEFAULT_STEP_LENGTH_S = 0.1  # thesis 4.1: SUMO step 100 ms
+
+
+class ScenarioSection(Section):
+    name: str = Field(min_length=1)
+    sumo_config: Path
+    """SUMO configuration (.sumocfg); a relative path is relative to the scenario file."""
+
+
+class SimulationSection(Section):
+    step_length_s: float = Field(DEFAULT_STEP_LENGTH_S, gt=0.0, le=10.0)
+    duration_s: float = Field(3600.0, gt=0.0, le=10 * 86400.0)
+    """Upper bound; a run also ends when every vehicle has left."""
+    seed: int = Field(1, ge=0, lt=2**32)
+
+
+class SumoSection(Section):
+    collision_action: Literal["remove", "warn", "teleport", "none"] = "remove"
+    """SUMO --collision.action; 'remove' takes both vehicles out, like a crash."""
+    check_junctions: bool = True
+    """SUMO --collision.check-junctions: collisions inside junctions count too."""
+    extra_args: list[str] = []
+    """Passed to SUMO as they are, after desim's own options."""
+
+
+class DemandSection(Section):
+    """Random traffic generated per run: routes, types and departures from the run seed (thesis 5)."""
+
+    vehicles: int = Field(gt=0, le=100_000)
+    depart_window_s: float = Field(gt=0.0)
+    """Departure times are uniform in [0, depart_window_s)."""
+    entries: list[str] = Field(min_length=1)
+    exits: list[str] = Field(min_length=1)
+    vtypes: dict[str, float] = Field(min_length=1)
+    """vType id (defined in the scenario's SUMO files) -> relative weight."""
+    depart_speed: str = "max"
+    depart_lane: str = "best"
+
+    @model_validator(mode="after")
+    def _positive_weights(self):
+        bad = [k for k, w in self.vtypes.items() if not w > 0]
+        if bad:
+            raise ValueError(f"vtypes weights must be > 0 (got {bad[0]} = {self.vtypes[bad[0]]})")
+        return self
+
+
+class TrafficSection(Section):
+    stop_runner_share: float = Field(0.0, ge=0.0, le=1.0)
+    """Share of vehicles that ignore right of way and run stop signs (thesis 4.2.2), drawn at departure."""
+
+
+class RolesSection(Section):
+    av_share: float = Field(0.0, ge=0.0, le=1.0)
+    connected_share: float = Field(0.0, ge=0.0, le=1.0)
+    """Share of all vehicles that are connected but not autonomous."""
+    bad_sensor_share: float = Field(0.0, ge=0.0, le=1.0)
+    """Share of AVs whose sensor is bad (thesis 4.2: variance 4x)."""
+    assignment: Literal["quota", "bernoulli"] = "bernoulli"
+
+    @model_validator(mode="after")
+    def _shares_sum(self):
+        if self.av_share + self.connected_share > 1.0 + 1e-12:
+            raise ValueError(
+                f"av_share + connected_share must be <= 1 (got {self.av_share + self.connected_share:g})"
+            )
+        return self
+
+
+class SchedulesSection(Section):
+    sensing_hz: float = Field(10.0, gt=0.0, le=1000.0)  # thesis 4.1: sensors at 10 Hz
+    bsm_hz: float = Field(10.0, gt=0.0, le=100.0)  # SAE J2945/1: BSM every 100 ms
+    superframe_hz: float = Field(1.0, gt=0.0, le=100.0)  # thesis 4.1: every 10 steps
+    bsm_phase: Literal["random", "aligned"] = "random"
+
+
+class TruthSection(Section):
+    """Ground truth from SUMO beyond collisions: its SSM device for conflicts (time to collision)."""
+
+    ssm: bool = True
+    ttc_threshold_s: float = Field(3.0, gt=0.0, le=30.0)  # SUMO SSM device default TTC threshold: 3.0 s
+
+
+class OutputSection(Section):
+    trace: bool = False
+    """Record every kernel event in a `trace` table."""
+    positions: bool = True
+    """Record every vehicle's pose once per second, at the fusion evaluation instants (`positions`)."""
+
+
+class ScenarioConfig(Section):
+    scenario: ScenarioSection
+    simulation: SimulationSection = SimulationSection()
+    sumo: SumoSection = SumoSection()
+    demand: DemandSection | None = None
+    traffic: TrafficSection = TrafficSection()
+    roles: RolesSection = RolesSection()
+    schedules: SchedulesSection = SchedulesSection()
+    radio: RadioSection = RadioSection()
+    perception: PerceptionSection = PerceptionSection()
+    fusion: FusionSection = FusionSection()
+    truth: TruthSection = TruthSection()
+    control: ControlSection = ControlSection()
+    output: OutputSection = OutputSection()
