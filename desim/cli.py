@@ -6,6 +6,7 @@ with status 2, without a traceback.
 
 import argparse
 import sys
+from collections.abc import Iterable
 from pathlib import Path
 
 from rich.console import Console
@@ -42,6 +43,40 @@ class OneLineParser(argparse.ArgumentParser):
 def _parser() -> argparse.ArgumentParser:
     parser = OneLineParser(prog="desim", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
+    _add_scenario_commands(sub)
+    sweep = sub.add_parser(
+        "sweep",
+        help="run a grid of variants x repetitions (serial or on Dask)",
+        description="run every incomplete run of a sweep; results join runs.parquet",
+    )
+    sweep.add_argument("sweep", help="sweep TOML (e.g. scenarios/studies/sweep_radio_power.toml)")
+    sweep.add_argument("--out", type=Path, help="sweep folder (default: runs/<sweep name>)")
+    sweep.add_argument(
+        "--workers", type=_positive_int, default=2, help="local Dask worker processes (default 2)"
+    )
+    sweep.add_argument("--scheduler", metavar="ADDRESS", help="use an existing Dask cluster instead")
+    sweep.add_argument("--serial", action="store_true", help="run here, one after another (debugging)")
+    latency = sub.add_parser(
+        "latency",
+        help="latency budget of a BUDGET.toml or of a RUN_DIR's recorded hops",
+        description="per-hop and per-path latency, share over the deadline, figures",
+    )
+    latency.add_argument(
+        "target", help="a budget TOML (e.g. scenarios/studies/latency_thesis.toml) or a run folder"
+    )
+    latency.add_argument("--out", type=Path, help="output folder (default: runs/latency-<name>)")
+    report = sub.add_parser(
+        "report",
+        help="report.md, report.html and figures of a run folder, a sweep folder or a folder of them",
+        description="thesis Tables 2-4 side by side, interaction sensitivity, baseline, radio, latency",
+    )
+    report.add_argument("folder", type=Path, help="a run folder, a sweep folder, or a folder of them")
+    report.add_argument("--out", type=Path, help="output folder (default: FOLDER itself)")
+    return parser
+
+
+def _add_scenario_commands(sub) -> None:
+    """run, validate and radio: a scenario with overrides, seed and duration, and their own options."""
     for name, help_text in (
         ("run", "run a scenario and write a run folder"),
         ("validate", "check a scenario without running it"),
@@ -76,35 +111,6 @@ def _parser() -> argparse.ArgumentParser:
                 "--overwrite", action="store_true", help="replace --out if it exists (after success)"
             )
             p.add_argument("--quiet", action="store_true", help="no progress bar or summary table")
-    sweep = sub.add_parser(
-        "sweep",
-        help="run a grid of variants x repetitions (serial or on Dask)",
-        description="run every incomplete run of a sweep; results join runs.parquet",
-    )
-    sweep.add_argument("sweep", help="sweep TOML (e.g. scenarios/studies/sweep_radio_power.toml)")
-    sweep.add_argument("--out", type=Path, help="sweep folder (default: runs/<sweep name>)")
-    sweep.add_argument(
-        "--workers", type=_positive_int, default=2, help="local Dask worker processes (default 2)"
-    )
-    sweep.add_argument("--scheduler", metavar="ADDRESS", help="use an existing Dask cluster instead")
-    sweep.add_argument("--serial", action="store_true", help="run here, one after another (debugging)")
-    latency = sub.add_parser(
-        "latency",
-        help="latency budget of a BUDGET.toml or of a RUN_DIR's recorded hops",
-        description="per-hop and per-path latency, share over the deadline, figures",
-    )
-    latency.add_argument(
-        "target", help="a budget TOML (e.g. scenarios/studies/latency_thesis.toml) or a run folder"
-    )
-    latency.add_argument("--out", type=Path, help="output folder (default: runs/latency-<name>)")
-    report = sub.add_parser(
-        "report",
-        help="report.md, report.html and figures of a run folder, a sweep folder or a folder of them",
-        description="thesis Tables 2-4 side by side, interaction sensitivity, baseline, radio, latency",
-    )
-    report.add_argument("folder", type=Path, help="a run folder, a sweep folder, or a folder of them")
-    report.add_argument("--out", type=Path, help="output folder (default: FOLDER itself)")
-    return parser
 
 
 def _non_negative_int(text: str) -> int:
@@ -134,13 +140,21 @@ def _positive_float(text: str) -> float:
     return value
 
 
-def _load(args) -> tuple[ScenarioConfig, list[str]]:
+def _load(args, console: Console) -> ScenarioConfig:
+    """The scenario of run, validate or radio with --set, --seed and --duration; prints its notes."""
     overrides = list(args.overrides)
     if args.seed is not None:
         overrides.append(f"simulation.seed={args.seed}")
     if args.duration is not None:
         overrides.append(f"simulation.duration_s={args.duration}")
-    return load_scenario(args.scenario, overrides)
+    config, notes = load_scenario(args.scenario, overrides)
+    for note in notes:
+        console.print(f"note: {note}")
+    return config
+
+
+def _print_wrote(console: Console, paths: Iterable[Path]) -> None:
+    console.print(f"wrote {', '.join(str(p) for p in paths)}")
 
 
 def _default_out(config: ScenarioConfig) -> Path:
@@ -152,9 +166,7 @@ def _default_out(config: ScenarioConfig) -> Path:
 
 
 def _cmd_validate(args, console: Console) -> int:
-    config, notes = _load(args)
-    for note in notes:
-        console.print(f"note: {note}")
+    config = _load(args, console)
     demand = f", {config.demand.vehicles} vehicles" if config.demand else ", vehicles from the SUMO files"
     console.print(f"ok: {config.scenario.name} ({config.scenario.sumo_config}{demand})")
     return 0
@@ -163,9 +175,7 @@ def _cmd_validate(args, console: Console) -> int:
 def _cmd_run(args, console: Console) -> int:
     from desim.experiment.run import run_one
 
-    config, notes = _load(args)
-    for note in notes:
-        console.print(f"note: {note}")
+    config = _load(args, console)
     out = args.out if args.out is not None else _default_out(config)
     if args.quiet:
         summary = run_one(config, out, overwrite=args.overwrite)
@@ -195,9 +205,7 @@ def _cmd_run(args, console: Console) -> int:
 def _cmd_radio(args, console: Console) -> int:
     from analysis.radio_curves import write_radio_report
 
-    config, notes = _load(args)
-    for note in notes:
-        console.print(f"note: {note}")
+    config = _load(args, console)
     out = args.out or Path("runs") / f"{config.scenario.name.replace('/', '-')}-radio"
     report = write_radio_report(
         config.radio, out, max_distance_m=args.max_distance, seed=config.simulation.seed
@@ -211,7 +219,7 @@ def _cmd_radio(args, console: Console) -> int:
             r["label"].split(":")[0], r["method"], str(r["stays_below_0.9_m"]), str(r["stays_below_0.5_m"])
         )
     console.print(table)
-    console.print(f"wrote {', '.join(str(p) for p in report['paths'].values())}")
+    _print_wrote(console, report["paths"].values())
     return 0
 
 
@@ -238,7 +246,7 @@ def _cmd_latency(args, console: Console) -> int:
     out = args.out or Path("runs") / f"latency-{target.stem or target.name}"
     paths = write_latency_report(result, out)
     console.print(format_latency_table(result), soft_wrap=True, highlight=False)
-    console.print(f"wrote {', '.join(str(p) for p in paths.values())}")
+    _print_wrote(console, paths.values())
     return 0
 
 
