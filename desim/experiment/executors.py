@@ -31,7 +31,7 @@ TABLE_NAME = "runs.parquet"
 RESOLVED_NAME = "sweep.resolved.toml"
 RUNS_DIR = "runs"
 TASK_RETRIES = 2
-"""Extra attempts of a Dask task whose run raised or whose worker died (the issue: retries=2)."""
+"""Extra attempts of a Dask task whose run raised or whose worker died."""
 TABLE_EVERY_S = 2.0
 """The table is rewritten at most this often while a sweep runs (and always at the end)."""
 NOT_IN_TABLE = ("wall_time_s", "real_time_factor")
@@ -64,22 +64,11 @@ def run_sweep(
     """
     if not isinstance(sweep, Sweep):
         sweep = load_sweep(sweep)
-    if executor not in ("serial", "dask"):
-        raise ConfigError(f"executor: expected 'serial' or 'dask', got {executor!r}")
-    if executor == "serial" and scheduler:
-        raise ConfigError("--scheduler: needs the dask executor (the serial executor runs here)")
-    if executor == "dask" and not scheduler and not (isinstance(workers, int) and workers >= 1):
-        raise ConfigError(f"--workers: expected a whole number >= 1, got {workers!r}")
+    _check_executor(executor, workers, scheduler)
     runs = expand(sweep)
     out_dir = Path(out_dir).resolve()
     runs_dir = out_dir / RUNS_DIR
-    runs_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / RESOLVED_NAME).write_text(resolved_toml(sweep, runs))
-    table = _Table(out_dir / TABLE_NAME, sweep)
-    for spec in runs:
-        summary = read_complete(runs_dir / spec.run_id)
-        if summary is not None:
-            table.add(spec, summary)
+    table = _open_table(sweep, runs, out_dir)
     todo = [spec for spec in runs if spec.run_id not in table.summaries]
     failures: dict[str, str] = {}
     with _Bar(sweep.name, len(runs), len(runs) - len(todo), progress) as bar:
@@ -96,20 +85,57 @@ def run_sweep(
             if todo and executor == "serial":
                 _run_serial(todo, runs_dir, sweep.scenario, finished)
             elif todo:
-                _run_dask(todo, runs_dir, sweep.scenario, finished, workers, scheduler, out_dir)
+                _run_dask(
+                    todo,
+                    runs_dir,
+                    sweep.scenario,
+                    finished,
+                    workers=workers,
+                    scheduler=scheduler,
+                    out_dir=out_dir,
+                )
         finally:
             table.write()
     result = table.read()
     if failures:
-        first_id = next(iter(failures))
-        raise SweepError(
-            f"sweep {sweep.name}: {len(failures)} of {len(runs)} runs failed (first: {first_id}: "
-            f"{failures[first_id]}); {len(result)} complete runs are in {out_dir / TABLE_NAME}; "
-            "run the sweep again to retry the failed ones",
-            failures,
-            result,
-        )
+        raise _sweep_error(sweep, len(runs), failures, result, out_dir)
     return result
+
+
+def _open_table(sweep: Sweep, runs: list[RunSpec], out_dir: Path) -> "_Table":
+    """Prepare out_dir (runs/, sweep.resolved.toml); the table holds the runs already complete there."""
+    runs_dir = out_dir / RUNS_DIR
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / RESOLVED_NAME).write_text(resolved_toml(sweep, runs))
+    table = _Table(out_dir / TABLE_NAME, sweep)
+    for spec in runs:
+        summary = read_complete(runs_dir / spec.run_id)
+        if summary is not None:
+            table.add(spec, summary)
+    return table
+
+
+def _sweep_error(
+    sweep: Sweep, n_runs: int, failures: dict[str, str], result: pd.DataFrame, out_dir: Path
+) -> SweepError:
+    first_id = next(iter(failures))
+    return SweepError(
+        f"sweep {sweep.name}: {len(failures)} of {n_runs} runs failed (first: {first_id}: "
+        f"{failures[first_id]}); {len(result)} complete runs are in {out_dir / TABLE_NAME}; "
+        "run the sweep again to retry the failed ones",
+        failures,
+        result,
+    )
+
+
+def _check_executor(executor: str, workers: int, scheduler: str | None) -> None:
+    """ConfigError unless the executor is known and gets what it needs (workers, or a scheduler)."""
+    if executor not in ("serial", "dask"):
+        raise ConfigError(f"executor: expected 'serial' or 'dask', got {executor!r}")
+    if executor == "serial" and scheduler:
+        raise ConfigError("--scheduler: needs the dask executor (the serial executor runs here)")
+    if executor == "dask" and not scheduler and not (isinstance(workers, int) and workers >= 1):
+        raise ConfigError(f"--workers: expected a whole number >= 1, got {workers!r}")
 
 
 def read_complete(folder: Path) -> dict | None:
@@ -194,6 +220,7 @@ def _run_dask(
     runs_dir: Path,
     scenario: Path,
     finished: Finished,
+    *,
     workers: int,
     scheduler: str | None,
     out_dir: Path,
