@@ -11,9 +11,3 @@ def check_real(param: str, value: object, low: float = -math.inf, *, strict: boo
         return
     bound = "" if low == -math.inf else f" {'>' if strict else '>='} {low:g}"
     raise ValueError(f"{param}={value!r} is not allowed; allowed: a finite number{bound}")
-
-
-def check_choice(param: str, value: object, allowed: tuple) -> None:
-    """Require one of the allowed values."""
-    if value not in allowed:
-        raise ValueError(f"{param}={value!r} is not allowed; allowed: {', '.join(map(str, allowed))}")

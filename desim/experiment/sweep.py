@@ -84,10 +84,6 @@ class Sweep:
         """Number of runs: grid points x repetitions."""
         return math.prod(len(v) for v in self.grid.values()) * self.repetitions
 
-    def default_out(self) -> Path:
-        """The output folder when none is given: runs/sweep-<name>."""
-        return Path("runs") / f"sweep-{self.name}"
-
 
 @dataclass(frozen=True)
 class RunSpec:
