@@ -75,7 +75,7 @@ class PathLoss(Derived):
 @register("pathloss", "unit_disk")
 @dataclass(frozen=True, kw_only=True)
 class UnitDisk(PathLoss):
-    """0 dB up to range_m, +inf beyond (range 300 m: issue 3 default, unverified)."""
+    """0 dB up to range_m, +inf beyond (range 300 m: desim's default, unverified)."""
 
     range_m: float = 300.0
     finite: ClassVar[bool] = False

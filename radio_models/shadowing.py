@@ -59,7 +59,7 @@ class CorrelatedLognormal:
     the isotropic bivariate Cauchy law of scale 1/decorrelation_m, has the exponential autocorrelation
     rho(r) = exp(-r / decorrelation_m) [Gudmundson 1991]. A link takes
     sigma_db * (g(tx) + g(rx)) / sqrt(2 (1 + rho(|tx - rx|))): symmetric in tx and rx, of std sigma_db, and
-    nearly equal for two links whose ends are close. (decorrelation 20 m: issue 3 default, unverified)
+    nearly equal for two links whose ends are close. (decorrelation 20 m: desim's default, unverified)
     """
 
     sigma_db: float = 3.0
@@ -109,6 +109,7 @@ def count_blockers(
     box_headings_rad,
     box_lengths_m,
     box_widths_m,
+    *,
     exclude_tx=None,
     exclude_rx=None,
 ) -> np.ndarray:

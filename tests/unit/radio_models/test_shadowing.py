@@ -98,7 +98,7 @@ def _inside(point, corners):
     return all(s >= 0 for s in signs) or all(s <= 0 for s in signs)
 
 
-def _brute_force(tx, rx, centers, headings, lengths, widths, exclude_tx, exclude_rx):
+def _brute_force(tx, rx, centers, headings, lengths, widths, *, exclude_tx, exclude_rx):
     counts = []
     for i in range(len(tx)):
         hits = 0
@@ -133,8 +133,9 @@ def test_count_blockers_matches_a_brute_force_reference_on_random_scenes(seed):
     tx[:5] = rx[:5] + [1e-3, 0]  # very short links, some inside boxes
     tx[5], rx[5] = [50.0, 20.0], [50.0, 180.0]  # vertical and horizontal segments
     tx[6], rx[6] = [10.0, 100.0], [190.0, 100.0]
-    fast = count_blockers(tx, rx, centers, headings, lengths, widths, own_tx, own_rx)
-    slow = _brute_force(tx, rx, centers, headings, lengths, widths, own_tx, own_rx)
+    scene = (tx, rx, centers, headings, lengths, widths)
+    fast = count_blockers(*scene, exclude_tx=own_tx, exclude_rx=own_rx)
+    slow = _brute_force(*scene, exclude_tx=own_tx, exclude_rx=own_rx)
     np.testing.assert_array_equal(fast, slow)
     assert fast.sum() > 0
 
