@@ -2,7 +2,7 @@
 
 Both run the same tracks, measurements and noise in this process (1,000 tracks, 10 Hz, every track
 measured every step, range-bearing from a moving sensor); repetitions alternate so drift on the
-machine affects both, and the final states are compared. Target (issue 4): ratio >= 50.
+machine affects both, and the final states are compared. Target: ratio >= 50.
 
     .venv/bin/python benchmarks/ekf_batch.py [--tracks 1000] [--steps 50] [--repeats 3]
 """

@@ -4,7 +4,7 @@ Each scenario runs in full (every vehicle until it leaves) with the default conf
 table written, next to bare libsumo stepping of the same routes measured in the same process.
 Both wall-clock and this process's CPU time are reported: on a shared machine the CPU-time factor
 is the one-core figure (SUMO runs in-process through libsumo, so its time is in it too).
-Targets (issue 4): lane-change setting 1 >= 50x, setting 3 >= 10x real time on one core.
+Targets: lane-change setting 1 >= 50x, setting 3 >= 10x real time on one core.
 
     .venv/bin/python benchmarks/full_pipeline.py [--scenario lane_change/setting1 ...] [--repeats 1]
 """

@@ -3,7 +3,7 @@
 Both drive the same scenario, seed and generated routes in this process, with the same
 subscriptions (vehicle position, angle, speed, acceleration, lane index and lane id, plus
 departures and arrivals). Only the stepping loop is timed, not SUMO's start. Repetitions
-alternate so drift on the machine affects both. Target (issue 2): ratio <= 1.5.
+alternate so drift on the machine affects both. Target: ratio <= 1.5.
 
     .venv/bin/python benchmarks/kernel_overhead.py [--scenario lane_change/setting3] [--repeats 3]
 """

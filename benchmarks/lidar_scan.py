@@ -26,7 +26,7 @@ def highway(rng: np.random.Generator, vehicles: int, length_m: float = 3000.0, l
     return centers, rng.normal(0, 0.02, vehicles), lengths, np.where(lengths > 7, 2.5, 1.8)
 
 
-def naive_scan(origins, headings, centers, box_h, lengths, widths, self_index):
+def naive_scan(origins, headings, centers, box_h, lengths, widths, *, self_index):
     """Every (sensor, beam, box) by the slab method, one sensor (beams x boxes) at a time; no culling."""
     out = np.empty((len(origins), BEAMS))
     cb, sb = np.cos(box_h), np.sin(box_h)
@@ -75,9 +75,9 @@ def main() -> None:
     own = rng.choice(args.vehicles, args.sensors, replace=False)
     scene = (centers[own], box_h[own], centers, box_h, lengths, widths)
 
-    culled, naive = scan(*scene, self_index=own), naive_scan(*scene, own)
+    culled, naive = scan(*scene, self_index=own), naive_scan(*scene, self_index=own)
     culled_s, naive_s = alternating_best_s(
-        lambda: scan(*scene, self_index=own), lambda: naive_scan(*scene, own), args.repeats
+        lambda: scan(*scene, self_index=own), lambda: naive_scan(*scene, self_index=own), args.repeats
     )
     finite = np.isfinite(naive)
     if not (

@@ -2,7 +2,7 @@
 
 The full run (every vehicle until it leaves) with BSMs at 10 Hz, superframes at 1 Hz (oracle
 object lists) and every record written, next to bare libsumo stepping of the same scenario
-and routes measured in the same process. Target (issue 3): >= 20x real time on one core.
+and routes measured in the same process. Target: >= 20x real time on one core.
 
     .venv/bin/python benchmarks/radio_run.py [--scenario lane_change/setting3]
 """

@@ -6,7 +6,7 @@ alternate serial and Dask so that load from other processes on a shared machine 
 the ratio of the summed times is the result, per-round ratios show the noise. The cluster is
 started once and its workers import desim before the clock starts (the serial side runs in a
 process that has desim imported too); the start-up time is printed as well. Every table must
-match the first serial one (without wall-clock keys). Target (sweep issue): >= 1.8x on 2 cores.
+match the first serial one (without wall-clock keys). Target: >= 1.8x on 2 cores.
 
     .venv/bin/python benchmarks/sweep_throughput.py [--rounds 3] [--runs-per-point 4] [--workers 2]
 """
