@@ -1,6 +1,8 @@
 """Radio plug-ins (path loss, shadowing, fading, reception, latency) and 802.11p, 1609.4, J2945/1 helpers.
 
-Importing the package registers every model; build one with `create(name, **params)`.
+Importing the package registers every model; build one with `create(name, **params)`. A model is a
+`radio_models.validate.Model` subclass under `@model(kind, name)`, its real parameters declared with
+`real(default, ge=..., gt=...)`.
 """
 
 from radio_models import fading, latency, pathloss, reception, shadowing
@@ -11,7 +13,7 @@ from radio_models.phy80211p import (
     nakagami_reception_probability,
     thermal_noise_dbm,
 )
-from radio_models.registry import available, create, kind_of, register
+from radio_models.registry import available, create, kind_of, model, register
 
 __all__ = [
     "airtime_s",
@@ -21,6 +23,7 @@ __all__ = [
     "fading",
     "kind_of",
     "latency",
+    "model",
     "mw_to_dbm",
     "nakagami_reception_probability",
     "pathloss",

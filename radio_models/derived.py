@@ -9,9 +9,11 @@ from dataclasses import fields
 
 import numpy as np
 
+from radio_models.validate import Model
 
-class Derived:
-    """Mixin for frozen dataclass models holding cached values derived from their parameters."""
+
+class Derived(Model):
+    """Base of the frozen dataclass models holding cached values derived from their parameters."""
 
     def __getstate__(self) -> dict[str, object]:
         return {f.name: getattr(self, f.name) for f in fields(self)}

@@ -1,18 +1,19 @@
 """Small-scale fading: `sample_gain(distance_m, rng)` -> linear power gains of mean 1; `m(distance_m)`."""
 
-from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 
 from radio_models.derived import Derived, constant
-from radio_models.registry import register
-from radio_models.validate import check_real
+from radio_models.registry import model
+from radio_models.validate import Model, real
+
+M_MIN = 0.5
+"""Nakagami-m is defined for m >= 1/2."""
 
 
-@register("fading", "no_fading")
-@dataclass(frozen=True, kw_only=True)
-class NoFading:
+@model("fading", "no_fading")
+class NoFading(Model):
     """Gain 1 (Nakagami m = inf)."""
 
     def m(self, distance_m) -> np.ndarray:
@@ -22,9 +23,8 @@ class NoFading:
         return np.ones(np.shape(distance_m))
 
 
-@register("fading", "rayleigh")
-@dataclass(frozen=True, kw_only=True)
-class Rayleigh:
+@model("fading", "rayleigh")
+class Rayleigh(Model):
     """Exponential power gain of mean 1 (Nakagami m = 1) [REFERENCE Propagation]."""
 
     def m(self, distance_m) -> np.ndarray:
@@ -34,25 +34,17 @@ class Rayleigh:
         return rng.exponential(1.0, size=np.shape(distance_m))
 
 
-@register("fading", "nakagami")
-@dataclass(frozen=True, kw_only=True)
+@model("fading", "nakagami")
 class Nakagami(Derived):
     """Gamma(m, 1/m) power gain; m = 1.5 below 80 m, 0.75 beyond, optional second break [Veins; ns-3]."""
 
-    m_near: float = 1.5
-    m_far: float = 0.75
-    breakpoint_m: float = 80.0
-    breakpoint2_m: float | None = None
+    m_near: float = real(1.5, ge=M_MIN)
+    m_far: float = real(0.75, ge=M_MIN)
+    breakpoint_m: float = real(80.0, ge=0.0)
+    breakpoint2_m: float | None = real(None, gt="breakpoint_m")
     """None: no second break; ns-3 uses 200 m."""
-    m_far2: float = 0.75
+    m_far2: float = real(0.75, ge=M_MIN)
     """Beyond breakpoint2_m; ns-3 default m2 = 0.75."""
-
-    def __post_init__(self) -> None:
-        for param in ("m_near", "m_far", "m_far2"):
-            check_real(param, getattr(self, param), 0.5)  # Nakagami-m is defined for m >= 1/2
-        check_real("breakpoint_m", self.breakpoint_m, 0.0)
-        if self.breakpoint2_m is not None:
-            check_real("breakpoint2_m", self.breakpoint2_m, self.breakpoint_m, strict=True)
 
     def m(self, distance_m) -> np.ndarray:
         d = np.asarray(distance_m, dtype=float)

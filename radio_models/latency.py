@@ -3,14 +3,12 @@
 Defaults are illustrative (unverified) and meet the 3GPP TS 22.186 budget of 25 ms at 90 % [REFERENCE].
 """
 
-from dataclasses import dataclass
-
 import numpy as np
 from scipy.special import ndtri
 from scipy.stats import gamma
 
-from radio_models.registry import register
-from radio_models.validate import check_real
+from radio_models.registry import model
+from radio_models.validate import Model, check_real, real
 
 
 def _q(q) -> np.ndarray:
@@ -20,15 +18,11 @@ def _q(q) -> np.ndarray:
     return q
 
 
-@register("latency", "constant")
-@dataclass(frozen=True, kw_only=True)
-class Constant:
+@model("latency", "constant")
+class Constant(Model):
     """Fixed delay; 25 ms = the TS 22.186 90 % budget."""
 
-    latency_s: float = 0.025
-
-    def __post_init__(self) -> None:
-        check_real("latency_s", self.latency_s, 0.0)
+    latency_s: float = real(0.025, ge=0.0)
 
     def sample_s(self, n: int, rng: np.random.Generator) -> np.ndarray:
         return np.full(n, float(self.latency_s))
@@ -37,17 +31,12 @@ class Constant:
         return np.full(np.shape(_q(q)), float(self.latency_s))[()]
 
 
-@register("latency", "uniform")
-@dataclass(frozen=True, kw_only=True)
-class Uniform:
+@model("latency", "uniform")
+class Uniform(Model):
     """Uniform on [low_s, high_s]."""
 
-    low_s: float = 0.0
-    high_s: float = 0.025
-
-    def __post_init__(self) -> None:
-        check_real("low_s", self.low_s, 0.0)
-        check_real("high_s", self.high_s, self.low_s)
+    low_s: float = real(0.0, ge=0.0)
+    high_s: float = real(0.025, ge="low_s")
 
     def sample_s(self, n: int, rng: np.random.Generator) -> np.ndarray:
         return rng.uniform(self.low_s, self.high_s, size=n)
@@ -56,17 +45,12 @@ class Uniform:
         return self.low_s + _q(q) * (self.high_s - self.low_s)
 
 
-@register("latency", "lognormal_latency")
-@dataclass(frozen=True, kw_only=True)
-class LognormalLatency:
+@model("latency", "lognormal_latency")
+class LognormalLatency(Model):
     """median_s * exp(sigma Z), Z standard normal ("lognormal" is taken by the shadowing model)."""
 
-    median_s: float = 0.010
-    sigma: float = 0.5
-
-    def __post_init__(self) -> None:
-        check_real("median_s", self.median_s, 0.0, strict=True)
-        check_real("sigma", self.sigma, 0.0)
+    median_s: float = real(0.010, gt=0.0)
+    sigma: float = real(0.5, ge=0.0)
 
     def sample_s(self, n: int, rng: np.random.Generator) -> np.ndarray:
         return rng.lognormal(np.log(self.median_s), self.sigma, size=n)
@@ -75,19 +59,13 @@ class LognormalLatency:
         return self.median_s * np.exp(self.sigma * ndtri(_q(q)))
 
 
-@register("latency", "shifted_gamma")
-@dataclass(frozen=True, kw_only=True)
-class ShiftedGamma:
+@model("latency", "shifted_gamma")
+class ShiftedGamma(Model):
     """shift_s + Gamma(shape, scale_s); shift 2 ms = 5G transport and core [Coll-Perales et al. 2022]."""
 
-    shift_s: float = 0.002
-    shape: float = 2.0
-    scale_s: float = 0.005
-
-    def __post_init__(self) -> None:
-        check_real("shift_s", self.shift_s, 0.0)
-        check_real("shape", self.shape, 0.0, strict=True)
-        check_real("scale_s", self.scale_s, 0.0, strict=True)
+    shift_s: float = real(0.002, ge=0.0)
+    shape: float = real(2.0, gt=0.0)
+    scale_s: float = real(0.005, gt=0.0)
 
     def sample_s(self, n: int, rng: np.random.Generator) -> np.ndarray:
         return self.shift_s + rng.gamma(self.shape, self.scale_s, size=n)
@@ -96,14 +74,14 @@ class ShiftedGamma:
         return self.shift_s + gamma.ppf(_q(q), self.shape, scale=self.scale_s)
 
 
-@register("latency", "empirical")
-@dataclass(frozen=True, kw_only=True)
-class Empirical:
+@model("latency", "empirical")
+class Empirical(Model):
     """Measured delays resampled with replacement; default one sample at the 25 ms budget."""
 
     samples_s: tuple[float, ...] = (0.025,)
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         values = self.samples_s
         if isinstance(values, str | bytes) or np.ndim(values) != 1 or len(values) == 0:
             raise ValueError(f"samples_s={values!r} is not allowed; allowed: a non-empty list of delays >= 0")

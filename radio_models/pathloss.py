@@ -14,8 +14,8 @@ from typing import ClassVar
 import numpy as np
 
 from radio_models.derived import Derived, constant
-from radio_models.registry import register
-from radio_models.validate import check_real
+from radio_models.registry import model
+from radio_models.validate import real
 
 SPEED_OF_LIGHT_M_S = 299_792_458.0
 MIN_DISTANCE_M = 1.0
@@ -28,19 +28,14 @@ _ONE, _TWO, _TEN = constant(1.0), constant(2.0), constant(10.0)
 class PathLoss(Derived):
     """Carrier frequency and antenna heights shared by every path-loss model."""
 
-    frequency_hz: float = 5.89e9
+    frequency_hz: float = real(5.89e9, gt=0.0)
     """Channel 178 (CCH) [REFERENCE IEEE 1609.4]."""
-    tx_height_m: float = 1.5
+    tx_height_m: float = real(1.5, gt=0.0)
     """Vehicle antenna height h = 1.5 m [REFERENCE Propagation, WINNER+ B1]."""
-    rx_height_m: float = 1.5
+    rx_height_m: float = real(1.5, gt=0.0)
     """Vehicle antenna height h = 1.5 m [REFERENCE Propagation, WINNER+ B1]."""
     finite: ClassVar[bool] = True
     """loss_db is finite at every distance (False: it may be +inf, out of range)."""
-
-    def __post_init__(self) -> None:
-        check_real("frequency_hz", self.frequency_hz, 0.0, strict=True)
-        check_real("tx_height_m", self.tx_height_m, 0.0, strict=True)
-        check_real("rx_height_m", self.rx_height_m, 0.0, strict=True)
 
     @property
     def wavelength_m(self) -> float:
@@ -72,24 +67,18 @@ class PathLoss(Derived):
         raise NotImplementedError
 
 
-@register("pathloss", "unit_disk")
-@dataclass(frozen=True, kw_only=True)
+@model("pathloss", "unit_disk")
 class UnitDisk(PathLoss):
     """0 dB up to range_m, +inf beyond (range 300 m: desim's default, unverified)."""
 
-    range_m: float = 300.0
+    range_m: float = real(300.0, ge=0.0)
     finite: ClassVar[bool] = False
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        check_real("range_m", self.range_m, 0.0)
 
     def _loss_db(self, d):
         return np.where(self._direct_m(d) <= self.range_m, 0.0, np.inf)
 
 
-@register("pathloss", "free_space")
-@dataclass(frozen=True, kw_only=True)
+@model("pathloss", "free_space")
 class FreeSpace(PathLoss):
     """FSPL = 20 log10(4 pi d f / c) [REFERENCE Propagation]."""
 
@@ -97,30 +86,19 @@ class FreeSpace(PathLoss):
         return self._free_space_db(self._direct_m(d))
 
 
-@register("pathloss", "log_distance")
-@dataclass(frozen=True, kw_only=True)
+@model("pathloss", "log_distance")
 class LogDistance(PathLoss):
     """PL(d) = PL(d0) + 10 n log10(d / d0), optional second slope beyond a breakpoint [REFERENCE]."""
 
-    exponent: float = 2.0
+    exponent: float = real(2.0, gt=0.0)
     """Free-space exponent."""
-    reference_m: float = 1.0
-    reference_loss_db: float | None = None
+    reference_m: float = real(1.0, gt=0.0)
+    reference_loss_db: float | None = real(None)
     """None: free-space loss at reference_m."""
-    breakpoint_m: float | None = None
+    breakpoint_m: float | None = real(None, gt="reference_m")
     """None: single slope."""
-    exponent2: float = 4.0
+    exponent2: float = real(4.0, gt=0.0)
     """Beyond breakpoint_m; 4 = the 40 log10 d slope of WINNER+ B1 beyond its breakpoint [REFERENCE]."""
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        check_real("exponent", self.exponent, 0.0, strict=True)
-        check_real("reference_m", self.reference_m, 0.0, strict=True)
-        if self.reference_loss_db is not None:
-            check_real("reference_loss_db", self.reference_loss_db)
-        if self.breakpoint_m is not None:
-            check_real("breakpoint_m", self.breakpoint_m, self.reference_m, strict=True)
-        check_real("exponent2", self.exponent2, 0.0, strict=True)
 
     @cached_property
     def _terms(self) -> tuple:
@@ -142,8 +120,7 @@ class LogDistance(PathLoss):
         return reference_db + first + second
 
 
-@register("pathloss", "two_ray_interference")
-@dataclass(frozen=True, kw_only=True)
+@model("pathloss", "two_ray_interference")
 class TwoRayInterference(PathLoss):
     """Direct + ground-reflected ray with reflection coefficient G [Sommer & Dressler 2011; Veins].
 
@@ -153,12 +130,8 @@ class TwoRayInterference(PathLoss):
     = sqrt((eps_r - 1) d^2 + eps_r H^2) (numerator and denominator times d_ref), the same value.
     """
 
-    epsilon_r: float = 1.02
+    epsilon_r: float = real(1.02, ge=1.0)
     """Relative permittivity of the road [Veins TwoRayInterferenceModel]."""
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        check_real("epsilon_r", self.epsilon_r, 1.0)
 
     @cached_property
     def _terms(self) -> tuple:
@@ -196,8 +169,7 @@ class TwoRayInterference(PathLoss):
         return np.multiply(np.log10(loss, loss), _TEN, loss)
 
 
-@register("pathloss", "tgpp_highway_los")
-@dataclass(frozen=True, kw_only=True)
+@model("pathloss", "tgpp_highway_los")
 class TgppHighwayLos(PathLoss):
     """Highway LOS 32.4 + 20 log10 d + 20 log10 f_GHz [3GPP TR 37.885]."""
 
@@ -209,8 +181,7 @@ class TgppHighwayLos(PathLoss):
         return self._intercept_db + 20.0 * np.log10(self._direct_m(d))
 
 
-@register("pathloss", "tgpp_urban")
-@dataclass(frozen=True, kw_only=True)
+@model("pathloss", "tgpp_urban")
 class TgppUrban(PathLoss):
     """Urban LOS 38.77 + 16.7 log10 d + 18.2 log10 f, NLOS 36.85 + 30 log10 d + 18.9 log10 f [TR 37.885]."""
 
@@ -233,17 +204,15 @@ class TgppUrban(PathLoss):
         return intercept_db + slope * np.log10(self._direct_m(d))
 
 
-@register("pathloss", "winner_b1")
-@dataclass(frozen=True, kw_only=True)
+@model("pathloss", "winner_b1")
 class WinnerB1(PathLoss):
     """WINNER+ B1 LOS with effective heights, breakpoint and free-space floor [UMH 802.11p model]."""
 
-    environment_height_m: float = 0.5
+    environment_height_m: float = real(0.5, ge=0.0)
     """h_env [REFERENCE Propagation, WINNER+ B1]."""
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        check_real("environment_height_m", self.environment_height_m, 0.0)
         low = min(self.tx_height_m, self.rx_height_m)
         if self.environment_height_m >= low:
             raise ValueError(

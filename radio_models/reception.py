@@ -4,26 +4,21 @@ Optional `min_power_dbm(noise_dbm, rate_mbps)`: the least power received without
 received(p, p - noise) == (p >= min_power_dbm) (the medium then decides by one comparison).
 """
 
-from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 
 from radio_models.derived import Derived
 from radio_models.phy80211p import RATES_MBPS, rate_index, scalar_lookup
-from radio_models.registry import register
-from radio_models.validate import check_real
+from radio_models.registry import model
+from radio_models.validate import Model, check_real, real
 
 
-@register("reception", "sensitivity")
-@dataclass(frozen=True, kw_only=True)
-class Sensitivity:
+@model("reception", "sensitivity")
+class Sensitivity(Model):
     """Received iff power >= sensitivity, SINR ignored; -92 dBm at 6 Mb/s (u-blox VERA-P1) [REFERENCE PHY]."""
 
-    sensitivity_dbm: float = -92.0
-
-    def __post_init__(self) -> None:
-        check_real("sensitivity_dbm", self.sensitivity_dbm)
+    sensitivity_dbm: float = real(-92.0)
 
     def min_power_dbm(self, noise_dbm: float, rate_mbps) -> float:
         """Least power received without interference: the sensitivity."""
@@ -37,18 +32,17 @@ class Sensitivity:
         return power >= self.sensitivity_dbm
 
 
-@register("reception", "sinr")
-@dataclass(frozen=True, kw_only=True)
+@model("reception", "sinr")
 class Sinr(Derived):
     """Received iff power >= sensitivity and SINR >= the rate's threshold [IEEE 802.11-2007 17.3.10.1]."""
 
-    sensitivity_dbm: float = -92.0
+    sensitivity_dbm: float = real(-92.0)
     """u-blox VERA-P1 at 6 Mb/s [REFERENCE PHY]."""
     thresholds_db: tuple[float, ...] = (10.0, 11.0, 13.0, 15.0, 18.0, 22.0, 26.0, 27.0)
     """One per rate of RATES_MBPS (3..27 Mb/s): minimum sensitivity - (-95 dBm) [REFERENCE PHY]."""
 
     def __post_init__(self) -> None:
-        check_real("sensitivity_dbm", self.sensitivity_dbm)
+        super().__post_init__()
         values = self.thresholds_db
         if isinstance(values, str | bytes) or np.ndim(values) != 1 or len(values) != len(RATES_MBPS):
             raise ValueError(

@@ -1,6 +1,10 @@
 """Registry of radio models: classes registered by name under a kind, built by `create(name, **params)`."""
 
 import inspect
+from dataclasses import dataclass, field
+from typing import dataclass_transform
+
+from radio_models.validate import Model, real
 
 KINDS = ("pathloss", "shadowing", "fading", "reception", "latency")
 
@@ -18,6 +22,18 @@ def register(kind: str, name: str):
         _MODELS[name] = (kind, cls)
         cls.name, cls.kind = name, kind
         return cls
+
+    return decorate
+
+
+@dataclass_transform(kw_only_default=True, frozen_default=True, field_specifiers=(field, real))
+def model(kind: str, name: str):
+    """Class decorator of a model (a `Model` subclass): a frozen keyword-only dataclass, registered."""
+
+    def decorate(cls: type) -> type:
+        if not issubclass(cls, Model):
+            raise TypeError(f"radio model {name!r}: {cls.__name__} must subclass radio_models.validate.Model")
+        return register(kind, name)(dataclass(frozen=True, kw_only=True)(cls))
 
     return decorate
 

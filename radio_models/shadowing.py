@@ -4,12 +4,11 @@ Models that do not depend on positions also offer `sample_links_db(n, rng)`, the
 """
 
 import numbers
-from dataclasses import dataclass
 
 import numpy as np
 
-from radio_models.registry import register
-from radio_models.validate import check_real
+from radio_models.registry import model
+from radio_models.validate import Model, real
 
 N_SINUSOIDS = 256
 """Terms of the sum-of-sinusoids random field (its marginal is Gaussian by the central limit theorem)."""
@@ -19,9 +18,8 @@ def _link_length_m(tx_xy_m, rx_xy_m) -> np.ndarray:
     return np.linalg.norm(np.asarray(rx_xy_m, dtype=float) - np.asarray(tx_xy_m, dtype=float), axis=-1)
 
 
-@register("shadowing", "no_shadowing")
-@dataclass(frozen=True, kw_only=True)
-class NoShadowing:
+@model("shadowing", "no_shadowing")
+class NoShadowing(Model):
     """0 dB on every link."""
 
     def sample_db(self, tx_xy_m, rx_xy_m, rng: np.random.Generator) -> np.ndarray:
@@ -32,15 +30,11 @@ class NoShadowing:
         return np.zeros(n)
 
 
-@register("shadowing", "lognormal")
-@dataclass(frozen=True, kw_only=True)
-class Lognormal:
+@model("shadowing", "lognormal")
+class Lognormal(Model):
     """I.i.d. zero-mean Gaussian loss in dB, sigma 3 dB (LOS, NLOSv) [3GPP TR 37.885]."""
 
-    sigma_db: float = 3.0
-
-    def __post_init__(self) -> None:
-        check_real("sigma_db", self.sigma_db, 0.0)
+    sigma_db: float = real(3.0, ge=0.0)
 
     def sample_db(self, tx_xy_m, rx_xy_m, rng: np.random.Generator) -> np.ndarray:
         return rng.normal(0.0, self.sigma_db, size=np.shape(tx_xy_m)[:-1])
@@ -50,9 +44,8 @@ class Lognormal:
         return rng.normal(0.0, self.sigma_db, size=n)
 
 
-@register("shadowing", "correlated_lognormal")
-@dataclass(frozen=True, kw_only=True)
-class CorrelatedLognormal:
+@model("shadowing", "correlated_lognormal")
+class CorrelatedLognormal(Model):
     """Spatially correlated log-normal shadowing, a fixed field given field_seed (rng unused).
 
     A unit Gaussian field g(p) = sqrt(2/K) sum cos(k_i . p + phase_i), with wave vectors k_i drawn from
@@ -62,14 +55,13 @@ class CorrelatedLognormal:
     nearly equal for two links whose ends are close. (decorrelation 20 m: desim's default, unverified)
     """
 
-    sigma_db: float = 3.0
+    sigma_db: float = real(3.0, ge=0.0)
     """3 dB (LOS, NLOSv) [3GPP TR 37.885]."""
-    decorrelation_m: float = 20.0
+    decorrelation_m: float = real(20.0, gt=0.0)
     field_seed: int = 0
 
     def __post_init__(self) -> None:
-        check_real("sigma_db", self.sigma_db, 0.0)
-        check_real("decorrelation_m", self.decorrelation_m, 0.0, strict=True)
+        super().__post_init__()
         seed = self.field_seed
         if not isinstance(seed, numbers.Integral) or isinstance(seed, bool) or seed < 0:
             raise ValueError(f"field_seed={self.field_seed!r} is not allowed; allowed: an integer >= 0")
@@ -90,9 +82,8 @@ class CorrelatedLognormal:
         return self.sigma_db * (self.field(tx_xy_m) + self.field(rx_xy_m)) / np.sqrt(2.0 * (1.0 + rho))
 
 
-@register("shadowing", "vehicle_blockage")
-@dataclass(frozen=True, kw_only=True)
-class VehicleBlockage:
+@model("shadowing", "vehicle_blockage")
+class VehicleBlockage(Model):
     """NLOSv: blocked links lose N(9 + max(0, 15 log10 d - 41), 4.5) dB, others 0 [3GPP TR 37.885]."""
 
     def sample_db(self, tx_xy_m, rx_xy_m, rng: np.random.Generator, blocker_count) -> np.ndarray:
