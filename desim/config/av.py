@@ -59,20 +59,6 @@ class FusionSection(Section):
     the host within a few ms) take part fresh, and truth and local map are of the same instant."""
 
 
-class TruthSection(Section):
-    """Ground truth from SUMO beyond collisions: its SSM device for conflicts (time to collision)."""
-
-    ssm: bool = True
-    ttc_threshold_s: float = Field(3.0, gt=0.0, le=30.0)  # SUMO SSM device default TTC threshold: 3.0 s
-
-
-class OutputSection(Section):
-    trace: bool = False
-    """Record every kernel event in a `trace` table."""
-    positions: bool = True
-    """Record every vehicle's pose once per second, at the fusion evaluation instants (`positions`)."""
-
-
 class ControlSection(Section):
     """AVs drive on their perceived world (desim.control): IDM following, MOBIL-safe lane changes, yields."""
 
