@@ -16,10 +16,20 @@ class PerceptionSection(Section):
     max_range_m: float = Field(120.0, gt=0.0, le=500.0)  # thesis 4.1: 120 m
     sigma_m: float = Field(0.03, gt=0.0, le=10.0)
     """Range noise of a good sensor (typical automotive LIDAR accuracy, unverified)."""
+    accel_sigma_mps2: float = Field(2.0, gt=0.0, le=20.0)
+    """Acceleration spread of the tracked vehicles (typical of urban cars, unverified; not in the thesis):
+    the tracker's process noise is q = accel_sigma^2 x the sensing period (desim.perception.ekf), and
+    fusion predicts received objects with the same q."""
+    oracle_sigma_m: float = Field(0.3, gt=0.0, le=10.0)
+    """With perception off: position sigma of the oracle's objects (a bad sensor's: x sqrt of
+    bad_variance_factor) (design choice, unverified)."""
     bad_variance_factor: float = Field(4.0, ge=1.0, le=1e4)  # thesis 4.2: bad sensors 4x the variance
-    angle_sigma_rad: float = Field(1e-4, ge=0.0, le=0.1)  # thesis 4.1: very low angle noise
+    angle_sigma_rad: float = Field(1e-4, ge=0.0, le=0.1)
+    """Beam angle sigma, ~0.006 deg: "very low angle noise" (thesis 4.1; value unverified)."""
     beam_dropout: float = Field(0.0, ge=0.0, le=1.0)
+    """Probability that a regular sensor loses a beam: thesis 4.1 models range noise only."""
     bad_beam_dropout: float = Field(0.01, ge=0.0, le=1.0)
+    """Probability that a bad sensor loses a beam (unverified)."""
     bad_object_miss: float = Field(0.05, ge=0.0, le=1.0)
     """Probability that a bad sensor misses a whole vehicle in a frame (unverified)."""
     bsm_labels: bool = False
@@ -39,8 +49,6 @@ class FusionSection(Section):
     threshold: float = Field(95.0, ge=0.0, le=100.0)  # thesis 3.2.4 example: 95
     window_s: float = Field(1.5, gt=0.0, le=10.0)
     """Received superframes younger than this take part (superframes come every 1 s, thesis 4.1)."""
-    q_m2ps3: float = Field(0.4, gt=0.0)
-    """Process noise for predicting received objects to now (the tracker's, desim.perception.ekf)."""
     health_weighted: bool = False
     """Thesis 7 (future work): weight each contributor's precision by its sensor health, the share of
     its own evaluations whose test did not diverge (floor 0.1); the weight would travel with its

@@ -86,7 +86,7 @@ def assemble(
     stepper.arrival_hooks.append(fleet.on_arrival)
     logs = _truth_logs(config, world, stepper, recorder, folder)
     visibility = Visibility(world)
-    q_m2ps3 = process_noise_q_m2ps3(schedules.sensing.period_s)
+    q_m2ps3 = process_noise_q_m2ps3(schedules.sensing.period_s, config.perception.accel_sigma_mps2)
     perception = Perception(
         config.perception,
         world=world,

@@ -16,9 +16,11 @@ Section numbers of Bar-Shalom et al. are from memory, not checked against the bo
 
 import numpy as np
 
+from desim.config import PerceptionSection
 from desim.geometry import wrap_rad
 
-SIGMA_ACCEL_MPS2 = 2.0  # unverified: typical spread of an urban car's acceleration, not in the thesis
+SIGMA_ACCEL_MPS2 = PerceptionSection().accel_sigma_mps2
+"""For direct callers: the scenario default (perception.accel_sigma_mps2, with its source)."""
 
 
 def process_noise_q_m2ps3(sensing_period_s: float, sigma_accel_mps2: float = SIGMA_ACCEL_MPS2) -> float:

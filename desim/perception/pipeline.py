@@ -26,7 +26,6 @@ from desim.geometry import box_distance_m, largest_sigma_m, wrap_rad
 from desim.messages import Superframe
 from desim.messages.heard_bsms import HeardBsms
 from desim.perception import lidar, noise, segmentation
-from desim.perception.ekf import SIGMA_ACCEL_MPS2
 from desim.perception.objects import superframe_of
 from desim.perception.records import LidarFrame
 from desim.perception.tracking import Measurements, TrackTable, greedy_assign
@@ -36,8 +35,6 @@ BSM_MAX_AGE_S = 0.3
 """Design choice: a BSM labels tracks for three BSM periods (10 Hz, SAE J2945/1), two lost in a row."""
 LABEL_GATE_M = 1.0
 """Track to reported box: below the 1.4 m between 1.8 m wide cars in 3.2 m lanes (segmentation.GAP_M)."""
-SIGMA_BSM_VEL_MPS = SIGMA_ACCEL_MPS2 * BSM_MAX_AGE_S
-"""A BSM's velocity, up to BSM_MAX_AGE_S old, at the tracker's acceleration sigma: 0.6 m/s per axis."""
 SEND_MAX_SIGMA_V_MPS = 1.0
 """Design choice: a track goes into the superframe once its velocity sigma (largest axis) is at most
 1 m/s. The superframe carries no velocity covariance (superframe_subset.asn), and receivers predict
@@ -59,6 +56,8 @@ class Perception:
         """AV id -> its index in the track table."""
         self.heard = HeardBsms(lambda receiver: receiver in self.owner, simulated=True)
         """The BSMs each AV received (simulated ones alike), for BSM labels: subscribed when bsm_labels."""
+        self.bsm_vel_sigma_mps = cfg.accel_sigma_mps2 * BSM_MAX_AGE_S
+        """A BSM's velocity, up to BSM_MAX_AGE_S old, at the tracker's acceleration sigma (0.6 m/s)."""
         self.frames = 0
         self.measurements = 0
         self.labelled = 0
@@ -145,7 +144,7 @@ class Perception:
         t, m = np.nonzero(d <= LABEL_GATE_M)
         t, m = greedy_assign(t, m, d[t, m])
         if len(t):
-            R_v = np.broadcast_to(np.eye(2) * SIGMA_BSM_VEL_MPS**2, (len(t), 2, 2))
+            R_v = np.broadcast_to(np.eye(2) * self.bsm_vel_sigma_mps**2, (len(t), 2, 2))
             self.tracks.correct_velocity(rows[t], ids[m], vel[m], R_v)
         return len(t)
 
