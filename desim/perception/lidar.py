@@ -14,6 +14,7 @@ from functools import cache
 import numpy as np
 
 from desim.config import PerceptionSection
+from desim.geometry import wrap_rad
 
 BEAMS = PerceptionSection().beams
 """Beams per revolution for direct callers: the scenario default (thesis 4.1: 360 deg at 0.5 deg)."""
@@ -22,11 +23,6 @@ MAX_RANGE_M = PerceptionSection().max_range_m
 CHUNK_TRIPLES = 1 << 20
 """(sensor, box, beam) triples evaluated at once: bounds temporary memory to ~0.2 GB (tuning choice)."""
 _CORNER_X, _CORNER_Y = np.array([1.0, 1.0, -1.0, -1.0]), np.array([1.0, -1.0, 1.0, -1.0])  # times half L, W
-
-
-def _wrap_rad(angle_rad: np.ndarray) -> np.ndarray:
-    """Angle wrapped to [-pi, pi)."""
-    return (angle_rad + np.pi) % (2 * np.pi) - np.pi
 
 
 @cache
@@ -63,7 +59,7 @@ def _beam_intervals(ox_m, oy_m, half_l_m, half_w_m, rel_heading_rad, beams):
     corner_x = _CORNER_X * half_l_m[:, None] - ox_m[:, None]
     corner_y = _CORNER_Y * half_w_m[:, None] - oy_m[:, None]
     centre_rad = np.arctan2(-oy_m, -ox_m)
-    delta_rad = _wrap_rad(np.arctan2(corner_y, corner_x) - centre_rad[:, None])
+    delta_rad = wrap_rad(np.arctan2(corner_y, corner_x) - centre_rad[:, None])
     centre_rel_rad = centre_rad - rel_heading_rad  # box-frame centre bearing minus sensor heading
     first = np.ceil((centre_rel_rad + delta_rad.min(axis=1)) / step_rad - 1e-6).astype(np.int64)
     last = np.floor((centre_rel_rad + delta_rad.max(axis=1)) / step_rad + 1e-6).astype(np.int64)
