@@ -73,25 +73,11 @@ class World:
         """A static column, one value per current row."""
         return self._static[name]
 
-    @property
-    def length_m(self) -> np.ndarray:
-        return self._static["length_m"]
-
-    @property
-    def width_m(self) -> np.ndarray:
-        return self._static["width_m"]
-
-    @property
-    def type_id(self) -> np.ndarray:
-        return self._static["type_id"]
-
-    @property
-    def role(self) -> np.ndarray:
-        return self._static["role"]
-
-    @property
-    def bad_sensor(self) -> np.ndarray:
-        return self._static["bad_sensor"]
+    length_m = property(lambda self: self._static["length_m"], doc="(n,) vehicle length (SUMO vType)")
+    width_m = property(lambda self: self._static["width_m"], doc="(n,) vehicle width (SUMO vType)")
+    type_id = property(lambda self: self._static["type_id"], doc="(n,) SUMO vType id")
+    role = property(lambda self: self._static["role"], doc="(n,) int8 Role")
+    bad_sensor = property(lambda self: self._static["bad_sensor"], doc="(n,) bool: an AV with a bad sensor")
 
     def depart(self, vehicle_id: str, **static: object) -> None:
         """Register a departing vehicle's static attributes (before the next `update`)."""

@@ -37,8 +37,8 @@ from desim.world import World
 
 
 @dataclass
-class RunParts:
-    """The built parts of one run, typed: what a user component (run_one(components=...)) may use."""
+class Core:
+    """What every part of a run is built around."""
 
     config: ScenarioConfig
     kernel: Kernel
@@ -47,6 +47,12 @@ class RunParts:
     stepper: SumoStepper
     schedules: Schedules
     recorder: Recorder
+
+
+@dataclass
+class RunParts(Core):
+    """The built parts of one run, typed: what a user component (run_one(components=...)) may use."""
+
     folder: Path
     fleet: Fleet
     perception: Perception
@@ -84,7 +90,8 @@ def assemble(
     schedules = standard_schedules(kernel, world, config.schedules)
     stepper.column_hooks.append(schedules.phase_columns)
     stepper.arrival_hooks.append(fleet.on_arrival)
-    logs = _truth_logs(config, world, stepper, recorder, folder)
+    core = Core(config, kernel, world, bridge, stepper, schedules, recorder)
+    logs = _truth_logs(core, folder)
     visibility = Visibility(world)
     q_m2ps3 = process_noise_q_m2ps3(schedules.sensing.period_s, config.perception.accel_sigma_mps2)
     perception = Perception(
@@ -96,44 +103,9 @@ def assemble(
     )
     if perception.enabled:
         schedules.sensing.subscribe(perception.sense)
-    radio = _radio(config, kernel, world, bridge, recorder, perception, stepper, schedules)
-    grading = FnGrading(
-        world=world,
-        visibility=visibility,
-        range_m=config.perception.max_range_m,
-        detections=recorder.table("detections", DETECTIONS_SCHEMA),
-        health=recorder.table("health", HEALTH_SCHEMA),
-    )
-    fusion = CooperativeFusion(
-        config.fusion,
-        kernel=kernel,
-        world=world,
-        local_maps=perception,
-        range_m=config.perception.max_range_m,
-        q_m2ps3=q_m2ps3,
-        out=grading,
-    )
-    fusion_active = perception.enabled and radio.enabled
-    if fusion_active:
-        if config.perception.bsm_labels:
-            radio.subscribe("bsm", perception.heard)
-        radio.subscribe("superframe", fusion.on_superframe)
-        schedules.superframe.subscribe(visibility.on_superframe_instant)
-        schedules.superframe.subscribe(fusion.on_superframe_instant)
-    control = AutonomousControl(
-        config.control,
-        world=world,
-        bridge=bridge,
-        table=recorder.table("control", CONTROL_SCHEMA),
-        period_s=schedules.sensing.period_s,
-        perception=perception,
-        corrections=fusion.corrections if fusion_active else None,
-        fusion_window_s=config.fusion.window_s,
-    )
-    if config.control.enabled and perception.enabled:
-        stepper.departure_hooks.append(control.on_departure)
-        stepper.arrival_hooks.append(control.on_arrival)
-        schedules.sensing.subscribe(control.on_frame)
+    radio = _radio(core, perception)
+    fusion, grading = _fusion(core, perception, radio, visibility, q_m2ps3)
+    control = _control(core, perception, fusion.corrections if perception.enabled and radio.enabled else None)
     return RunParts(
         config,
         kernel,
@@ -168,17 +140,16 @@ def _fleet(
     return Fleet(assigner, config.traffic.stop_runner_share, kernel.rng, bridge, table)
 
 
-def _truth_logs(
-    config: ScenarioConfig, world: World, stepper: SumoStepper, recorder: Recorder, folder: Path
-) -> tuple:
+def _truth_logs(core: Core, folder: Path) -> tuple:
     """Collisions, SSM conflicts and positions from SUMO (step hooks)."""
+    config, recorder, stepper = core.config, core.recorder, core.stepper
     collisions = CollisionLog(recorder.table("collisions", COLLISIONS_SCHEMA))
     stepper.step_hooks.append(collisions.on_step)
     conflicts = ConflictLog(
         enabled=config.truth.ssm, folder=folder, table=recorder.table("conflicts", CONFLICTS_SCHEMA)
     )
     positions = PositionLog(
-        world=world,
+        world=core.world,
         offset_s=config.fusion.evaluation_delay_s,
         step_length_s=config.simulation.step_length_s,
         table=recorder.table("positions", POSITIONS_SCHEMA),
@@ -188,24 +159,77 @@ def _truth_logs(
     return collisions, conflicts, positions
 
 
-def _radio(config, kernel, world, bridge, recorder, perception, stepper, schedules) -> Radio:
+def _radio(core: Core, perception: Perception) -> Radio:
     """The radio with superframes of tracks (or, perception off, of the oracle), wired to the schedules."""
-    cfg = config.radio
-    objects = (
-        perception if perception.enabled else OracleObjects(world, kernel.rng.stream("perception.oracle"))
+    cfg, sensing, kernel = core.config.radio, core.config.perception, core.kernel
+    oracle = OracleObjects(
+        core.world,
+        kernel.rng.stream("perception.oracle"),
+        range_m=sensing.max_range_m,
+        sigma_m=sensing.oracle_sigma_m,
+        bad_variance_factor=sensing.bad_variance_factor,
     )
     radio = assemble_radio(
         cfg,
         kernel=kernel,
-        world=world,
-        recorder=recorder,
-        geo_origin_deg=bridge.geo_origin_deg,
-        objects=objects,
+        world=core.world,
+        recorder=core.recorder,
+        geo_origin_deg=core.bridge.geo_origin_deg,
+        objects=perception if perception.enabled else oracle,
         tracks=perception if perception.enabled and cfg.simulated_bsms else None,
     )
     if radio.enabled:
-        stepper.departure_hooks.append(radio.on_departure)
-        stepper.arrival_hooks.append(radio.on_arrival)
-        schedules.bsm.subscribe(radio.bsm_sender.on_schedule)
-        schedules.superframe.subscribe(radio.superframe_sender.on_schedule)
+        core.stepper.departure_hooks.append(radio.on_departure)
+        core.stepper.arrival_hooks.append(radio.on_arrival)
+        core.schedules.bsm.subscribe(radio.bsm_sender.on_schedule)
+        core.schedules.superframe.subscribe(radio.superframe_sender.on_schedule)
     return radio
+
+
+def _fusion(core: Core, perception: Perception, radio: Radio, visibility: Visibility, q_m2ps3: float):
+    """Fusion and its grading; wired (superframes in, evaluations at the superframe schedule) when there
+    are tracks and a radio."""
+    config, recorder = core.config, core.recorder
+    grading = FnGrading(
+        world=core.world,
+        visibility=visibility,
+        range_m=config.perception.max_range_m,
+        detections=recorder.table("detections", DETECTIONS_SCHEMA),
+        health=recorder.table("health", HEALTH_SCHEMA),
+    )
+    fusion = CooperativeFusion(
+        config.fusion,
+        kernel=core.kernel,
+        world=core.world,
+        local_maps=perception,
+        range_m=config.perception.max_range_m,
+        q_m2ps3=q_m2ps3,
+        out=grading,
+    )
+    if perception.enabled and radio.enabled:
+        if config.perception.bsm_labels:
+            radio.subscribe("bsm", perception.heard)
+        radio.subscribe("superframe", fusion.on_superframe)
+        core.schedules.superframe.subscribe(visibility.on_superframe_instant)
+        core.schedules.superframe.subscribe(fusion.on_superframe_instant)
+    return fusion, grading
+
+
+def _control(core: Core, perception: Perception, corrections) -> AutonomousControl:
+    """AVs driving on their perception (and on fusion's corrections when fusion runs)."""
+    config = core.config
+    control = AutonomousControl(
+        config.control,
+        world=core.world,
+        bridge=core.bridge,
+        table=core.recorder.table("control", CONTROL_SCHEMA),
+        period_s=core.schedules.sensing.period_s,
+        perception=perception,
+        corrections=corrections,
+        fusion_window_s=config.fusion.window_s,
+    )
+    if config.control.enabled and perception.enabled:
+        core.stepper.departure_hooks.append(control.on_departure)
+        core.stepper.arrival_hooks.append(control.on_arrival)
+        core.schedules.sensing.subscribe(control.on_frame)
+    return control

@@ -19,7 +19,7 @@ from desim.net.radio import MODES, Radio
 from desim.net.router import Router
 from desim.net.rsu import RsuRelay
 from desim.net.senders.bsm import BsmSender
-from desim.net.senders.numbering import Numbering
+from desim.net.senders.common import Numbering, SenderKit
 from desim.net.senders.simulated_bsm import SimulatedBsmSender
 from desim.net.senders.superframe import SuperframeSender
 from desim.net.subscriptions import Subscriptions
@@ -70,29 +70,28 @@ def assemble_radio(
     router = Router(
         cfg.router, world=world, codec=codec, dsrc=dsrc, cellular=cellular, holes=holes, dead_zones=dead_zones
     )
-    common = {"world": world, "devices": devices, "codec": codec, "numbering": Numbering(), "out": router}
-    simulated = None
-    if cfg.simulated_bsms:
-        heard = HeardBsms(
-            lambda r: r in world.index and world.role[world.index[r]] == int(Role.AV), simulated=False
-        )
-        subscriptions.subscribe("bsm", heard)
-        if tracks is not None:
-            simulated = SimulatedBsmSender(**common, tracks=tracks, heard=heard)
+    kit = SenderKit(world, devices, codec, Numbering(), router)
     congestion = CongestionControl(channels["cch"]) if cfg.congestion_control else None
+    simulated = _simulated_bsms(cfg, kit, subscriptions, tracks)
     senders = (
-        BsmSender(**common, congestion=congestion, simulated=simulated),
-        SuperframeSender(**common, objects=objects),
+        BsmSender(kit, congestion=congestion, simulated=simulated),
+        SuperframeSender(kit, objects=objects),
     )
-    return Radio(
-        kernel=kernel,
-        cfg=cfg,
-        devices=devices,
-        subscriptions=subscriptions,
-        tap=tap,
-        dsrc=dsrc,
-        senders=senders,
+    parts = {"kernel": kernel, "cfg": cfg, "devices": devices, "subscriptions": subscriptions, "tap": tap}
+    return Radio(**parts, dsrc=dsrc, senders=senders)
+
+
+def _simulated_bsms(cfg: RadioSection, kit: SenderKit, subscriptions: Subscriptions, tracks):
+    """With radio.simulated_bsms: the AVs keep the real BSMs they hear (subscribed here) and, given
+    tracks, send simulated BSMs for the rest (thesis 6.2.2); else None."""
+    if not cfg.simulated_bsms:
+        return None
+    world = kit.world
+    heard = HeardBsms(
+        lambda r: r in world.index and world.role[world.index[r]] == int(Role.AV), simulated=False
     )
+    subscriptions.subscribe("bsm", heard)
+    return None if tracks is None else SimulatedBsmSender(kit, tracks=tracks, heard=heard)
 
 
 def _add_rsus(cfg: RadioSection, devices: DeviceTable, channels: dict[str, Channel]) -> dict[int, tuple]:

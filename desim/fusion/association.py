@@ -80,6 +80,7 @@ def _cluster(features, ranges, boxsize, gate, metric, range_gate_m) -> tuple[np.
 def associate(
     local_xy,
     other_xy,
+    *,
     metric: str = "distance",
     gate_m: float = DISTANCE_GATE_M,
     gate_rad: float = ANGLE_GATE_RAD,

@@ -7,6 +7,7 @@ obstacle (§3.2.2; `desim.fusion.transform.to_range` projects 2-D estimates onto
 
 from dataclasses import dataclass
 from enum import IntEnum
+from typing import NamedTuple
 
 import numpy as np
 
@@ -39,16 +40,18 @@ class Decisions:
     score: np.ndarray  # (g,) test statistic, nan where not tested (cases a, b)
 
 
+class Readings(NamedTuple):
+    """The 1-D estimates a decision compares (thesis §3.2.2: the distance to the obstacle): the (n,) local
+    means and variances and the (m,) received ones."""
+
+    local_mean: object
+    local_var: object
+    other_mean: object
+    other_var: object
+
+
 def decide(
-    assoc: Association,
-    local_mean,
-    local_var,
-    other_mean,
-    other_var,
-    *,
-    other_weight=None,
-    method="mdt",
-    **options,
+    assoc: Association, readings: Readings, *, other_weight=None, method="mdt", **options
 ) -> Decisions:
     """Cases a/b/c of thesis §3.2 for every object, the received points fused per object first (§3.2.3).
 
@@ -57,6 +60,7 @@ def decide(
     `other_weight`: health weights (§7).
     """
     check_method(method)
+    local_mean, local_var, other_mean, other_var = readings
     local_mean = np.asarray(local_mean, dtype=float).reshape(-1)
     local_var = np.asarray(local_var, dtype=float).reshape(-1)
     if local_mean.shape != (assoc.n_local,) or local_var.shape != (assoc.n_local,):
@@ -154,11 +158,7 @@ def combinatorial_compare(
         statistic[rows, cols], converged[rows, cols] = compare(
             method, lm[rows], ls[rows], mean_s[rows, cols], np.sqrt(var_s[rows, cols]), **options
         )
-    agreement = np.where(valid, AGREEMENT_SIGN[method] * statistic, -np.inf)
-    best = agreement == agreement.max(axis=1, keepdims=True)
-    size = members.sum(axis=1)[None, :]
-    best &= size == np.where(best, size, -1).max(axis=1, keepdims=True)
-    pick = np.argmin(np.where(best & valid, var_s, np.inf), axis=1)
+    pick = _best_subset(AGREEMENT_SIGN[method] * statistic, valid, members.sum(axis=1), var_s)
     found = valid.any(axis=1)
     r = np.arange(len(lm))
     return Combination(
@@ -170,12 +170,19 @@ def combinatorial_compare(
     )
 
 
+def _best_subset(agreement: np.ndarray, valid: np.ndarray, size: np.ndarray, var_s: np.ndarray) -> np.ndarray:
+    """Per row, the subset that agrees best (higher is better), ties to the larger subset, then to the
+    lower fused variance; (n, S) inputs, size (S,)."""
+    agreement = np.where(valid, agreement, -np.inf)
+    best = agreement == agreement.max(axis=1, keepdims=True)
+    size = size[None, :]
+    best &= size == np.where(best, size, -1).max(axis=1, keepdims=True)
+    return np.argmin(np.where(best & valid, var_s, np.inf), axis=1)
+
+
 def decide_combinatorial(
     assoc: Association,
-    local_mean,
-    local_var,
-    other_mean,
-    other_var,
+    readings: Readings,
     *,
     other_weight=None,
     method="mdt",
@@ -190,16 +197,8 @@ def decide_combinatorial(
     of local and that subset's fusion. Returns the decisions and a weight per received point (its
     health weight, 0 where it is outside its object's chosen subset) for fusing the 2-D map the same way.
     """
-    base = decide(
-        assoc,
-        local_mean,
-        local_var,
-        other_mean,
-        other_var,
-        other_weight=other_weight,
-        method=method,
-        **options,
-    )
+    base = decide(assoc, readings, other_weight=other_weight, method=method, **options)
+    local_mean, local_var, other_mean, other_var = readings
     lm, lv = np.asarray(local_mean, float).reshape(-1), np.asarray(local_var, float).reshape(-1)
     om, ov = np.asarray(other_mean, float).reshape(-1), np.asarray(other_var, float).reshape(-1)
     g = assoc.group_of_other
@@ -229,6 +228,11 @@ def decide_combinatorial(
         **options,
     )
     point_weight[order] *= comb.subset[row, rank]
+    return _with_combination(base, objects, comb, lm, lv), point_weight
+
+
+def _with_combination(base: Decisions, objects: np.ndarray, comb: Combination, lm, lv) -> Decisions:
+    """`base` with case c of `objects` decided on their best subsets (`comb`)."""
     better = comb.var < lv[objects]
     code, mean, var = base.code.copy(), base.mean.copy(), base.var.copy()
     mean[objects], var[objects] = lm[objects], lv[objects]
@@ -241,4 +245,4 @@ def decide_combinatorial(
     mean[accept], var[accept] = comb.mean[~comb.converged & better], comb.var[~comb.converged & better]
     fused_mean, fused_var, score = base.fused_mean.copy(), base.fused_var.copy(), base.score.copy()
     fused_mean[objects], fused_var[objects], score[objects] = comb.mean, comb.var, comb.score
-    return Decisions(code, mean, var, fused_mean, fused_var, score), point_weight
+    return Decisions(code, mean, var, fused_mean, fused_var, score)

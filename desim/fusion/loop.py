@@ -20,7 +20,7 @@ are still received, so the same events are graded, but nothing received is used.
 import numpy as np
 
 from desim.config import FusionSection
-from desim.fusion import Decision, associate, decide, fuse_2d, to_range
+from desim.fusion import Decision, Readings, associate, decide, fuse_2d, to_range
 from desim.fusion.decisions import decide_combinatorial
 from desim.fusion.received import OwnBoxes, Received, received_objects
 from desim.fusion.records import Contributor, Correction, Evaluation
@@ -127,8 +127,7 @@ class CooperativeFusion:
     def _decide(self, assoc, local, r: Received, own_xy: np.ndarray):
         """Cases a/b/c with the configured test, on the distance from the AV; the decisions and the
         contributors' weights (health weighting, combinatorial subsets) or None."""
-        l_range, l_var = to_range(local.xy_m, local.cov_m2, own_xy)
-        o_range, o_var = to_range(r.xy_m, r.cov_m2, own_xy)
+        readings = Readings(*to_range(local.xy_m, local.cov_m2, own_xy), *to_range(r.xy_m, r.cov_m2, own_xy))
         weight = self._weights(r.sender) if self.cfg.health_weighted else None
         options = (
             {"tolerance": self.cfg.tolerance, "threshold": self.cfg.threshold}
@@ -137,13 +136,11 @@ class CooperativeFusion:
         )
         if self.cfg.combinatorial:
             d, weight = decide_combinatorial(
-                assoc, l_range, l_var, o_range, o_var, other_weight=weight, method=self.cfg.test, **options
+                assoc, readings, other_weight=weight, method=self.cfg.test, **options
             )
             self.combinatorial_tests += int(np.isfinite(d.score).sum())
             return d, weight
-        d = decide(
-            assoc, l_range, l_var, o_range, o_var, other_weight=weight, method=self.cfg.test, **options
-        )
+        d = decide(assoc, readings, other_weight=weight, method=self.cfg.test, **options)
         return d, weight
 
     def _record_self_health(self, vid: str, d) -> None:

@@ -68,22 +68,16 @@ def frame_layers(
     return layers
 
 
-def frame_bytes(
-    payload_bytes,
-    security: str = "digest",
-    certificate_bytes: int = CERTIFICATE_BYTES,
-    digest_bytes: int = DIGEST_BYTES,
-    llc: str = "ethertype",
-    psid: int = PSID_BSM,
-):
-    """MPDU bytes for encoded payload sizes (int for a scalar, else an array); layers in `frame_layers`."""
+def frame_bytes(payload_bytes, **options):
+    """MPDU bytes for encoded payload sizes (int for a scalar, else an array); `options` and the layers
+    as in `frame_layers`."""
     if type(payload_bytes) is int:  # one frame: the few sizes of a run are computed once
-        return _frame_bytes_of(payload_bytes, security, certificate_bytes, digest_bytes, llc, psid)
-    mpdu_bytes = frame_layers(payload_bytes, security, certificate_bytes, digest_bytes, llc, psid)["mpdu"]
+        return _frame_bytes_of(payload_bytes, *sorted(options.items()))
+    mpdu_bytes = frame_layers(payload_bytes, **options)["mpdu"]
     return int(mpdu_bytes) if mpdu_bytes.ndim == 0 else mpdu_bytes
 
 
 @cache
-def _frame_bytes_of(payload_bytes: int, security, certificate_bytes, digest_bytes, llc, psid) -> int:
+def _frame_bytes_of(payload_bytes: int, *options: tuple[str, object]) -> int:
     """`frame_bytes` of one payload size."""
-    return int(frame_layers(payload_bytes, security, certificate_bytes, digest_bytes, llc, psid)["mpdu"])
+    return int(frame_layers(payload_bytes, **dict(options))["mpdu"])

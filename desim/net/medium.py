@@ -69,6 +69,16 @@ class Transmission:
     end_event: object = None  # the kernel event at t_end_s
 
 
+def _faded_dbm(channel: "Channel", distance_m: np.ndarray, mean_rx_dbm: np.ndarray) -> np.ndarray:
+    """Received power with this frame's fading: mean + 10 log10(gain), computed in the gain's buffer."""
+    rx_dbm = channel.fading.sample_gain(distance_m, channel.rng)
+    np.maximum(rx_dbm, MIN_GAIN, out=rx_dbm)
+    np.log10(rx_dbm, rx_dbm)
+    np.multiply(rx_dbm, TEN, rx_dbm)
+    np.add(rx_dbm, mean_rx_dbm, rx_dbm)
+    return rx_dbm
+
+
 class Listeners:
     """The devices with a radio for one channel and their motion over the current World step."""
 
@@ -134,6 +144,16 @@ class Channel:
             self.busy_until_s = np.concatenate((self.busy_until_s, np.zeros(pad)))
             self.device_power_dbm = np.concatenate((self.device_power_dbm, np.full(pad, np.nan)))
 
+    def keep_recent(self, tx: "Transmission", duration_s: float) -> None:
+        """Add a frame to `recent`, dropping those that can no longer overlap a frame on the air."""
+        if duration_s > self.max_duration_s:
+            self.max_duration_s = duration_s
+        horizon_s = tx.t_start_s - self.max_duration_s
+        recent = self.recent
+        if recent and recent[0].t_end_s <= horizon_s:
+            self.recent = recent = [o for o in recent if o.t_end_s > horizon_s]
+        recent.append(tx)
+
     def overlapping(self, t_start_s: float, t_end_s: float, exclude=None) -> list[Transmission]:
         return [
             o for o in self.recent if o is not exclude and o.t_start_s < t_end_s and o.t_end_s > t_start_s
@@ -193,12 +213,7 @@ class Medium:
             mean_rx_dbm -= channel.shadowing.sample_db(tx_xy_n, rx_xy, channel.rng)
             if channel.blockage is not None and len(cand):
                 mean_rx_dbm -= self._blockage_db(channel, sender, cand, tx_xy_n, rx_xy)
-        # rx_dbm = mean + 10 log10(gain), in the gain's buffer
-        rx_dbm = channel.fading.sample_gain(distance_m, channel.rng)
-        np.maximum(rx_dbm, MIN_GAIN, out=rx_dbm)
-        np.log10(rx_dbm, rx_dbm)
-        np.multiply(rx_dbm, TEN, rx_dbm)
-        np.add(rx_dbm, mean_rx_dbm, rx_dbm)
+        rx_dbm = _faded_dbm(channel, distance_m, mean_rx_dbm)
         rx_mw = np.multiply(rx_dbm, DB_TO_NEPER)
         np.exp(rx_mw, rx_mw)  # 10^(P / 10) mW
         power_mw = np.zeros(devices.n)
@@ -220,13 +235,7 @@ class Medium:
         self._next_tx_id += 1
         self.links_evaluated += len(cand)
         self._account_busy(channel, tx, (power_mw >= channel.cca_mw).nonzero()[0])
-        if duration_s > channel.max_duration_s:
-            channel.max_duration_s = duration_s
-        horizon_s = now - channel.max_duration_s
-        recent = channel.recent
-        if recent and recent[0].t_end_s <= horizon_s:
-            channel.recent = recent = [o for o in recent if o.t_end_s > horizon_s]
-        recent.append(tx)
+        channel.keep_recent(tx, duration_s)
         tx.end_event = self.kernel.at(t_end_s, Priority.DELIVER, "dsrc.end")
         tx.end_event.callbacks.append(lambda _e: self._end(tx))
         return tx

@@ -52,6 +52,10 @@ LATENCY_SCHEMA = {
     "latency_s": pa.float64(),
 }
 OUTCOME_NAMES = np.array(OUTCOMES, dtype=object)
+RECORD_COLUMNS = ("path", "channel", "t_start_s", "payload_bytes", "frame_bytes", "relay")
+"""`messages` columns taken as they are from a Transmitted or Receptions record."""
+MESSAGE_COLUMNS = ("msg_id", "cls", "resolution", "t_gen_s", "simulated")
+"""`messages` columns taken as they are from the Message."""
 
 
 def kind_of(message) -> str:
@@ -91,27 +95,16 @@ class RecordingTap:
             self.tx[(kind_of(message), t.path)] += 1
         if t.outcome == "queue_drop":
             self.outcome_counts[QUEUE_DROP] += 1
-        self.messages.append(
-            msg_id=message.msg_id,
-            cls=message.cls,
-            path=t.path,
-            channel=t.channel,
+        self._write(
+            t,
             event="tx",
-            sender=message.sender_id,
             receiver="",
-            resolution=message.resolution,
-            t_gen_s=message.t_gen_s,
-            t_start_s=t.t_start_s,
             t_arrival_s=None,
-            payload_bytes=t.payload_bytes,
-            frame_bytes=t.frame_bytes,
             distance_m=None,
             rx_power_dbm=None,
             sinr_db=None,
             outcome=t.outcome,
             latency_s=None,
-            relay=t.relay,
-            simulated=message.simulated,
         )
 
     def _receptions(self, r: Receptions) -> None:
@@ -135,28 +128,24 @@ class RecordingTap:
                 self.pdr_counts[key][1] += int(np.count_nonzero(in_range))
         powers = (r.distance_m, r.rx_power_dbm, r.sinr_db)
         nan = np.full(n, np.nan) if any(p is None for p in powers) else None
-        self.messages.extend(
-            msg_id=message.msg_id,
-            cls=message.cls,
-            path=r.path,
-            channel=r.channel,
+        self._write(
+            r,
             event="rx",
-            sender=message.sender_id,
             receiver=r.receivers,
-            resolution=message.resolution,
-            t_gen_s=message.t_gen_s,
-            t_start_s=r.t_start_s,
             t_arrival_s=np.where(delivered, r.arrival_s, np.nan),
-            payload_bytes=r.payload_bytes,
-            frame_bytes=r.frame_bytes,
             distance_m=nan if r.distance_m is None else r.distance_m,
             rx_power_dbm=nan if r.rx_power_dbm is None else r.rx_power_dbm,
             sinr_db=nan if r.sinr_db is None else r.sinr_db,
             outcome=OUTCOME_NAMES[outcome].tolist(),
             latency_s=latency_s,
-            relay=r.relay,
-            simulated=message.simulated,
         )
+
+    def _write(self, record: Transmitted | Receptions, **columns) -> None:
+        """Rows of the `messages` table: the columns of the message and of the record, then `columns`."""
+        message = record.message
+        columns |= {name: getattr(record, name) for name in RECORD_COLUMNS}
+        columns |= {name: getattr(message, name) for name in MESSAGE_COLUMNS}
+        self.messages.extend(sender=message.sender_id, **columns)
 
     def _hops(self, h: Hops) -> None:
         """Latency hops: per receiver (arrays aligned with a receiver list), or one value each."""

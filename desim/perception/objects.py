@@ -5,7 +5,7 @@ import numpy as np
 from desim.messages import ObjectType, Superframe, temporary_id
 
 
-def superframe_of(world, row: int, t_s: float, object_ids, xy_m, vel_mps, cov_m2, age_s) -> Superframe:
+def superframe_of(world, row: int, t_s: float, *, object_ids, xy_m, vel_mps, cov_m2, age_s) -> Superframe:
     """The superframe of the AV in World row `row` at t_s (every object a vehicle, thesis 4.1.2)."""
     return Superframe(
         sender_id=temporary_id(world.ids[row]),

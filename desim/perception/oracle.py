@@ -39,6 +39,7 @@ class OracleObjects:
         )
         cov = np.zeros((len(near), 2, 2))
         cov[:, 0, 0] = cov[:, 1, 1] = sigma_m**2
+        ids = [object_id(w.ids[i]) for i in near]
         return superframe_of(
-            w, row, t_s, [object_id(w.ids[i]) for i in near], xy, vel, cov, np.zeros(len(near))
+            w, row, t_s, object_ids=ids, xy_m=xy, vel_mps=vel, cov_m2=cov, age_s=np.zeros(len(near))
         )

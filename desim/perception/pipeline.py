@@ -34,7 +34,7 @@ from desim.world import World
 BSM_MAX_AGE_S = 0.3
 """Design choice: a BSM labels tracks for three BSM periods (10 Hz, SAE J2945/1), two lost in a row."""
 LABEL_GATE_M = 1.0
-"""Track to reported box: below the 1.4 m between 1.8 m wide cars in 3.2 m lanes (segmentation.GAP_M)."""
+"""Track to reported box: below the 1.4 m between 1.8 m wide cars in 3.2 m lanes (segmentation.Gates)."""
 SEND_MAX_SIGMA_V_MPS = 1.0
 """Design choice: a track goes into the superframe once its velocity sigma (largest axis) is at most
 1 m/s. The superframe carries no velocity covariance (superframe_subset.asn), and receivers predict
@@ -51,6 +51,7 @@ class Perception:
         `frame_truth`: takes each frame's ground truth, put(LidarFrame) (desim.truth.visibility)."""
         self.cfg, self.world, self.rng, self.frame_truth = cfg, world, rng, frame_truth
         self.enabled = cfg.enabled
+        self.noise = noise.LidarNoise.of(cfg)
         self.tracks = TrackTable(q_m2ps3)
         self.owner: dict[str, int] = {}
         """AV id -> its index in the track table."""
@@ -84,21 +85,8 @@ class Perception:
             return_index=True,
         )
         bad = w.bad_sensor[rows]
-        noisy, angle_offsets = noise.apply_noise(
-            ranges,
-            bad,
-            self.rng,
-            sigma_m=cfg.sigma_m,
-            bad_variance_factor=cfg.bad_variance_factor,
-            angle_sigma_rad=cfg.angle_sigma_rad,
-            beam_dropout=cfg.beam_dropout,
-            bad_beam_dropout=cfg.bad_beam_dropout,
-            bad_object_miss=cfg.bad_object_miss,
-            hit_labels=labels,
-            max_range_m=cfg.max_range_m,
-        )
-        sigma_r, sigma_a = noise.sensor_sigmas(bad, cfg.sigma_m, cfg.bad_variance_factor, cfg.angle_sigma_rad)
-        clusters = segmentation.segment(noisy, angle_offsets, range_sigma_m=sigma_r, angle_sigma_rad=sigma_a)
+        noisy, angle_offsets = noise.apply_noise(ranges, bad, self.rng, self.noise, hit_labels=labels)
+        clusters = segmentation.segment(noisy, angle_offsets, sigmas=self.noise.sensor_sigmas(bad))
         sensed_ids = [w.ids[r] for r in rows]
         owners = self._owners(sensed_ids)
         self.frame_truth.put(LidarFrame(sensed_ids, noisy, labels, list(w.ids)))
@@ -160,7 +148,16 @@ class Perception:
         )
         g = type(g)(*(a[known] for a in g))
         self.sent += len(g.xy_m)
-        return superframe_of(w, row, t_s, g.track_ids, g.xy_m, g.vel_mps, g.cov_m2, g.age_s)
+        return superframe_of(
+            w,
+            row,
+            t_s,
+            object_ids=g.track_ids,
+            xy_m=g.xy_m,
+            vel_mps=g.vel_mps,
+            cov_m2=g.cov_m2,
+            age_s=g.age_s,
+        )
 
     def summary(self) -> dict[str, int]:
         return {

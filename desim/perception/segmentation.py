@@ -29,14 +29,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from desim.perception.noise import ANGLE_SIGMA_RAD, SIGMA_M
+from desim.perception.noise import LidarNoise
 
-GAP_M = 1.2
-"""Minimum break distance: below the 1.4 m between 1.8 m wide cars in 3.2 m lanes (SUMO defaults)."""
-GAP_FACTOR = 1.0 / np.sin(np.radians(5.0))
-"""Break distance per beam and metre of range: incidence 5 deg (tuned on highway scenes, see module)."""
-MAX_MISSING_BEAMS = 1
-"""Beams without a hit a cluster may bridge: a single dropout (tuning choice, see module)."""
+DEFAULT_SIGMAS = (LidarNoise().sigma_m, LidarNoise().angle_sigma_rad)
+"""(range sigma m, angle sigma rad) of a regular sensor (desim.perception.noise)."""
+
+
+@dataclass(frozen=True)
+class Gates:
+    """When the next point of a scan joins the current cluster (see the module docstring)."""
+
+    gap_m: float = 1.2
+    """Minimum break distance: below the 1.4 m between 1.8 m wide cars in 3.2 m lanes (SUMO defaults)."""
+    gap_factor: float = float(1.0 / np.sin(np.radians(5.0)))
+    """Break distance per beam and metre of range: incidence 5 deg (tuned on highway scenes, see module)."""
+    max_missing_beams: int = 1
+    """Beams without a hit a cluster may bridge: a single dropout (tuning choice, see module)."""
+
+
+GATES = Gates()
 
 
 @dataclass(frozen=True)
@@ -71,17 +82,10 @@ def _per_sensor(value, n: int) -> np.ndarray:
 
 
 def segment(
-    ranges_m,
-    angle_offsets_rad=None,
-    *,
-    range_sigma_m=SIGMA_M,
-    angle_sigma_rad=ANGLE_SIGMA_RAD,
-    hit_labels=None,
-    gap_m=GAP_M,
-    gap_factor=GAP_FACTOR,
-    max_missing_beams=MAX_MISSING_BEAMS,
+    ranges_m, angle_offsets_rad=None, *, sigmas=DEFAULT_SIGMAS, hit_labels=None, gates: Gates = GATES
 ) -> Clusters:
-    """Clusters of the (n, beams) scans; sigmas are scalars or per sensor (noise.sensor_sigmas).
+    """Clusters of the (n, beams) scans; `sigmas` (range m, angle rad) are scalars or per sensor
+    (LidarNoise.sensor_sigmas).
 
     angle_offsets_rad (n, beams) are the beams' angle errors (noise.apply_noise); hit_labels (n, beams)
     the box each beam hit (scan(..., return_index=True)), only used for the clusters' labels.
@@ -93,20 +97,15 @@ def segment(
         none = np.zeros(0, dtype=np.int64)
         return Clusters(none, np.zeros(0), np.zeros(0), np.zeros((0, 2, 2)), none, none)
     pts = _Points(ranges_m, angle_offsets_rad, cell)
-    cid = _cluster_ids(pts, gap_m=gap_m, gap_factor=gap_factor, max_missing_beams=max_missing_beams)
+    cid = _cluster_ids(pts, gates)
     k = int(cid.max()) + 1
     n_points = np.bincount(cid, minlength=k)
     cx_m, cy_m = np.bincount(cid, pts.x_m, k) / n_points, np.bincount(cid, pts.y_m, k) / n_points
     bearing_rad = np.arctan2(cy_m, cx_m)
     c_sensor = np.zeros(k, dtype=np.int64)
     c_sensor[cid] = pts.sensor
-    cov = _covariances(
-        pts,
-        cid,
-        bearing_rad,
-        _per_sensor(range_sigma_m, n)[c_sensor],
-        _per_sensor(angle_sigma_rad, n)[c_sensor],
-    )
+    range_sigma_m, angle_sigma_rad = (_per_sensor(sigma, n)[c_sensor] for sigma in sigmas)
+    cov = _covariances(pts, cid, bearing_rad, range_sigma_m, angle_sigma_rad)
     label = np.full(k, -1, dtype=np.int64) if hit_labels is None else _labels(hit_labels, cell, cid, k)
     return Clusters(c_sensor, np.hypot(cx_m, cy_m), bearing_rad, cov, n_points, label)
 
@@ -127,10 +126,11 @@ class _Points:
         self.x_m, self.y_m = self.r_m * np.cos(theta_rad), self.r_m * np.sin(theta_rad)
 
 
-def _cluster_ids(pts: _Points, *, gap_m: float, gap_factor: float, max_missing_beams: int) -> np.ndarray:
+def _cluster_ids(pts: _Points, gates: Gates) -> np.ndarray:
     """Cluster id of each point: a point joins its predecessor's cluster if compatible (thesis 3.2.1);
     the last cluster of a scan merges into its first across the 0/360 deg seam if compatible."""
     x_m, y_m, r_m, beam, sensor, step_rad = pts.x_m, pts.y_m, pts.r_m, pts.beam, pts.sensor, pts.step_rad
+    gap_m, gap_factor, max_missing_beams = gates.gap_m, gates.gap_factor, gates.max_missing_beams
 
     def compatible(a, b, beams_apart):
         """Whether point b may join the cluster whose last point is a (indices or slices)."""

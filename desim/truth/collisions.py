@@ -4,6 +4,8 @@ With collision_action "warn" SUMO reports a pair again at every step while the v
 a pair is counted once, at its first report.
 """
 
+import dataclasses
+
 import pyarrow as pa
 
 from desim.sumo.bridge import StepData
@@ -33,15 +35,9 @@ class CollisionLog:
             if pair in self._seen:
                 continue
             self._seen.add(pair)
-            self.table.append(
-                time_s=c.t_s,
-                collider=c.collider,
-                victim=c.victim,
-                kind=c.kind,
-                lane=c.lane,
-                collider_speed_mps=c.collider_speed_mps,
-                victim_speed_mps=c.victim_speed_mps,
-            )
+            row = dataclasses.asdict(c)
+            row["time_s"] = row.pop("t_s")
+            self.table.append(**row)
 
     def summary(self) -> dict[str, int]:
         return {"collisions": len(self._seen)}

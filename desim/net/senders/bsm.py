@@ -9,37 +9,24 @@ import numpy as np
 
 from desim import messages
 from desim.net.batches import Outgoing
-from desim.net.codec import Codec
 from desim.net.congestion import CongestionControl
-from desim.net.devices import DeviceTable
 from desim.net.frames import Message
-from desim.net.senders.numbering import Numbering
+from desim.net.senders.common import SenderKit
 from desim.roles import Role
-from desim.world import World
 
 
 class BsmSender:
     """Schedule handler: one encoded BSM per due vehicle, handed to `out` (the router)."""
 
-    def __init__(
-        self,
-        *,
-        world: World,
-        devices: DeviceTable,
-        codec: Codec,
-        numbering: Numbering,
-        out,
-        congestion: CongestionControl | None = None,
-        simulated=None,
-    ):
-        self.world, self.devices, self.codec, self.numbering = world, devices, codec, numbering
-        self.out, self.congestion, self.simulated = out, congestion, simulated
+    def __init__(self, kit: SenderKit, *, congestion: CongestionControl | None = None, simulated=None):
         """`simulated`: a SimulatedBsmSender, given the AVs that sent now."""
+        self.kit = kit
+        self.congestion, self.simulated = congestion, simulated
 
     def on_schedule(self, now_s: float, rows: np.ndarray) -> None:
-        w = self.world
+        w = self.kit.world
         if self.congestion is not None:
-            devices = np.array([self.devices.index[w.ids[r]] for r in rows])
+            devices = np.array([self.kit.devices.index[w.ids[r]] for r in rows])
             xy = np.column_stack((w.x_m, w.y_m))
             rows = rows[self.congestion.admit(now_s, devices, xy[rows], xy)]
         ids = [w.ids[r] for r in rows]
@@ -53,11 +40,11 @@ class BsmSender:
             length_m=w.length_m[rows],
             width_m=w.width_m[rows],
             t_s=now_s,
-            msg_count=np.array([self.numbering.next_count(v) for v in ids]),
-            geo=self.codec.geo,
+            msg_count=np.array([self.kit.numbering.next_count(v) for v in ids]),
+            geo=self.kit.codec.geo,
         )
         for i, vid in enumerate(ids):
-            message = Message(self.numbering.next_id(), "bsm", vid, now_s, messages.encode_bsm(fields, i))
-            self.out.put(Outgoing(message, self.devices.index[vid], int(rows[i])))
+            message = Message(self.kit.numbering.next_id(), "bsm", vid, now_s, messages.encode_bsm(fields, i))
+            self.kit.out.put(Outgoing(message, self.kit.devices.index[vid], int(rows[i])))
         if self.simulated is not None:
             self.simulated.on_schedule(now_s, rows[w.role[rows] == int(Role.AV)])

@@ -13,11 +13,8 @@ from desim import messages
 from desim.geometry import box_distance_m
 from desim.messages.heard_bsms import HeardBsms
 from desim.net.batches import Outgoing
-from desim.net.codec import Codec
-from desim.net.devices import DeviceTable
 from desim.net.frames import Message
-from desim.net.senders.numbering import Numbering
-from desim.world import World
+from desim.net.senders.common import SenderKit
 
 SIMULATED_BSM_HEARD_S = 0.3
 """A vehicle whose real BSM an AV received this recently is connected (three 10 Hz BSM periods, as
@@ -42,20 +39,10 @@ class Tracks(Protocol):
 class SimulatedBsmSender:
     """Called by the BsmSender with the AVs that sent a BSM now; hands each simulated BSM to `out`."""
 
-    def __init__(
-        self,
-        *,
-        world: World,
-        devices: DeviceTable,
-        codec: Codec,
-        numbering: Numbering,
-        out,
-        tracks: Tracks,
-        heard: HeardBsms,
-    ):
-        self.world, self.devices, self.codec, self.numbering = world, devices, codec, numbering
-        self.out, self.tracks, self.heard = out, tracks, heard
+    def __init__(self, kit: SenderKit, *, tracks: Tracks, heard: HeardBsms):
         """`heard`: the real BSMs each AV received (subscribed to delivered BSMs by the run)."""
+        self.kit = kit
+        self.tracks, self.heard = tracks, heard
 
     def on_schedule(self, now_s: float, rows: np.ndarray) -> None:
         for row in rows:
@@ -65,7 +52,7 @@ class SimulatedBsmSender:
         """(track ids, xy, velocity) predicted to now of the AV's confirmed tracks that lie farther than
         SIMULATED_BSM_GATE_M from the AV's own box and from the box of every vehicle whose real BSM it
         received within SIMULATED_BSM_HEARD_S (predicted to now at its speed)."""
-        w, av = self.world, self.world.ids[row]
+        w, av = self.kit.world, self.kit.world.ids[row]
         tracks = self.tracks.local_map(av)
         t_tracks_s = self.tracks.tracks_t_s
         dt_s = 0.0 if t_tracks_s is None else max(now_s - t_tracks_s, 0.0)
@@ -89,26 +76,18 @@ class SimulatedBsmSender:
         track_ids, xy, vel = self.targets(now_s, row)
         if not len(track_ids):
             return
-        av = self.world.ids[row]
+        av = self.kit.world.ids[row]
         names = [f"{av}/track{int(t)}" for t in track_ids]
         speed = np.hypot(vel[:, 0], vel[:, 1])
         heading = np.where(speed >= SIMULATED_BSM_MIN_SPEED_MPS, np.arctan2(vel[:, 1], vel[:, 0]), np.nan)
-        unknown = np.full(len(names), np.nan)
+        unavailable = dict.fromkeys(("accel_mps2", "length_m", "width_m"), np.full(len(names), np.nan))
+        counts = np.array([self.kit.numbering.next_count(v) for v in names])
         fields = messages.bsm_fields(
-            names,
-            x_m=xy[:, 0],
-            y_m=xy[:, 1],
-            heading_rad=heading,
-            speed_mps=speed,
-            accel_mps2=unknown,
-            length_m=unknown,
-            width_m=unknown,
-            t_s=now_s,
-            msg_count=np.array([self.numbering.next_count(v) for v in names]),
-            geo=self.codec.geo,
-        )
-        device = self.devices.index[av]
+            names, x_m=xy[:, 0], y_m=xy[:, 1], heading_rad=heading, speed_mps=speed, **unavailable,
+            t_s=now_s, msg_count=counts, geo=self.kit.codec.geo,
+        )  # fmt: skip
+        device = self.kit.devices.index[av]
         for i, name in enumerate(names):
             payload = messages.encode_bsm(fields, i)
-            message = Message(self.numbering.next_id(), "bsm", av, now_s, payload, simulated_for=name)
-            self.out.put(Outgoing(message, device, row))
+            message = Message(self.kit.numbering.next_id(), "bsm", av, now_s, payload, simulated_for=name)
+            self.kit.out.put(Outgoing(message, device, row))

@@ -3,7 +3,15 @@
 import numpy as np
 import pytest
 
-from desim.fusion import Decision, associate, combinatorial_compare, decide, fuse_1d, max_deviation_test
+from desim.fusion import (
+    Decision,
+    Readings,
+    associate,
+    combinatorial_compare,
+    decide,
+    fuse_1d,
+    max_deviation_test,
+)
 
 # Local map (positions for association; 1-D range estimates for the test).
 LOCAL_XY = [[10.0, 0.0], [0.0, 20.0], [-30.0, 0.0], [0.0, -40.0]]
@@ -17,7 +25,7 @@ OTHER_VAR = [1.0, 1.0, 4.0, 1.0, 1.0]
 
 def _decide(**kwargs):
     assoc = associate(LOCAL_XY, OTHER_XY)
-    return decide(assoc, LOCAL_MEAN, LOCAL_VAR, OTHER_MEAN, OTHER_VAR, **kwargs)
+    return decide(assoc, Readings(LOCAL_MEAN, LOCAL_VAR, OTHER_MEAN, OTHER_VAR), **kwargs)
 
 
 def test_cases_a_b_c():
@@ -54,7 +62,7 @@ def test_other_tests_by_name():
     with pytest.raises(ValueError, match="allowed"):
         _decide(method="nope")
     with pytest.raises(ValueError, match="4 local points"):
-        decide(associate(LOCAL_XY, OTHER_XY), LOCAL_MEAN[:3], LOCAL_VAR[:3], OTHER_MEAN, OTHER_VAR)
+        decide(associate(LOCAL_XY, OTHER_XY), Readings(LOCAL_MEAN[:3], LOCAL_VAR[:3], OTHER_MEAN, OTHER_VAR))
 
 
 def test_combinatorial_compare_resists_a_bad_majority():
@@ -96,7 +104,7 @@ def test_combinatorial_decision_resists_a_majority_of_bad_contributors():
     # one local vehicle at range 50 m (variance 0.1); three reports on it: two bad ones at 55 m with
     # variance 0.05 and a good one at 50.01 m with variance 0.1
     assoc = associate([[50.0, 0.0]], [[51.0, 0.0], [51.2, 0.0], [50.01, 0.0]])
-    args = (assoc, [50.0], [0.1], [55.0, 55.0, 50.01], [0.05, 0.05, 0.1])
+    args = (assoc, Readings([50.0], [0.1], [55.0, 55.0, 50.01], [0.05, 0.05, 0.1]))
     plain = decide(*args)
     # everyone fused: precision 20 + 20 + 10 = 50, mean (20 * 55 + 20 * 55 + 10 * 50.01) / 50 = 54.002,
     # variance 0.02 < 0.1: the test fails and the bad majority wins
@@ -113,7 +121,7 @@ def test_combinatorial_decision_keeps_cases_a_and_b():
     from desim.fusion.decisions import decide_combinatorial
 
     comb, weight = decide_combinatorial(
-        associate(LOCAL_XY, OTHER_XY), LOCAL_MEAN, LOCAL_VAR, OTHER_MEAN, OTHER_VAR
+        associate(LOCAL_XY, OTHER_XY), Readings(LOCAL_MEAN, LOCAL_VAR, OTHER_MEAN, OTHER_VAR)
     )
     plain = _decide()
     assert comb.code[[1, 4]].tolist() == [Decision.LOCAL_ONLY, Decision.FUSED_ONLY]

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from desim.perception.lidar import scan
-from desim.perception.noise import apply_noise, sensor_sigmas
+from desim.perception.noise import LidarNoise, apply_noise
 
 N_SENSORS, BEAMS = 200, 720
 
@@ -32,10 +32,7 @@ def test_range_and_angle_noise_statistics():
         ranges,
         bad_half(),
         np.random.default_rng(1),
-        sigma_m=0.03,
-        angle_sigma_rad=1e-4,
-        bad_beam_dropout=0.0,
-        bad_object_miss=0.0,
+        LidarNoise(sigma_m=0.03, angle_sigma_rad=1e-4, bad_beam_dropout=0.0, bad_object_miss=0.0),
     )
     good, bad = ~bad_half(), bad_half()
     assert within_std_ci(noisy[good] - 50.0, 0.03) and within_std_ci(noisy[bad] - 50.0, 0.06)  # variance 4x
@@ -44,7 +41,9 @@ def test_range_and_angle_noise_statistics():
 
 
 def test_sensor_sigmas_scale_the_variance():
-    range_sigma, angle_sigma = sensor_sigmas([False, True], 0.1, 9.0, 0.01)
+    range_sigma, angle_sigma = LidarNoise(
+        sigma_m=0.1, bad_variance_factor=9.0, angle_sigma_rad=0.01
+    ).sensor_sigmas([False, True])
     np.testing.assert_allclose(range_sigma, [0.1, 0.3])
     np.testing.assert_allclose(angle_sigma, [0.01, 0.03])
 
@@ -54,9 +53,7 @@ def test_dropout_rates_within_binomial_bounds():
         flat_scan(),
         bad_half(),
         np.random.default_rng(2),
-        beam_dropout=0.02,
-        bad_beam_dropout=0.1,
-        bad_object_miss=0.0,
+        LidarNoise(beam_dropout=0.02, bad_beam_dropout=0.1, bad_object_miss=0.0),
     )
     n = (N_SENSORS // 2) * BEAMS
     assert within_binomial(np.isinf(noisy[~bad_half()]).sum(), n, 0.02)
@@ -78,7 +75,9 @@ def test_bad_sensors_miss_whole_objects():
         return_index=True,
     )
     bad = np.arange(30) % 2 == 1
-    noisy, _ = apply_noise(ranges, bad, rng, bad_beam_dropout=0.0, bad_object_miss=0.4, hit_labels=labels)
+    noisy, _ = apply_noise(
+        ranges, bad, rng, LidarNoise(bad_beam_dropout=0.0, bad_object_miss=0.4), hit_labels=labels
+    )
     seen = np.isfinite(noisy)
     missed = kept = 0
     for i in range(30):
@@ -105,7 +104,7 @@ def test_only_hits_get_noise_and_nothing_beyond_range():
     ranges[:, ::2] = 119.99
     ranges[:, 1::4] = 0.001
     noisy, angle = apply_noise(
-        ranges, np.zeros(4, bool), np.random.default_rng(4), sigma_m=0.5, max_range_m=120.0
+        ranges, np.zeros(4, bool), np.random.default_rng(4), LidarNoise(sigma_m=0.5, max_range_m=120.0)
     )
     assert np.isinf(noisy[np.isinf(ranges)]).all() and (angle[np.isinf(ranges)] == 0).all()
     finite = noisy[np.isfinite(noisy)]
@@ -117,13 +116,13 @@ def test_determinism_for_a_seed():
     ranges = flat_scan()
     labels = np.zeros(ranges.shape, dtype=int)
     first = apply_noise(
-        ranges, bad_half(), np.random.default_rng(5), bad_beam_dropout=0.05, hit_labels=labels
+        ranges, bad_half(), np.random.default_rng(5), LidarNoise(bad_beam_dropout=0.05), hit_labels=labels
     )
     again = apply_noise(
-        ranges, bad_half(), np.random.default_rng(5), bad_beam_dropout=0.05, hit_labels=labels
+        ranges, bad_half(), np.random.default_rng(5), LidarNoise(bad_beam_dropout=0.05), hit_labels=labels
     )
     other = apply_noise(
-        ranges, bad_half(), np.random.default_rng(6), bad_beam_dropout=0.05, hit_labels=labels
+        ranges, bad_half(), np.random.default_rng(6), LidarNoise(bad_beam_dropout=0.05), hit_labels=labels
     )
     np.testing.assert_array_equal(first[0], again[0])
     np.testing.assert_array_equal(first[1], again[1])

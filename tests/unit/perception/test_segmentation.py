@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from desim.perception.lidar import scan
-from desim.perception.noise import apply_noise, sensor_sigmas
-from desim.perception.segmentation import segment
+from desim.perception.noise import LidarNoise, apply_noise
+from desim.perception.segmentation import DEFAULT_SIGMAS, segment
 
 BEAMS = 720
 STEP_RAD = 2 * np.pi / BEAMS
@@ -71,10 +71,10 @@ def test_one_box_is_not_split_at_typical_ranges(range_m, lateral_m, box_heading_
     rng = np.random.default_rng(int(range_m + 100 * abs(lateral_m)))
     ranges = scan([[0, 0]], [0.0], [[range_m, lateral_m]], [box_heading_rad], [4.5], [1.8])
     bad = np.array([True])
-    noisy, offsets = apply_noise(ranges, bad, rng, bad_beam_dropout=0.0, bad_object_miss=0.0)
+    noisy, offsets = apply_noise(ranges, bad, rng, LidarNoise(bad_beam_dropout=0.0, bad_object_miss=0.0))
     for scan_m, offsets_rad in ((ranges, None), (noisy, offsets)):
-        sigma_m, sigma_rad = sensor_sigmas(bad)
-        clusters = segment(scan_m, offsets_rad, range_sigma_m=sigma_m, angle_sigma_rad=sigma_rad)
+        sigma_m, sigma_rad = LidarNoise().sensor_sigmas(bad)
+        clusters = segment(scan_m, offsets_rad, sigmas=(sigma_m, sigma_rad))
         assert len(clusters.sensor) == 1 and clusters.n_points[0] == np.isfinite(ranges).sum()
 
 
@@ -112,8 +112,8 @@ def test_counts_per_sensor_and_per_sensor_sigmas():
         return_index=True,
     )
     bad = np.array([False, True, False])
-    sigma_m, sigma_rad = sensor_sigmas(bad)
-    clusters = segment(ranges, range_sigma_m=sigma_m, angle_sigma_rad=sigma_rad, hit_labels=labels)
+    sigma_m, sigma_rad = LidarNoise().sensor_sigmas(bad)
+    clusters = segment(ranges, hit_labels=labels, sigmas=(sigma_m, sigma_rad))
     np.testing.assert_array_equal(np.bincount(clusters.sensor, minlength=3), [2, 3, 0])
     np.testing.assert_array_equal(clusters.label, [3, 4, 5, 6, 7])
     assert (clusters.cov[:, 0, 0] >= sigma_m[clusters.sensor] ** 2).all()  # plus the radial depth term
@@ -124,7 +124,7 @@ def test_range_variance_adds_the_clusters_radial_depth_uniformly():
     ranges = np.full((1, BEAMS), np.inf)
     ranges[0, 10:15] = [20.3, 20.1, 20.0, 20.1, 20.3]  # depth 0.3 m
     ranges[0, 100:104] = 30.0  # a flat face square to the beams: depth 0
-    clusters = segment(ranges, range_sigma_m=0.03)
+    clusters = segment(ranges, sigmas=(0.03, DEFAULT_SIGMAS[1]))
     # sigma_r^2 + depth^2 / 12: 0.0009 + 0.09 / 12 = 0.0084, and 0.0009
     np.testing.assert_allclose(clusters.cov[:, 0, 0], [0.0084, 0.0009])
 
@@ -165,12 +165,10 @@ def test_highway_scene_split_and_merge_rates():
             centers[own], headings[own], centers, headings, lengths, widths, self_index=own, return_index=True
         )
         bad = np.arange(30) < 10
-        noisy, offsets = apply_noise(ranges, bad, rng, bad_object_miss=0.0)
-        sigma_r, sigma_a = sensor_sigmas(bad)
+        noisy, offsets = apply_noise(ranges, bad, rng, LidarNoise(bad_object_miss=0.0))
+        sigma_r, sigma_a = LidarNoise().sensor_sigmas(bad)
         labels_hit = np.where(np.isfinite(noisy), labels, -1)
-        clusters = segment(
-            noisy, offsets, range_sigma_m=sigma_r, angle_sigma_rad=sigma_a, hit_labels=labels_hit
-        )
+        clusters = segment(noisy, offsets, hit_labels=labels_hit, sigmas=(sigma_r, sigma_a))
         seen = np.unique(np.nonzero(np.isfinite(noisy))[0] * 1000 + labels[np.isfinite(noisy)])
         keys, n_clusters = np.unique(clusters.sensor * 1000 + clusters.label, return_counts=True)
         split += (n_clusters > 1).sum()

@@ -1,8 +1,12 @@
-"""Message numbers shared by every sender of a run: run-wide message ids and J2735 msgCnt per sender."""
+"""What the senders share: run-wide message ids and J2735 msgCnt per sender, and their collaborators."""
 
 import itertools
+from dataclasses import dataclass
 
 from desim.messages.units import MSG_COUNT_MODULUS
+from desim.net.codec import Codec
+from desim.net.devices import DeviceTable
+from desim.world import World
 
 
 class Numbering:
@@ -19,3 +23,15 @@ class Numbering:
         """J2735 DE_MsgCount of the sender's next message, 0..127 (a simulated BSM's sender is its track)."""
         self._count[sender] = (self._count.get(sender, -1) + 1) % MSG_COUNT_MODULUS
         return self._count[sender]
+
+
+@dataclass(frozen=True, slots=True)
+class SenderKit:
+    """What every sender uses: the World (positions), the devices, the codec, the run's numbering, and
+    `out`, the element that takes each Outgoing (the router)."""
+
+    world: World
+    devices: DeviceTable
+    codec: Codec
+    numbering: Numbering
+    out: object
