@@ -1,0 +1,48 @@
+"""Layers: no desim module imports one of a layer above it (DESIGN: the data flow of a run, bottom up:
+geometry / kernel / messages -> world, sumo -> perception -> radio -> fusion -> truth, control ->
+experiment, cli)."""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+DESIM = Path(__file__).resolve().parents[2] / "desim"
+TOP = ("perception", "net", "fusion", "truth", "control", "experiment", "cli")
+FORBIDDEN = {
+    "geometry": {"*"},
+    "kernel": {"*"},
+    "messages": {"*", "geometry"},
+    "world": set(TOP) | {"sumo", "messages"},
+    "sumo": set(TOP),
+    "perception": set(TOP) - {"perception"},
+    "net": set(TOP) - {"net"},
+    "fusion": set(TOP) - {"fusion", "perception"},
+    "truth": {"net", "control", "experiment", "cli"},
+    "control": {"net", "truth", "experiment", "cli"},
+}
+"""Layer -> the desim top-level names its modules must not import; with "*": every name but the
+others listed (and itself)."""
+
+
+def layer_of(path: Path) -> str:
+    return path.relative_to(DESIM).parts[0].removesuffix(".py")
+
+
+def imported_layers(path: Path) -> set[str]:
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("desim."):
+            names.add(node.module.split(".")[1])
+        elif isinstance(node, ast.Import):
+            names |= {a.name.split(".")[1] for a in node.names if a.name.startswith("desim.")}
+    return names - {layer_of(path)}
+
+
+@pytest.mark.parametrize("path", sorted(DESIM.rglob("*.py")), ids=lambda p: str(p.relative_to(DESIM)))
+def test_no_import_from_a_higher_layer(path):
+    layer = layer_of(path)
+    rule = FORBIDDEN.get(layer, set())
+    imported = imported_layers(path)
+    bad = imported - (rule - {"*"}) if "*" in rule else imported & rule
+    assert not bad, f"{path.relative_to(DESIM)} ({layer}) imports {sorted(bad)}"
