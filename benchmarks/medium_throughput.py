@@ -5,7 +5,7 @@ other: the candidate range of the default models is larger), each with its own p
 by the kernel's phased BSM schedule as in a run. Frames go through the EDCA MAC and the medium,
 so each transmission costs one MAC access event, one start and one end evaluation over all
 candidates. Reported: candidate links
-evaluated per wall-clock second (target >= 2 million, issue 3) and per second of this process's CPU
+evaluated per wall-clock second (target >= 2 million) and per second of this process's CPU
 time (less sensitive to other load on the machine, whose 1-minute load average is reported too), next
 to bare SUMO stepping of lane-change setting 3 measured in the same run (steps per second), for scale.
 

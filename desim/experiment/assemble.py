@@ -60,23 +60,21 @@ class RunParts(Core):
     fusion: CooperativeFusion
     grading: FnGrading
     control: AutonomousControl
-    logs: tuple = ()
-    """CollisionLog, ConflictLog, PositionLog."""
+    collisions: CollisionLog
+    conflicts: ConflictLog
+    positions: PositionLog
     extra: list = field(default_factory=list)
-    """User components, in the order given."""
+    """User components, in the order given (each may have finish() and summary())."""
 
-    def reporting(self) -> list:
-        """The parts whose summary() and finish() the run calls, in summary-key order."""
-        return [
-            self.fleet,
-            *self.logs,
-            self.perception,
-            self.radio,
-            self.grading,
-            self.fusion,
-            self.control,
-            *self.extra,
-        ]
+    def summarising(self) -> list:
+        """The parts whose summary() keys go into summary.json, in key order."""
+        built_in = [self.fleet, self.collisions, self.conflicts, self.perception, self.radio]
+        built_in += [self.grading, self.fusion, self.control]
+        return built_in + [p for p in self.extra if hasattr(p, "summary")]
+
+    def finishing(self) -> list:
+        """The parts whose finish() runs after the simulation (tables written from what they kept)."""
+        return [self.fleet, self.conflicts, *(p for p in self.extra if hasattr(p, "finish"))]
 
 
 def assemble(
@@ -91,7 +89,7 @@ def assemble(
     stepper.column_hooks.append(schedules.phase_columns)
     stepper.arrival_hooks.append(fleet.on_arrival)
     core = Core(config, kernel, world, bridge, stepper, schedules, recorder)
-    logs = _truth_logs(core, folder)
+    collisions, conflicts, positions = _truth_logs(core, folder)
     visibility = Visibility(world)
     q_m2ps3 = process_noise_q_m2ps3(schedules.sensing.period_s, config.perception.accel_sigma_mps2)
     perception = Perception(
@@ -106,23 +104,9 @@ def assemble(
     radio = _radio(core, perception)
     fusion, grading = _fusion(core, perception, radio, visibility, q_m2ps3)
     control = _control(core, perception, fusion.corrections if perception.enabled and radio.enabled else None)
-    return RunParts(
-        config,
-        kernel,
-        world,
-        bridge,
-        stepper,
-        schedules,
-        recorder,
-        folder,
-        fleet,
-        perception,
-        radio,
-        fusion,
-        grading,
-        control,
-        logs,
-    )
+    built = {"fleet": fleet, "perception": perception, "radio": radio, "fusion": fusion, "grading": grading}
+    logs = {"collisions": collisions, "conflicts": conflicts, "positions": positions}
+    return RunParts(**vars(core), folder=folder, control=control, **built, **logs)
 
 
 def _fleet(

@@ -94,9 +94,8 @@ def _simulate(
     finally:
         bridge.close()
     wall_s = time.perf_counter() - wall_start
-    for part in parts.reporting():
-        if hasattr(part, "finish"):
-            part.finish()
+    for part in parts.finishing():
+        part.finish()
     if kernel.trace is not None:
         times, priorities, labels = zip(*kernel.trace, strict=True) if kernel.trace else ((), (), ())
         parts.recorder.table("trace", TRACE_SCHEMA).extend(time_s=times, priority=priorities, label=labels)
@@ -109,7 +108,7 @@ def _simulate(
         "ended_by": parts.stepper.ended_by,
         "wall_time_s": round(wall_s, 3),
         "real_time_factor": round(kernel.now / wall_s, 2) if wall_s > 0 else None,
-        **merged_summaries(parts.reporting()),
+        **merged_summaries(parts.summarising()),
         "desim_version": __version__,
         "sumo_version": sumo_version(),
     }
@@ -123,8 +122,6 @@ def merged_summaries(parts: list) -> dict[str, object]:
     merged: dict[str, object] = {}
     owner: dict[str, str] = {}
     for part in parts:
-        if not hasattr(part, "summary"):
-            continue
         for key, value in part.summary().items():
             if key in owner or key in RUN_KEYS:
                 first = owner.get(key, "the run")

@@ -55,7 +55,7 @@ def test_what_is_off_is_built_but_not_wired(tmp_path):
     assert p.control.corrections is None  # no fusion: the AV drives on its local map
     p = parts(tmp_path, "perception.enabled=false")
     assert p.radio.enabled and p.schedules.sensing.handlers == []  # nothing senses, nothing drives
-    keys = merged_summaries(p.reporting())
+    keys = merged_summaries(p.summarising())
     assert keys["lidar_frames"] == 0 and keys["fn_events"] == 0 and keys["control_avs"] == 0
 
 
