@@ -7,6 +7,7 @@ import pytest
 from desim.config import load_scenario
 from desim.experiment.run import run_one
 from desim.geometry import box_distance_m
+from desim.net import frames
 from desim.roles import Role
 
 RADIO_KEYS = [
@@ -23,20 +24,7 @@ RADIO_KEYS = [
     "cellular_rx",
     "latency_cellular_p50_ms",
 ]
-OUTCOMES = {
-    "delivered",
-    "out_of_range",
-    "below_sensitivity",
-    "fading",
-    "collision",
-    "half_duplex",
-    "channel_interval",
-    "queue_drop",
-    "dead_zone",
-    "stale",
-    "decode_error",
-    "cellular_loss",
-}
+OUTCOMES = set(frames.OUTCOMES)
 EVERYWHERE = "{x_min_m = -1e9, x_max_m = 1e9}"
 
 
