@@ -123,6 +123,10 @@ class Delivery:
         """OBU -> host latency of n accepted receptions."""
         return self.host_latency.sample_s(n, self.host_rng)
 
+    def wanted(self, cls: str) -> bool:
+        """Whether a delivery of this class goes anywhere (an RSU relays, or a part subscribes)."""
+        return self.relay.has_rsus or self.subscriptions.wants(cls)
+
     def put(self, item: Delivered) -> None:
         if self.devices.is_rsu[item.device]:
             self.relay.put(item)

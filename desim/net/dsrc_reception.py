@@ -60,5 +60,8 @@ class DsrcReception:
         if len(delivered):
             hops = {"propagation": propagation_s, "host": np.asarray(host_s, dtype=float)}
             self.tap.put(Hops(message, "dsrc", [receivers[i] for i in delivered], hops))
-        for i in delivered:
-            self.delivery.put(Delivered(message, receivers[i], int(aired.candidates[i]), float(arrival_s[i])))
+        if self.delivery.wanted(message.cls):
+            for i in delivered:
+                self.delivery.put(
+                    Delivered(message, receivers[i], int(aired.candidates[i]), float(arrival_s[i]))
+                )

@@ -14,6 +14,10 @@ class RsuRelay:
         self.dsrc = self.cellular = None
         self._relayed: set[tuple[int, int, str]] = set()
 
+    @property
+    def has_rsus(self) -> bool:
+        return bool(self.rsus)
+
     def connect(self, *, dsrc, cellular) -> None:
         """The paths it sends on (built after it: they deliver to it, it sends on them)."""
         self.dsrc, self.cellular = dsrc, cellular

@@ -16,6 +16,8 @@ messages only; simulated_bsm_tx / simulated_bsm_rx count the simulated BSMs sent
 The rx_<outcome> counts are over every candidate reception of every message, simulated ones included.
 """
 
+import operator
+
 import numpy as np
 import pyarrow as pa
 
@@ -56,6 +58,7 @@ RECORD_COLUMNS = ("path", "channel", "t_start_s", "payload_bytes", "frame_bytes"
 """`messages` columns taken as they are from a Transmitted or Receptions record."""
 MESSAGE_COLUMNS = ("msg_id", "cls", "resolution", "t_gen_s", "simulated")
 """`messages` columns taken as they are from the Message."""
+_record_values, _message_values = operator.attrgetter(*RECORD_COLUMNS), operator.attrgetter(*MESSAGE_COLUMNS)
 
 
 def kind_of(message) -> str:
@@ -78,14 +81,10 @@ class RecordingTap:
         self.pdr_counts = {k: [0, 0] for k in self.tx}  # [delivered, candidates] within pdr_range_m
         self.latencies_s: dict[tuple[str, str], list[np.ndarray]] = {k: [] for k in self.tx}
         self.outcome_counts = np.zeros(len(OUTCOMES), dtype=np.int64)
+        self._writers = {Transmitted: self._transmission, Receptions: self._receptions, Hops: self._hops}
 
     def put(self, record: Transmitted | Receptions | Hops) -> None:
-        if isinstance(record, Receptions):
-            self._receptions(record)
-        elif isinstance(record, Transmitted):
-            self._transmission(record)
-        else:
-            self._hops(record)
+        self._writers[type(record)](record)
 
     def _transmission(self, t: Transmitted) -> None:
         """One transmission (a relayed one is recorded but not counted); a queue drop is also the fate of
@@ -97,6 +96,7 @@ class RecordingTap:
             self.outcome_counts[QUEUE_DROP] += 1
         self._write(
             t,
+            self.messages.append,
             event="tx",
             receiver="",
             t_arrival_s=None,
@@ -130,6 +130,7 @@ class RecordingTap:
         nan = np.full(n, np.nan) if any(p is None for p in powers) else None
         self._write(
             r,
+            self.messages.extend,
             event="rx",
             receiver=r.receivers,
             t_arrival_s=np.where(delivered, r.arrival_s, np.nan),
@@ -140,12 +141,13 @@ class RecordingTap:
             latency_s=latency_s,
         )
 
-    def _write(self, record: Transmitted | Receptions, **columns) -> None:
-        """Rows of the `messages` table: the columns of the message and of the record, then `columns`."""
+    def _write(self, record: Transmitted | Receptions, write, **columns) -> None:
+        """Rows of the `messages` table by `write` (Table.append for one row, extend for columns): the
+        columns of the message and of the record, then `columns`."""
         message = record.message
-        columns |= {name: getattr(record, name) for name in RECORD_COLUMNS}
-        columns |= {name: getattr(message, name) for name in MESSAGE_COLUMNS}
-        self.messages.extend(sender=message.sender_id, **columns)
+        columns.update(zip(RECORD_COLUMNS, _record_values(record), strict=True))
+        columns.update(zip(MESSAGE_COLUMNS, _message_values(message), strict=True))
+        write(sender=message.sender_id, **columns)
 
     def _hops(self, h: Hops) -> None:
         """Latency hops: per receiver (arrays aligned with a receiver list), or one value each."""
