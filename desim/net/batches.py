@@ -2,9 +2,10 @@
 
 sender -> Outgoing -> router -> DsrcSend / CellularSend -> DSRC or cellular path -> Delivered ->
 RSU relay or subscribed applications. The recording tap observes Transmitted, Receptions and Hops.
+Named tuples: thousands are made per simulated second, and they are the cheapest typed record to build.
 """
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -12,8 +13,7 @@ from desim.messages import Superframe
 from desim.net.frames import Frame, Message
 
 
-@dataclass(frozen=True, slots=True)
-class Outgoing:
+class Outgoing(NamedTuple):
     """A message a vehicle sends now, before the router chooses its path."""
 
     message: Message
@@ -25,16 +25,14 @@ class Outgoing:
     """The object list of a superframe message (the router's split policy reduces it)."""
 
 
-@dataclass(frozen=True, slots=True)
-class DsrcSend:
+class DsrcSend(NamedTuple):
     """A message to queue at a device on the DSRC channel of its class."""
 
     message: Message
     device: int
 
 
-@dataclass(frozen=True, slots=True)
-class CellularSend:
+class CellularSend(NamedTuple):
     """A message to send up the cellular path and down to the receivers near `origin_xy_m`."""
 
     message: Message
@@ -45,8 +43,7 @@ class CellularSend:
     """A latency model replacing the uplink's (an RSU's wired backhaul), or None."""
 
 
-@dataclass(frozen=True, slots=True)
-class Aired:
+class Aired(NamedTuple):
     """A DSRC frame that ended, with the medium's verdict for every candidate receiver."""
 
     frame: Frame
@@ -68,8 +65,7 @@ class Aired:
     sinr_db: np.ndarray
 
 
-@dataclass(frozen=True, slots=True)
-class Delivered:
+class Delivered(NamedTuple):
     """One accepted delivery of a message to one device, at the host at `t_s`."""
 
     message: Message
@@ -78,8 +74,7 @@ class Delivered:
     t_s: float
 
 
-@dataclass(frozen=True, slots=True)
-class Transmitted:
+class Transmitted(NamedTuple):
     """One transmission, for the `messages` table (event "tx")."""
 
     message: Message
@@ -96,8 +91,7 @@ class Transmitted:
     """The RSU that rebroadcast it, else ""."""
 
 
-@dataclass(frozen=True, slots=True)
-class Receptions:
+class Receptions(NamedTuple):
     """Candidate receptions of one transmission, for the `messages` table (event "rx"); arrays are
     aligned with `receivers`. Power columns are None where the path has none (cellular)."""
 
@@ -118,8 +112,7 @@ class Receptions:
     relay: str = ""
 
 
-@dataclass(frozen=True, slots=True)
-class Hops:
+class Hops(NamedTuple):
     """Latency hops of a delivered message, for the `latency` table: with `receiver` a list, one array
     per hop aligned with it; with a string ("" before the receivers part), one float per hop."""
 

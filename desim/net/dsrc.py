@@ -26,6 +26,8 @@ class DsrcPath:
         tap (queue drops); `out`: the element that takes each ended frame (put(Aired))."""
         self.cfg, self.kernel, self.devices, self.channels = cfg, kernel, devices, channels
         self.ac = {"bsm": cfg.bsm_ac, "superframe": cfg.superframe_ac}
+        self._mpdu_bytes: dict[tuple[str, int], int] = {}
+        """(class, payload bytes) -> MPDU bytes: a run has few sizes."""
         self.medium = Medium(kernel, devices, channels, out)
         self.macs = {
             kind: ChannelMac(
@@ -41,14 +43,16 @@ class DsrcPath:
 
     def put(self, item: DsrcSend) -> None:
         message = item.message
-        n_bytes = int(
-            messages.frame_bytes(
-                len(message.payload),
-                security=self.cfg.security,
-                certificate_bytes=self.cfg.certificate_bytes,
-                psid=PSID[message.cls],
+        n_bytes = self._mpdu_bytes.get((message.cls, len(message.payload)))
+        if n_bytes is None:
+            n_bytes = self._mpdu_bytes[(message.cls, len(message.payload))] = int(
+                messages.frame_bytes(
+                    len(message.payload),
+                    security=self.cfg.security,
+                    certificate_bytes=self.cfg.certificate_bytes,
+                    psid=PSID[message.cls],
+                )
             )
-        )
         kind = CLASS_CHANNEL[message.cls]
         self.macs[kind].enqueue(
             Frame(message, item.device, kind, self.ac[message.cls], n_bytes, self.kernel.now)
