@@ -2,7 +2,7 @@
 
 Runs alternate (on, off, on, off, ...) so a machine load that drifts hits both alike; reports the
 median real-time factor of each, and the time spent inside the control step itself (all AVs per
-LIDAR frame), measured by wrapping AutonomousControl._frame. On a shared machine the CPU-time
+LIDAR frame), measured by wrapping AutonomousControl.on_frame. On a shared machine the CPU-time
 factor (simulated time / process CPU time, set-up and writing included) is the steadier figure.
 Issue 4: lane-change setting 1 must stay >= 50x real time, setting 3 >= 10x, with control on.
 
@@ -39,7 +39,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--repetitions", type=int, default=2)
     args = parser.parse_args()
-    AutonomousControl._frame = _timed(AutonomousControl._frame)
+    AutonomousControl.on_frame = _timed(AutonomousControl.on_frame)
     rtf, cpu_rtf = {"on": [], "off": []}, {"on": [], "off": []}
     runs = {}
     with tempfile.TemporaryDirectory() as tmp:

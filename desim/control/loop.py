@@ -23,15 +23,22 @@ control.takeover_delay_s after departure (its tracks need 3 frames); connected a
 every AV when perception is off, stay under SUMO. With fusion off the AV drives on its local map.
 """
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import pyarrow as pa
 
+from desim.config import ControlSection
 from desim.control.geometry import approaching_conflict, nearest_per_owner, to_vehicle_frame
 from desim.control.models import gap_accepted, idm_accel
+from desim.fusion.records import Correction
+from desim.perception.pipeline import Perception
+from desim.recorder import Table
 from desim.roles import Role
+from desim.sumo.bridge import SumoBridge
+from desim.sumo.stepper import Departure
+from desim.world import World
 
 CONTROL_SCHEMA = {
     "t_s": pa.float64(),
@@ -121,30 +128,38 @@ class _Frame:
 class AutonomousControl:
     """Component of a run (after Perception and CooperativeFusion); see the module docstring."""
 
-    def __init__(self, ctx):
-        self.cfg, self.world, self.bridge, self.kernel = ctx.config.control, ctx.world, ctx.bridge, ctx.kernel
-        parts = {type(p).__name__: p for p in ctx.parts}
-        self.perception, self.fusion = parts.get("Perception"), parts.get("CooperativeFusion")
-        self.active = bool(self.cfg.enabled and self.perception is not None and self.perception.enabled)
-        self.period_s = ctx.schedules.sensing.period_s
-        self.table = ctx.recorder.table("control", CONTROL_SCHEMA)
+    def __init__(
+        self,
+        cfg: ControlSection,
+        *,
+        world: World,
+        bridge: SumoBridge,
+        table: Table,
+        period_s: float,
+        perception: Perception,
+        corrections: Mapping[str, Correction] | None,
+        fusion_window_s: float,
+    ):
+        self.cfg, self.world, self.bridge, self.table = cfg, world, bridge, table
+        self.period_s = period_s
+        self.perception, self.corrections, self.fusion_window_s = perception, corrections, fusion_window_s
         self.avs: dict[str, _Av] = {}
         self.lanes: dict[str, dict] = {}
         self.counts = dict.fromkeys(ACTIONS, 0)
         self.fn_reactions = 0
         self.taken_over = 0
         self._static_key, self._static = None, {}
-        bias = self.cfg.keep_right_bias_mps2
-        self._bias = np.array([[bias], [-bias]])  # of the left and right sides: left needs more gain
-        if self.active:
-            ctx.stepper.departure_hooks.append(self._depart)
-            ctx.stepper.arrival_hooks.append(lambda vid, _t: self.avs.pop(vid, None))
-            ctx.schedules.sensing.subscribe(self._frame)
 
-    def _depart(self, d) -> None:
-        if d.role == Role.AV:
-            p = self.bridge.driver_params(d.vehicle_id)
-            self.avs[d.vehicle_id] = _Av(tuple(p[k] for k in PARAMS), self.kernel.now, d.stop_runner)
+    def on_departure(self, departure: Departure) -> None:
+        """Start the control state of a departing AV (SUMO drives it until the takeover delay)."""
+        if departure.role == Role.AV:
+            p = self.bridge.driver_params(departure.vehicle_id)
+            params = tuple(p[k] for k in PARAMS)
+            self.avs[departure.vehicle_id] = _Av(params, departure.t_s, departure.stop_runner)
+
+    def on_arrival(self, vehicle_id: str, t_s: float) -> None:
+        """Forget an AV that left the network."""
+        self.avs.pop(vehicle_id, None)
 
     def _lane(self, lane_id: str) -> dict:
         info = self.lanes.get(lane_id)
@@ -169,18 +184,17 @@ class AutonomousControl:
         dt_s = now_s - tracks.t_s if tracks.t_s is not None else 0.0
         parts = [(k_of[conf], x[:, :2] + x[:, 2:] * dt_s, x[:, 2:])]
         n_local = len(conf)
-        if self.fusion is not None and self.fusion.active:
-            window_s, corrections = self.fusion.cfg.window_s, self.fusion.corrections
+        if self.corrections is not None:
             for i, vid in enumerate(ids):
-                c = corrections.get(vid)
-                if c is not None and len(c[1]) and now_s - c[0] <= window_s:
-                    parts.append((np.full(len(c[1]), i), c[1] + c[2] * (now_s - c[0]), c[2]))
+                c = self.corrections.get(vid)
+                if c is not None and len(c.xy_m) and now_s - c.t_s <= self.fusion_window_s:
+                    parts.append((np.full(len(c.xy_m), i), c.xy_m + c.vel_mps * (now_s - c.t_s), c.vel_mps))
         owner, xy, vel = (
             parts[0] if len(parts) == 1 else (np.concatenate(p) for p in zip(*parts, strict=True))
         )
         return owner, xy, vel, np.arange(len(owner)) >= n_local
 
-    def _frame(self, now_s: float, rows: np.ndarray) -> None:
+    def on_frame(self, now_s: float, rows: np.ndarray) -> None:
         """One control step of every AV in `rows` (see the module docstring)."""
         w, avs, takeover_s = self.world, self.avs, self.cfg.takeover_delay_s - 1e-9
         chosen = []
@@ -409,9 +423,10 @@ class AutonomousControl:
             f.v, v_front, gap_front, f.v_ext[rears], gap_rear, f.v0, *f.idm, cfg.safe_decel_mps2
         )
         a_target = idm_accel(f.v, v_front[0], gap_front[0], f.v0, *f.idm, cfg.idm_delta)
+        bias = np.array([[cfg.keep_right_bias_mps2], [-cfg.keep_right_bias_mps2]])  # left needs more gain
         return {
             # MOBIL incentive with politeness 0 and a keep-right bias (Kesting et al. 2007)
-            "incentive": a_target - f.a_lead - cfg.lane_change_threshold_mps2 - self._bias,
+            "incentive": a_target - f.a_lead - cfg.lane_change_threshold_mps2 - bias,
             "ok": ok[0],
             "ok_local": ok[1],
             "gap_front": gap_front[0],

@@ -17,7 +17,7 @@ import tomli_w
 
 from desim import __version__
 from desim.config import ScenarioConfig
-from desim.control.loop import AutonomousControl
+from desim.control.loop import CONTROL_SCHEMA, AutonomousControl
 from desim.errors import ConfigError
 from desim.fleet import VEHICLES_SCHEMA, Fleet
 from desim.fusion.loop import CooperativeFusion
@@ -63,6 +63,31 @@ Component = Callable[[RunContext], object]
 """Builds one part of a run from its context. The part hooks itself onto the stepper or the
 schedules; its `finish()`, if any, is called after the run and its `summary()` adds keys."""
 
+
+def _control(ctx: RunContext) -> AutonomousControl:
+    """AutonomousControl on the run's Perception and CooperativeFusion; it drives the AVs (departures,
+    arrivals, every LIDAR frame) only when control and perception are both on."""
+    perception = next((p for p in ctx.parts if isinstance(p, Perception)), None)
+    if perception is None:
+        raise TypeError("AutonomousControl needs the run's Perception, built before it")
+    fusion = next((p for p in ctx.parts if isinstance(p, CooperativeFusion)), None)
+    control = AutonomousControl(
+        ctx.config.control,
+        world=ctx.world,
+        bridge=ctx.bridge,
+        table=ctx.recorder.table("control", CONTROL_SCHEMA),
+        period_s=ctx.schedules.sensing.period_s,
+        perception=perception,
+        corrections=fusion.corrections if fusion is not None and fusion.active else None,
+        fusion_window_s=ctx.config.fusion.window_s,
+    )
+    if ctx.config.control.enabled and perception.enabled:
+        ctx.stepper.departure_hooks.append(control.on_departure)
+        ctx.stepper.arrival_hooks.append(control.on_arrival)
+        ctx.schedules.sensing.subscribe(control.on_frame)
+    return control
+
+
 BUILTIN_COMPONENTS: tuple[Component, ...] = (
     CollisionLog,
     ConflictLog,
@@ -70,7 +95,7 @@ BUILTIN_COMPONENTS: tuple[Component, ...] = (
     Perception,
     RadioLayer,
     CooperativeFusion,
-    AutonomousControl,
+    _control,
 )
 
 

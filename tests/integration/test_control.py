@@ -7,7 +7,11 @@ import numpy as np
 import pyarrow.parquet as pq
 
 from desim.config import load_scenario
+from desim.control.loop import AutonomousControl
 from desim.experiment.run import run_one
+from desim.fusion.loop import CooperativeFusion
+from desim.fusion.records import Correction
+from desim.perception.pipeline import Perception
 from desim.roles import Role
 from tests.conftest import DROP_ALL_SUPERFRAMES
 
@@ -114,11 +118,10 @@ def perceived_one(perception, fusion, vehicle_id, now_s):
     """Reference, one AV at a time: its confirmed tracks plus the objects it took from the fused map
     at its last evaluation, predicted at constant velocity to now while younger than the window."""
     local = perception.local_map(vehicle_id)
-    t_s, c_xy, c_vel = fusion.corrections.get(vehicle_id, (now_s, np.zeros((0, 2)), np.zeros((0, 2))))
-    if now_s - t_s > fusion.cfg.window_s:
-        c_xy, c_vel = c_xy[:0], c_vel[:0]
-    xy = np.concatenate((local.xy_m, c_xy + c_vel * (now_s - t_s)))
-    vel = np.concatenate((local.vel_mps, c_vel))
+    c = fusion.corrections.get(vehicle_id, Correction(now_s, np.zeros((0, 2)), np.zeros((0, 2))))
+    keep = len(c.xy_m) if now_s - c.t_s <= fusion.cfg.window_s else 0
+    xy = np.concatenate((local.xy_m, c.xy_m[:keep] + c.vel_mps[:keep] * (now_s - c.t_s)))
+    vel = np.concatenate((local.vel_mps, c.vel_mps[:keep]))
     return xy, vel, np.arange(len(xy)) >= len(local.xy_m)
 
 
@@ -126,13 +129,10 @@ class PerceivedProbe:
     """Test part: at every LIDAR frame, control's batched view of each AV against `perceived_one`."""
 
     def __init__(self, ctx):
-        parts = {type(p).__name__: p for p in ctx.parts}
-        self.control, self.fusion, self.perception, self.world = (
-            parts["AutonomousControl"],
-            parts["CooperativeFusion"],
-            parts["Perception"],
-            ctx.world,
-        )
+        self.control = next(p for p in ctx.parts if isinstance(p, AutonomousControl))
+        self.fusion = next(p for p in ctx.parts if isinstance(p, CooperativeFusion))
+        self.perception = next(p for p in ctx.parts if isinstance(p, Perception))
+        self.world = ctx.world
         self.checked = self.fused = 0
         ctx.schedules.sensing.subscribe(self.check)
 
