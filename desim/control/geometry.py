@@ -1,19 +1,33 @@
 """Perceived objects in each AV's own frame, all AVs at once: lane corridors, nearest objects, conflicts."""
 
+from typing import NamedTuple
+
 import numpy as np
 
 
-def to_vehicle_frame(owner, xy_m, vel_mps, own_xy_m, own_heading_rad):
-    """Objects (n, 2) of AVs `owner` (n,) -> (dx ahead, dy to the left, speed along the AV's heading)."""
+class VehicleFrame(NamedTuple):
+    """Objects seen from the AV that perceives each, (n,) each."""
+
+    dx_m: np.ndarray
+    """Ahead of the AV's centre along its heading (negative: behind)."""
+    dy_m: np.ndarray
+    """To its left (negative: to its right)."""
+    v_along_mps: np.ndarray
+    """The object's speed along the AV's heading."""
+
+
+def to_vehicle_frame(owner, xy_m, vel_mps, own_xy_m, own_heading_rad) -> VehicleFrame:
+    """Objects at xy_m (n, 2) moving at vel_mps (n, 2), world frame, each perceived by the AV of index
+    owner (n,) at own_xy_m (k, 2) heading own_heading_rad (k,) -> each in its AV's frame."""
     d = xy_m - own_xy_m[owner]
     heading = own_heading_rad[owner]
     c, s = np.cos(heading), np.sin(heading)
     dx = d[:, 0] * c + d[:, 1] * s
     dy = -d[:, 0] * s + d[:, 1] * c
-    return dx, dy, vel_mps[:, 0] * c + vel_mps[:, 1] * s
+    return VehicleFrame(dx, dy, vel_mps[:, 0] * c + vel_mps[:, 1] * s)
 
 
-def nearest_per_owner(owner, key, mask, n_owners):
+def nearest_per_owner(owner, key, mask, n_owners) -> np.ndarray:
     """Index of the object with the smallest key per owner among `mask`, -1 where an owner has none.
 
     A mask of shape (m, n) gives (m, n_owners): one answer per mask row, from one sort.
@@ -31,8 +45,8 @@ def nearest_per_owner(owner, key, mask, n_owners):
 
 
 def approaching_conflict(
-    xy_m, vel_mps, centre_xy_m, conflict_radius_m, search_radius_m, window_s, min_speed_mps
-):
+    xy_m, vel_mps, centre_xy_m, conflict_radius_m, *, search_radius_m, window_s, min_speed_mps
+) -> np.ndarray:
     """Objects that are in the conflict area or will reach it within window_s (element-wise).
 
     The conflict area is a disc of conflict_radius_m around the junction centre; an object within

@@ -31,7 +31,7 @@ import pyarrow as pa
 
 from desim.config import ControlSection
 from desim.control.geometry import approaching_conflict, nearest_per_owner, to_vehicle_frame
-from desim.control.models import gap_accepted, idm_accel
+from desim.control.models import IdmParams, gap_accepted, idm_accel
 from desim.fusion.records import Correction
 from desim.perception.pipeline import Perception
 from desim.recorder import Table
@@ -236,14 +236,14 @@ class AutonomousControl:
         # SUMO's best lanes for the lanes right of, at and left of the AV's: offset, drivable metres
         offset = np.array([[o for o, _ in row] for row in best], dtype=int).reshape(k, 3)
         drivable = np.array([[m for _, m in row] for row in best], dtype=float).reshape(k, 3)
+        v0 = np.minimum(p[:, 4], p[:, 5] * np.array([ln["max_speed_mps"] for ln in lanes]))
         self._static_key, self._static = (
             key,
             {
                 "lanes": lanes,
-                "idm": (a, b, t_h, s0),
+                "idm": IdmParams(v0, a, b, t_h, s0),
                 "min_accel": -p[:, 6],
                 "half_length": 0.5 * self.world.length_m[rows],
-                "v0": np.minimum(p[:, 4], p[:, 5] * np.array([ln["max_speed_mps"] for ln in lanes])),
                 "width": np.array([ln["width_m"] for ln in lanes]),
                 "n_lanes": np.array([ln["lanes"] for ln in lanes]),
                 "lane_length": np.array([ln["length_m"] for ln in lanes]),
@@ -263,10 +263,10 @@ class AutonomousControl:
     def _control(self, now_s, rows, ids, states, lane_ids) -> None:
         w, cfg, k = self.world, self.cfg, len(rows)
         st_ = self._statics(rows, ids, states, lane_ids)
-        a, b, t_h, s0 = st_["idm"]
+        a, s0 = st_["idm"].a_mps2, st_["idm"].s0_m
         owner, xy, vel, fused = self._perceived(ids, now_s)
         f = _Frame(now_s, rows, ids, states, lane_ids, st_["lanes"], owner, xy, vel, fused)
-        f.static, f.width, f.v0, f.idm = st_, st_["width"], st_["v0"], st_["idm"]
+        f.static, f.width, f.v0, f.idm = st_, st_["width"], st_["idm"].v0_mps, st_["idm"]
         f.v, f.lane_pos = w.speed_mps[rows], w.lane_pos_m[rows]
         own_xy = np.array((w.x_m[rows], w.y_m[rows])).T
         f.dx, f.dy, f.v_along = to_vehicle_frame(owner, xy, vel, own_xy, w.heading_rad[rows])
@@ -296,12 +296,8 @@ class AutonomousControl:
                     np.where(f.holding, dist_line + s0 - STOP_BEFORE_M, np.inf),
                 )
             ),
-            f.v0,
-            a,
-            b,
-            t_h,
-            s0,
-            cfg.idm_delta,
+            f.idm,
+            delta=cfg.idm_delta,
         )
         f.a_lead, f.a_free = a_lead, a_free
         # clipped to [-emergencyDecel, accel]: with bounds never 0, min / max give np.clip's bits, cheaper
@@ -341,9 +337,9 @@ class AutonomousControl:
             f.vel[has],
             centre[f.owner[has]],
             radius[f.owner[has]],
-            cfg.yield_radius_m,
-            cfg.yield_window_s,
-            cfg.approach_speed_mps,
+            search_radius_m=cfg.yield_radius_m,
+            window_s=cfg.yield_window_s,
+            min_speed_mps=cfg.approach_speed_mps,
         )
         blocked = np.bincount(f.owner[conflict], minlength=k) > 0
         blocked_local = np.bincount(f.owner[conflict & ~f.fused], minlength=k) > 0
@@ -420,9 +416,9 @@ class AutonomousControl:
         gap_front, v_front = f.gap_ext[fronts] - extra_m, f.v_ext[fronts]
         gap_rear = f.gap_ext[rears] - extra_m
         ok = gap_accepted(
-            f.v, v_front, gap_front, f.v_ext[rears], gap_rear, f.v0, *f.idm, cfg.safe_decel_mps2
+            f.v, v_front, gap_front, f.v_ext[rears], gap_rear, f.idm, safe_decel_mps2=cfg.safe_decel_mps2
         )
-        a_target = idm_accel(f.v, v_front[0], gap_front[0], f.v0, *f.idm, cfg.idm_delta)
+        a_target = idm_accel(f.v, v_front[0], gap_front[0], f.idm, delta=cfg.idm_delta)
         bias = np.array([[cfg.keep_right_bias_mps2], [-cfg.keep_right_bias_mps2]])  # left needs more gain
         return {
             # MOBIL incentive with politeness 0 and a keep-right bias (Kesting et al. 2007)

@@ -5,6 +5,8 @@ import pytest
 
 from desim.control import approaching_conflict, nearest_per_owner, to_vehicle_frame
 
+AREA = dict(search_radius_m=120.0, window_s=6.5, min_speed_mps=0.5)
+
 
 def test_objects_in_the_vehicle_frame():
     own_xy = np.array([[0.0, 0.0], [100.0, 0.0]])
@@ -31,9 +33,7 @@ def test_junction_conflict_inside_or_arriving_within_the_window():
     xy = np.array([[5.0, 0.0], [60.0, 0.0], [60.0, 0.0], [-30.0, 0.0], [0.0, 200.0]])
     vel = np.array([[0.0, 0.0], [-10.0, 0.0], [-5.0, 0.0], [-10.0, 0.0], [0.0, -50.0]])
     # inside (r 5 <= 8); 52 m to go at 10 m/s = 5.2 s <= 6.5; at 5 m/s 10.4 s > 6.5; moving away; beyond 120 m
-    got = approaching_conflict(xy, vel, centre, 8.0, 120.0, 6.5, 0.5)
+    got = approaching_conflict(xy, vel, centre, 8.0, **AREA)
     assert got.tolist() == [True, True, False, False, False]
-    standing = approaching_conflict(
-        np.array([[20.0, 0.0]]), np.array([[-0.2, 0.0]]), centre[:1], 8.0, 120.0, 6.5, 0.5
-    )
+    standing = approaching_conflict(np.array([[20.0, 0.0]]), np.array([[-0.2, 0.0]]), centre[:1], 8.0, **AREA)
     assert not standing[0]  # waiting at its own stop line
