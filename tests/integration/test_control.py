@@ -8,6 +8,7 @@ import pyarrow.parquet as pq
 
 from desim.config import load_scenario
 from desim.control.loop import AutonomousControl
+from desim.control.perceived import perceive
 from desim.experiment.run import run_one
 from desim.fusion.loop import CooperativeFusion
 from desim.fusion.records import Correction
@@ -133,12 +134,16 @@ class PerceivedProbe:
         self.fusion = next(p for p in ctx.parts if isinstance(p, CooperativeFusion))
         self.perception = next(p for p in ctx.parts if isinstance(p, Perception))
         self.world = ctx.world
+        assert self.control.corrections is self.fusion.corrections  # fusion on: control reads its live dict
         self.checked = self.fused = 0
         ctx.schedules.sensing.subscribe(self.check)
 
     def check(self, now_s, rows):
         ids = [self.world.ids[r] for r in rows]
-        owner, xy, vel, fused = self.control._perceived(ids, now_s)
+        c = self.control  # what control perceives, with the collaborators the run gave it
+        owner, xy, vel, fused = perceive(
+            ids, now_s, perception=c.perception, corrections=c.corrections, window_s=c.fusion_window_s
+        )
         for i, vid in enumerate(ids):
             mine = np.column_stack((xy[owner == i], vel[owner == i], fused[owner == i]))
             ref_xy, ref_vel, ref_fused = perceived_one(self.perception, self.fusion, vid, now_s)
