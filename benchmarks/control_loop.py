@@ -4,7 +4,7 @@ Runs alternate (on, off, on, off, ...) so a machine load that drifts hits both a
 median real-time factor of each, and the time spent inside the control step itself (all AVs per
 LIDAR frame), measured by wrapping AutonomousControl.on_frame. On a shared machine the CPU-time
 factor (simulated time / process CPU time, set-up and writing included) is the steadier figure.
-Issue 4: lane-change setting 1 must stay >= 50x real time, setting 3 >= 10x, with control on.
+Targets with control on: lane-change setting 1 at least 50x real time, setting 3 at least 10x.
 
     .venv/bin/python benchmarks/control_loop.py [--scenario lane_change/setting1] [--repetitions 2]
 """

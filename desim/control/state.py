@@ -32,7 +32,7 @@ class AvState:
     best_lanes: dict[int, tuple[int, float]] = field(default_factory=dict)
     """SUMO's best lanes on its edge: lane index -> (lanes to change for the route, drivable metres)."""
     stop_phase: str = ""
-    """"" (no stop ahead), "approach" (a stop line ahead), "hold" (stopped, waiting), "released"."""
+    """Empty (no stop ahead), "approach" (a stop line ahead), "hold" (stopped, waiting) or "released"."""
     longitudinal: str = "free"
     """The last longitudinal state: "free", "follow", "slow_fn" or "yield"."""
     lateral: str = ""
