@@ -32,14 +32,17 @@ def nearest_per_owner(owner, key, mask, n_owners) -> np.ndarray:
 
     A mask of shape (m, n) gives (m, n_owners): one answer per mask row, from one sort.
     """
-    masks = np.atleast_2d(mask)
-    out = np.full(len(masks) * n_owners, -1, dtype=int)
+    masks = mask if mask.ndim == 2 else mask[None]
+    out = np.empty(len(masks) * n_owners, dtype=int)
+    out.fill(-1)
     layer, idx = masks.nonzero()
     if idx.size:
         group = layer * n_owners + owner[idx]
         order = np.lexsort((key[idx], group))
         group, idx = group[order], idx[order]
-        first = np.concatenate(((True,), group[1:] != group[:-1]))  # each group's first in the order
+        first = np.empty(len(group), dtype=bool)  # each group's first in the order
+        first[0] = True
+        np.not_equal(group[1:], group[:-1], out=first[1:])
         out[group[first]] = idx[first]
     return out.reshape(mask.shape[:-1] + (n_owners,))
 

@@ -8,24 +8,20 @@ make the gap unsafe), and stops at the end of a lane it must leave (longitudinal
 change of its own (bridge.AV_LANE_CHANGE_MODE): a "lane_change" reaction is the request to make.
 """
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from desim.config import ControlSection
 from desim.control.longitudinal import Longitudinal
 from desim.control.models import gap_accepted, idm_accel
-from desim.control.neighbours import ALL, LEFT_FRONT, LEFT_REAR, LOCAL, RIGHT_FRONT, RIGHT_REAR, Neighbours
+from desim.control.neighbours import ALL, FRONTS, LOCAL, REARS, Neighbours
 from desim.control.records import Reaction
 from desim.control.state import Step
-from desim.control.statics import LEFT, OWN, RIGHT, ControlStatics
-
-SIDES = np.array([[1], [-1]])
-"""Lane index step of side 0 (left) and side 1 (right): the first axis of every (2, k) array here."""
+from desim.control.statics import BY_SIDE, OWN, SIDES, ControlStatics
 
 
-@dataclass(frozen=True, slots=True)
-class Sides:
+class Sides(NamedTuple):
     """The perceived lanes left and right of every AV, (2, k) each: side 0 left, side 1 right."""
 
     incentive_mps2: np.ndarray
@@ -45,8 +41,7 @@ def side_lanes(
     step: Step, statics: ControlStatics, near: Neighbours, long: Longitudinal, cfg: ControlSection
 ) -> Sides:
     """Gaps, MOBIL incentive and safety of the lanes beside every AV."""
-    fronts = near.nearest[:, [LEFT_FRONT, RIGHT_FRONT]]  # (ALL / LOCAL, side, k)
-    rears = near.nearest[:, [LEFT_REAR, RIGHT_REAR]]
+    fronts, rears = near.nearest[:, FRONTS], near.nearest[:, REARS]  # (ALL / LOCAL, side, k)
     # beside the AV a LIDAR sees a flank: the point is near the middle of a vehicle of unknown length
     extra_m = cfg.side_margin_m - cfg.object_margin_m
     gap_front_m, v_front_mps = near.gap_m[fronts] - extra_m, near.v_along_mps[fronts]
@@ -61,9 +56,8 @@ def side_lanes(
         safe_decel_mps2=cfg.safe_decel_mps2,
     )
     a_target = idm_accel(step.v_mps, v_front_mps[ALL], gap_front_m[ALL], statics.idm, delta=cfg.idm_delta)
-    bias = np.array([[cfg.keep_right_bias_mps2], [-cfg.keep_right_bias_mps2]])
     return Sides(
-        incentive_mps2=a_target - long.a_lead - cfg.lane_change_threshold_mps2 - bias,
+        incentive_mps2=a_target - long.a_lead - cfg.lane_change_threshold_mps2 - statics.side_bias_mps2,
         safe=safe[ALL],
         safe_local=safe[LOCAL],
         gap_front_m=gap_front_m[ALL],
@@ -90,11 +84,8 @@ def lateral_reactions(
     # a lane serves the route if it needs no change or does so only beyond the look-ahead
     serves = statics.no_change_needed | (statics.drivable_m - step.lane_pos_m[:, None] >= statics.lookahead_m)
     need = np.where(serves[:, OWN], 0, statics.need_sign)
-    to_lane = step.lane_index + SIDES
     # a side is valid if the lane exists and the route allows it: needed, or the lane there serves it
-    valid = (
-        free & (to_lane >= 0) & (to_lane < statics.n_lanes) & ((need == SIDES) | serves[:, [LEFT, RIGHT]].T)
-    )
+    valid = free & statics.side_exists & ((need == SIDES) | serves[:, BY_SIDE].T)
     # only these can want a change: a route need, a leader holding the AV back (a left change gains
     # at most a_free - a_lead), or a lane to its right (keep right)
     gain_left = cfg.lane_change_threshold_mps2 + cfg.keep_right_bias_mps2
@@ -109,7 +100,8 @@ def lateral_reactions(
     side = np.where(need > 0, 0, np.where(need < 0, 1, incentive.argmax(axis=0)))
     cols = np.arange(len(step.ids))
     wanted = valid[side, cols] & ((need != 0) | (incentive[side, cols] > 0))
-    return _changes(step, sides, wanted, need, side, to_lane[side, cols], hold_s=cfg.lane_change_hold_s)
+    targets = statics.side_lane_index[side, cols]
+    return _changes(step, sides, wanted, need, side, targets, hold_s=cfg.lane_change_hold_s)
 
 
 def _changes(step: Step, sides: Sides, wanted, need, side, targets, *, hold_s: float) -> list[Reaction]:

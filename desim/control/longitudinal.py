@@ -7,7 +7,7 @@ harder than its local map alone would make it, for a leader only fusion gave it)
 a leader below its free-road acceleration), or back to "free" (not recorded).
 """
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -22,8 +22,7 @@ REACTION_MPS2 = 0.1
 """An acceleration differs from another when it is lower by more than this (assumption)."""
 
 
-@dataclass(frozen=True, slots=True)
-class Longitudinal:
+class Longitudinal(NamedTuple):
     """Each AV's IDM accelerations at this frame, (k,) m/s^2: the one commanded, and the ones behind its
     leaders and on a free road that tell what it reacted to; and its perceived leader."""
 
@@ -71,7 +70,7 @@ def accelerations(
 
 
 def longitudinal_reactions(
-    step: Step, long: Longitudinal, stops: Stops, from_fusion: np.ndarray
+    step: Step, statics: ControlStatics, long: Longitudinal, stops: Stops, from_fusion: np.ndarray
 ) -> list[Reaction]:
     """Update each AV's longitudinal state (in place); a reaction for each change but to "free".
     from_fusion (n,) says which perceived objects came from fusion."""
@@ -91,7 +90,7 @@ def longitudinal_reactions(
             Reaction(
                 av_index=i,
                 action=label,
-                target_lane=int(step.lane_index[i]),
+                target_lane=int(statics.lane_index[i]),
                 gap_m=stops.line_distance_m[i] if yields else long.lead_gap_m[i],
                 other_speed_mps=long.lead_v_mps[i],
                 from_fusion=bool(stops.to_fused_only[i] if yields else lead_fused[i]),

@@ -127,7 +127,6 @@ class AutonomousControl:
             ids=ids,
             states=states,
             lane_ids=lane_ids,
-            lane_index=w.lane_index[rows].astype(int),
             lane_pos_m=w.lane_pos_m[rows],
             v_mps=w.speed_mps[rows],
             xy_m=np.array((w.x_m[rows], w.y_m[rows])).T,
@@ -139,8 +138,14 @@ class AutonomousControl:
         key = (step.ids, step.lane_ids)
         if self._statics_key != key:
             lanes = [self._lane(lane_id) for lane_id in step.lane_ids]
-            length_m = self.world.length_m[step.rows]
-            self._statics = build_statics(self.cfg, step.states, step.lane_ids, lanes, length_m)
+            self._statics = build_statics(
+                self.cfg,
+                step.states,
+                step.lane_ids,
+                lanes,
+                length_m=self.world.length_m[step.rows],
+                lane_index=self.world.lane_index[step.rows],
+            )
             self._statics_key = key
         return self._statics
 
@@ -158,7 +163,8 @@ class AutonomousControl:
         stops = advance_stops(step, statics, perceived, near, cfg)
         long = accelerations(step, statics, near, stops, cfg.idm_delta)
         self.bridge.set_speeds(step.ids, np.maximum(step.v_mps + long.accel * self.period_s, 0.0))
-        self.log.add(step, long.accel, longitudinal_reactions(step, long, stops, perceived.from_fusion))
+        longitudinal = longitudinal_reactions(step, statics, long, stops, perceived.from_fusion)
+        self.log.add(step, long.accel, longitudinal)
         lateral = lateral_reactions(step, statics, near, long, stops.holding, cfg)
         for r in lateral:
             if r.action == "lane_change":

@@ -5,7 +5,7 @@ An object is in a lane by its lateral offset in the AV's own frame (within half 
 lane centre line: its own lane), so a lane is a straight corridor along the AV's heading.
 """
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -18,12 +18,13 @@ SLOTS = 5
 LEAD, LEFT_FRONT, LEFT_REAR, RIGHT_FRONT, RIGHT_REAR = range(SLOTS)
 SLOT_OF = np.array([-1, -1, RIGHT_FRONT, RIGHT_REAR, LEAD, -1, LEFT_FRONT, LEFT_REAR, -1, -1])
 """(lanes to the left + 2) * 2 + behind -> slot (-1: a follower or 2+ lanes away); index it clipped."""
+FRONTS, REARS = slice(LEFT_FRONT, SLOTS, 2), slice(LEFT_REAR, SLOTS, 2)
+"""The slots of the lanes beside the AV, left then right: front ones, rear ones."""
 ALL, LOCAL = range(2)
 """First axis of Neighbours.nearest: among every perceived object, among the AV's own tracks only."""
 
 
-@dataclass(frozen=True, slots=True)
-class Neighbours:
+class Neighbours(NamedTuple):
     """The perceived objects (n,) seen from their AVs, and each AV's nearest per slot."""
 
     dx_m: np.ndarray

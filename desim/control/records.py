@@ -1,7 +1,7 @@
 """The `control` table: a row each time an AV's longitudinal or lateral state changes, and their counts."""
 
 from collections.abc import Iterable
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pyarrow as pa
@@ -28,9 +28,8 @@ FN_ACTIONS = frozenset(("slow_fn", "yield", "lane_change_abort"))
 only braking harder than the local map alone would is)."""
 
 
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Reaction:
-    """One AV's change of state and what it reacts to."""
+class Reaction(NamedTuple):
+    """One AV's change of state and what it reacts to (built by keyword)."""
 
     av_index: int
     """Index i of the AV in the frame's Step."""
@@ -40,12 +39,12 @@ class Reaction:
     """Lane index it drives in, or changes (or waits to change) to."""
     gap_m: float
     """To the object reacted to (the leader, the stop line, the target lane's front vehicle)."""
-    gap_rear_m: float = np.nan
-    """To the follower in the target lane (lane changes only)."""
     other_speed_mps: float
     """The object's speed along the AV's heading (NaN: none)."""
     from_fusion: bool
     """Caused by objects only fusion gave it."""
+    gap_rear_m: float = np.nan
+    """To the follower in the target lane (lane changes only)."""
 
 
 class ReactionLog:

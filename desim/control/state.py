@@ -41,8 +41,7 @@ class AvState:
     """No new lateral decision before this time (the last lane change is under way)."""
 
 
-@dataclass(frozen=True, slots=True)
-class Step:
+class Step(NamedTuple):
     """The AVs under control at one LIDAR frame, in the order of index i of every (k,) array."""
 
     now_s: float
@@ -51,8 +50,6 @@ class Step:
     ids: tuple[str, ...]
     states: tuple[AvState, ...]
     lane_ids: tuple[str, ...]
-    lane_index: np.ndarray
-    """(k,) int, index of the lane on its edge (0: the rightmost)."""
     lane_pos_m: np.ndarray
     """(k,) front bumper from the lane's start."""
     v_mps: np.ndarray

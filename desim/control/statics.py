@@ -18,6 +18,10 @@ STRATEGIC_LOOKAHEAD_M = 300.0
 no discretionary change into a lane that stops serving it within that distance (assumption)."""
 RIGHT, OWN, LEFT = range(3)
 """Columns of the (k, 3) route arrays: the lane right of the AV's, its own, the lane left of it."""
+SIDES = np.array([[1], [-1]])
+"""Lane index step of side 0 (left) and side 1 (right): the first axis of every (2, k) side array."""
+BY_SIDE = slice(LEFT, None, RIGHT - LEFT)
+"""The LEFT and RIGHT columns of a (k, 3) route array, in the order of SIDES."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -31,8 +35,14 @@ class ControlStatics:
     half_length_m: np.ndarray
     lane_width_m: np.ndarray
     lane_length_m: np.ndarray
-    n_lanes: np.ndarray
-    """Lanes of its edge."""
+    lane_index: np.ndarray
+    """Int: index of its lane on its edge (0: the rightmost)."""
+    side_lane_index: np.ndarray
+    """(2, k) int: index of the lane left and right of it (SIDES)."""
+    side_exists: np.ndarray
+    """(2, k) bool: its edge has that lane."""
+    side_bias_mps2: np.ndarray
+    """(2, 1) MOBIL keep-right bias of a change left (+) and right (-)."""
     on_edge: np.ndarray
     """Bool: on a normal lane, not inside a junction (lane changes happen only there)."""
     no_change_needed: np.ndarray
@@ -53,11 +63,21 @@ class ControlStatics:
 
 
 def build_statics(
-    cfg: ControlSection, states: Sequence[AvState], lane_ids: Sequence[str], lanes: Sequence[dict], length_m
+    cfg: ControlSection,
+    states: Sequence[AvState],
+    lane_ids: Sequence[str],
+    lanes: Sequence[dict],
+    *,
+    length_m: np.ndarray,
+    lane_index: np.ndarray,
 ) -> ControlStatics:
     """The statics of AVs `states` on lanes `lane_ids` (whose SumoBridge.lane_info are `lanes`), of
-    vehicle lengths length_m (k,)."""
+    vehicle lengths length_m (k,), the World's lane_index (k,) of each (fixed for a lane id)."""
     k = len(states)
+    lane_index = lane_index.astype(int)
+    side_lane_index = lane_index + SIDES
+    n_lanes = np.array([ln["lanes"] for ln in lanes])
+    bias_mps2 = cfg.keep_right_bias_mps2
     params = np.array([st.params for st in states], dtype=float).reshape(k, len(TypeParams._fields))
     types = TypeParams(*params.T)  # one column (k,) per parameter
     idm = IdmParams(
@@ -76,7 +96,10 @@ def build_statics(
         half_length_m=0.5 * length_m,
         lane_width_m=np.array([ln["width_m"] for ln in lanes]),
         lane_length_m=np.array([ln["length_m"] for ln in lanes]),
-        n_lanes=np.array([ln["lanes"] for ln in lanes]),
+        lane_index=lane_index,
+        side_lane_index=side_lane_index,
+        side_exists=(side_lane_index >= 0) & (side_lane_index < n_lanes),
+        side_bias_mps2=np.array([[bias_mps2], [-bias_mps2]]),
         on_edge=np.array([not lane.startswith(":") for lane in lane_ids], dtype=bool),
         no_change_needed=offset == 0,
         need_sign=np.sign(offset[:, OWN]),

@@ -5,7 +5,7 @@ An AV's stop phase goes "approach" (a stop line ahead) -> "hold" (standing at th
 entering a new lane restarts it (AvState.stop_phase). AVs drawn as stop runners never approach.
 """
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -23,8 +23,7 @@ STOP_BEFORE_M = 1.0
 """The front bumper halts about this far before the line (assumption)."""
 
 
-@dataclass(frozen=True, slots=True)
-class Stops:
+class Stops(NamedTuple):
     """Each AV's stop decision at this frame, (k,)."""
 
     yielding: np.ndarray
@@ -49,7 +48,7 @@ def advance_stops(
     yielding, to_fused_only, holding = np.zeros(k, bool), np.zeros(k, bool), np.zeros(k, bool)
     waiting = [i for i, st in enumerate(step.states) if st.stop_phase in ("approach", "hold")]
     if not waiting:
-        return Stops(yielding, to_fused_only, line_distance_m, holding, np.full(k, np.inf))
+        return Stops(yielding, to_fused_only, line_distance_m, holding, statics.free_road_m)
     blocked, blocked_local = _junction_blocked(statics, perceived, near, cfg, k)
     for i in waiting:
         st = step.states[i]

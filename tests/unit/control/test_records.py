@@ -15,7 +15,6 @@ def step_of(*ids):
         ids=ids,
         states=(),
         lane_ids=tuple(f"hw1_{i}" for i in range(k)),
-        lane_index=np.arange(k),
         lane_pos_m=np.zeros(k),
         v_mps=np.full(k, 20.0),
         xy_m=np.zeros((k, 2)),
