@@ -64,7 +64,9 @@ def advance_stops(
     return Stops(yielding, to_fused_only, line_distance_m, holding, stop_gap_m)
 
 
-def _junction_blocked(statics, perceived, near, cfg, k) -> tuple[np.ndarray, np.ndarray]:
+def _junction_blocked(
+    statics: ControlStatics, perceived: Perceived, near: Neighbours, cfg: ControlSection, k: int
+) -> tuple[np.ndarray, np.ndarray]:
     """(k,) bool each: some perceived object is in or approaching the junction ahead of the AV, among
     all its objects / among its local ones; objects queued behind the AV in its lane do not count."""
     centre, radius, owner = statics.junction_xy_m, statics.junction_radius_m, perceived.owner

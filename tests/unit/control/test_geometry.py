@@ -26,6 +26,10 @@ def test_nearest_per_owner_picks_the_smallest_key_among_the_mask():
     mask = np.array([True, True, False, True, False])
     assert nearest_per_owner(owner, key, mask, 4).tolist() == [1, 3, -1, -1]
     assert nearest_per_owner(owner[:0], key[:0], mask[:0], 2).tolist() == [-1, -1]
+    # one sort for several masks: a row of answers per mask
+    masks = np.array([mask, ~mask])
+    assert nearest_per_owner(owner, key, masks, 4).tolist() == [[1, 3, -1, -1], [-1, 2, 4, -1]]
+    assert nearest_per_owner(owner[:0], key[:0], masks[:, :0], 2).tolist() == [[-1, -1], [-1, -1]]
 
 
 def test_junction_conflict_inside_or_arriving_within_the_window():
