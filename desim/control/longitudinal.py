@@ -20,6 +20,7 @@ from desim.control.stops import Stops
 
 REACTION_MPS2 = 0.1
 """An acceleration differs from another when it is lower by more than this (assumption)."""
+NOT_FUSED = np.array((False,))
 
 
 class Longitudinal(NamedTuple):
@@ -74,7 +75,7 @@ def longitudinal_reactions(
 ) -> list[Reaction]:
     """Update each AV's longitudinal state (in place); a reaction for each change but to "free".
     from_fusion (n,) says which perceived objects came from fusion."""
-    lead_fused = np.concatenate((from_fusion, (False,)))[long.lead]
+    lead_fused = np.concatenate((from_fusion, NOT_FUSED))[long.lead]  # index -1: no leader
     slow_fn = lead_fused & (long.a_lead < long.a_local - REACTION_MPS2) & (long.a_lead <= long.accel + 1e-9)
     follow = (long.lead >= 0) & (long.a_lead < long.a_free - REACTION_MPS2)
     reactions = []

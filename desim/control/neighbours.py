@@ -22,6 +22,8 @@ FRONTS, REARS = slice(LEFT_FRONT, SLOTS, 2), slice(LEFT_REAR, SLOTS, 2)
 """The slots of the lanes beside the AV, left then right: front ones, rear ones."""
 ALL, LOCAL = range(2)
 """First axis of Neighbours.nearest: among every perceived object, among the AV's own tracks only."""
+NO_GAP_M, NO_SPEED_MPS = np.array((np.inf,)), np.array((0.0,))
+"""What index -1 (no object in the slot) finds in Neighbours.gap_m and .v_along_mps."""
 
 
 class Neighbours(NamedTuple):
@@ -56,6 +58,6 @@ def find_neighbours(
         dx_m=frame.dx_m,
         in_lane=lanes_left == 0,
         nearest=nearest,
-        gap_m=np.concatenate((gap_m, (np.inf,))),
-        v_along_mps=np.concatenate((frame.v_along_mps, (0.0,))),
+        gap_m=np.concatenate((gap_m, NO_GAP_M)),
+        v_along_mps=np.concatenate((frame.v_along_mps, NO_SPEED_MPS)),
     )

@@ -45,10 +45,11 @@ def advance_stops(
     """Advance the stop phase of every AV with a stop line ahead (in place) and say which hold or yield."""
     k = len(step.states)
     line_distance_m = statics.lane_length_m - step.lane_pos_m
-    yielding, to_fused_only, holding = np.zeros(k, bool), np.zeros(k, bool), np.zeros(k, bool)
     waiting = [i for i, st in enumerate(step.states) if st.stop_phase in ("approach", "hold")]
     if not waiting:
-        return Stops(yielding, to_fused_only, line_distance_m, holding, statics.free_road_m)
+        nobody = np.zeros(k, bool)  # read only
+        return Stops(nobody, nobody, line_distance_m, nobody, statics.free_road_m)
+    yielding, to_fused_only, holding = np.zeros(k, bool), np.zeros(k, bool), np.zeros(k, bool)
     blocked, blocked_local = _junction_blocked(statics, perceived, near, cfg, k)
     for i in waiting:
         st = step.states[i]
