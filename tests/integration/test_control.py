@@ -7,7 +7,9 @@ import numpy as np
 import pyarrow.parquet as pq
 
 from desim.config import load_scenario
+from desim.control.perceived import perceive
 from desim.experiment.run import run_one
+from desim.fusion.records import Correction
 from desim.roles import Role
 from tests.conftest import DROP_ALL_SUPERFRAMES
 
@@ -114,11 +116,10 @@ def perceived_one(perception, fusion, vehicle_id, now_s):
     """Reference, one AV at a time: its confirmed tracks plus the objects it took from the fused map
     at its last evaluation, predicted at constant velocity to now while younger than the window."""
     local = perception.local_map(vehicle_id)
-    t_s, c_xy, c_vel = fusion.corrections.get(vehicle_id, (now_s, np.zeros((0, 2)), np.zeros((0, 2))))
-    if now_s - t_s > fusion.cfg.window_s:
-        c_xy, c_vel = c_xy[:0], c_vel[:0]
-    xy = np.concatenate((local.xy_m, c_xy + c_vel * (now_s - t_s)))
-    vel = np.concatenate((local.vel_mps, c_vel))
+    c = fusion.corrections.get(vehicle_id, Correction(now_s, np.zeros((0, 2)), np.zeros((0, 2))))
+    keep = len(c.xy_m) if now_s - c.t_s <= fusion.cfg.window_s else 0
+    xy = np.concatenate((local.xy_m, c.xy_m[:keep] + c.vel_mps[:keep] * (now_s - c.t_s)))
+    vel = np.concatenate((local.vel_mps, c.vel_mps[:keep]))
     return xy, vel, np.arange(len(xy)) >= len(local.xy_m)
 
 
@@ -132,12 +133,16 @@ class PerceivedProbe:
             ctx.perception,
             ctx.world,
         )
+        assert self.control.corrections is self.fusion.corrections  # fusion on: control reads its live dict
         self.checked = self.fused = 0
         ctx.schedules.sensing.subscribe(self.check)
 
     def check(self, now_s, rows):
         ids = [self.world.ids[r] for r in rows]
-        owner, xy, vel, fused = self.control._perceived(ids, now_s)
+        c = self.control  # what control perceives, with the collaborators the run gave it
+        owner, xy, vel, fused = perceive(
+            ids, now_s, perception=c.perception, corrections=c.corrections, window_s=c.fusion_window_s
+        )
         for i, vid in enumerate(ids):
             mine = np.column_stack((xy[owner == i], vel[owner == i], fused[owner == i]))
             ref_xy, ref_vel, ref_fused = perceived_one(self.perception, self.fusion, vid, now_s)
