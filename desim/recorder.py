@@ -11,14 +11,22 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+_SCALAR_TYPES = frozenset((str, bytes, int, float, bool, type(None), np.float64, np.int64, np.bool_))
+"""Types that are always a value repeated down the rows (checked by identity: the common case)."""
+
 
 def _is_column(value) -> bool:
     """A column (array, list, tuple), not a scalar repeated down the rows (np.ndim with fast paths)."""
-    if isinstance(value, np.ndarray):
+    kind = type(value)
+    if kind in _SCALAR_TYPES:
+        return False
+    if kind is np.ndarray:
         return value.ndim > 0
-    if isinstance(value, (list, tuple)):
+    if kind is list or kind is tuple:
         return True
-    if value is None or isinstance(value, (str, bytes, int, float, np.generic)):
+    if isinstance(value, (np.ndarray, list, tuple)):
+        return isinstance(value, (list, tuple)) or value.ndim > 0
+    if isinstance(value, (str, bytes, int, float, np.generic)):
         return False
     return np.ndim(value) > 0
 
@@ -43,13 +51,14 @@ class Table:
         """Add many rows given as column=array or list (same length; scalars are repeated)."""
         if columns.keys() != self._columns.keys():
             self._refuse(columns)
-        kinds = {col: _is_column(v) for col, v in columns.items()}
-        n = next((len(columns[col]) for col, is_col in kinds.items() if is_col), 1)
-        for col, values in columns.items():
-            if not kinds[col]:
-                self._columns[col].extend([values] * n)
+        kinds = [(col, v, _is_column(v)) for col, v in columns.items()]
+        n = next((len(v) for _, v, is_col in kinds if is_col), 1)
+        buffers = self._columns
+        for col, values, is_col in kinds:
+            if not is_col:
+                buffers[col].extend([values] * n)
             else:
-                self._columns[col].extend(values.tolist() if isinstance(values, np.ndarray) else values)
+                buffers[col].extend(values.tolist() if isinstance(values, np.ndarray) else values)
         self.rows += n
 
     def _refuse(self, row: dict) -> None:
