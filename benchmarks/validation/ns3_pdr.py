@@ -1,0 +1,194 @@
+"""desim's packet delivery ratio against ns-3.37's IEEE 802.11p stack on the same road.
+
+The reference (../shared/reference/ns3-3.37-80211p/, its README says how ns-3 ran): a straight 3219 m
+road, 3 lanes 3.2 m apart, 100 vehicles at uniform positions from t = 0 with constant speeds
+U[25, 33] m/s, every vehicle broadcasting a 236 B frame every 100 ms for 20 s at 6 Mb/s, 20 dBm;
+packets generated before 1 s are not counted; PDR in 50 m bins of sender-receiver distance.
+
+desim runs a SUMO twin of that road (built here with netconvert, longer by EXTRA_M so that no vehicle
+leaves within 20 s, as ns-3's constant-velocity nodes do not) with the `NS3_SETTINGS` below, each
+mirroring an ns-3.37 attribute of the reference, and reads PDR from its `messages` table: delivered /
+candidate receptions per bin (the candidate range is set beyond the road, so every vehicle is a
+candidate). Prints both curves and their largest gap, writes `pdr_vs_ns3.csv`, `.json` and `.png`.
+
+    .venv/bin/python benchmarks/validation/ns3_pdr.py [--out runs/validation_ns3] [--seed 1]
+"""
+
+import argparse
+import csv
+import json
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import sumo
+
+from analysis.plotting import new_figure, save_figure
+from desim.config import load_scenario
+from desim.experiment.run import run_one
+
+ROOT = Path(__file__).resolve().parents[2]
+REFERENCE = ROOT.parent / "shared" / "reference" / "ns3-3.37-80211p"
+ROAD_M, EXTRA_M, LANES, LANE_WIDTH_M, VEHICLES = 3219.0, 800.0, 3, 3.2, 100
+WARMUP_S, DURATION_S, BIN_M = 1.0, 20.0, 50.0
+FRIIS_1M_DB = 47.85
+"""Free-space loss at 1 m and 5.89 GHz, 20 log10(4 pi f / c): the reference's LogDistance L0."""
+TWO_RAY_CROSSOVER_M = 555.5
+"""ns-3 TwoRayGroundPropagationLossModel crossover 4 pi ht hr / lambda at ht = hr = 1.5 m, 5.89 GHz."""
+
+NS3_SETTINGS = [
+    "roles.connected_share=1.0",  # every vehicle broadcasts (the reference's 100 nodes)
+    "radio.cch.tx_power_dbm=20",  # TxPowerStart/End 20 dBm
+    "radio.cch.noise_figure_db=7",  # YansWifiPhy RxNoiseFigure 7 dB
+    "radio.cch.cca_threshold_dbm=-82",  # CcaSensitivity -82 dBm
+    "radio.cch.reception={type='sinr', sensitivity_dbm=-82.0}",  # preamble detection MinimumRssi -82 dBm
+    "radio.cch.shadowing={type='no_shadowing'}",  # the reference has no shadowing
+    "radio.cch.candidate_range_m=5000",  # every vehicle a candidate (the reference counts all)
+    "radio.bsm_ac='AC_BE'",  # best effort: ns-3's non-QoS OcbWifiMac
+    "radio.security='certificate'",  # 40 B BSM + 160 B + WSMP + LLC + MAC + FCS = 237 B (ns-3: 236)
+    "truth.ssm=false",
+    "output.positions=false",
+]
+LOSS_MODELS = {
+    "logdistance2_nakagami_n100": [
+        f"radio.cch.pathloss={{type='log_distance', exponent=2.0, reference_loss_db={FRIIS_1M_DB}}}",
+        "radio.cch.fading={type='nakagami', m_near=1.5, m_far=0.75, breakpoint_m=80.0, breakpoint2_m=200.0}",
+    ],
+    "tworay_n100": [
+        f"radio.cch.pathloss={{type='log_distance', exponent=2.0, reference_loss_db={FRIIS_1M_DB}, "
+        f"breakpoint_m={TWO_RAY_CROSSOVER_M}, exponent2=4.0}}",
+        "radio.cch.fading={type='no_fading'}",
+    ],
+}
+"""Reference file -> the loss models that mirror its ns-3 chain (LogDistance n=2 + Nakagami; TwoRayGround)."""
+
+
+def build_twin(folder: Path, seed: int) -> Path:
+    """The road, its 100 vehicles (seeded positions, lanes and speeds) and a .sumocfg; returns it."""
+    length_m = ROAD_M + EXTRA_M
+    (folder / "road.nod.xml").write_text(
+        f'<nodes><node id="a" x="0" y="0"/><node id="b" x="{length_m}" y="0"/></nodes>\n'
+    )
+    (folder / "road.edg.xml").write_text(
+        f'<edges><edge id="road" from="a" to="b" numLanes="{LANES}" width="{LANE_WIDTH_M}" speed="40"/>'
+        "</edges>\n"
+    )
+    netconvert = Path(sumo.SUMO_HOME) / "bin" / "netconvert"
+    subprocess.run(
+        [
+            str(netconvert),
+            "-n",
+            "road.nod.xml",
+            "-e",
+            "road.edg.xml",
+            "-o",
+            "road.net.xml",
+            "--no-turnarounds",
+        ],
+        cwd=folder,
+        check=True,
+        capture_output=True,
+    )
+    rng = np.random.default_rng(seed)
+    x_m = np.sort(rng.uniform(0.0, ROAD_M, VEHICLES))
+    lane = rng.integers(0, LANES, VEHICLES)
+    speed = rng.uniform(25.0, 33.0, VEHICLES)
+    vehicles = "\n".join(
+        f'  <vType id="t{i}" length="4.5" minGap="0.5" maxSpeed="{v:.3f}" speedDev="0" sigma="0"/>\n'
+        f'  <vehicle id="v{i:03d}" type="t{i}" depart="0" departPos="{x:.2f}" departLane="{k}" '
+        f'departSpeed="{v:.3f}" route="r"/>'
+        for i, (x, k, v) in enumerate(zip(x_m, lane, speed, strict=True))
+    )
+    (folder / "road.rou.xml").write_text(f'<routes>\n  <route id="r" edges="road"/>\n{vehicles}\n</routes>\n')
+    cfg = folder / "road.sumocfg"
+    cfg.write_text(
+        '<configuration><input><net-file value="road.net.xml"/><route-files value="road.rou.xml"/></input>'
+        '<time><step-length value="0.1"/></time></configuration>\n'
+    )
+    return cfg
+
+
+def desim_pdr(messages_path: Path, n_bins: int) -> tuple[np.ndarray, np.ndarray]:
+    """(candidates, delivered) per 50 m bin of the BSMs generated after the warm-up."""
+    m = pq.read_table(messages_path, columns=["event", "cls", "relay", "t_gen_s", "distance_m", "outcome"])
+    m = m.to_pandas()
+    rx = m[(m.event == "rx") & (m.cls == "bsm") & (m.relay == "") & (m.t_gen_s >= WARMUP_S - 1e-9)]
+    bins = np.minimum((rx.distance_m.to_numpy() // BIN_M).astype(int), n_bins)
+    candidates = np.bincount(bins, minlength=n_bins + 1)[:n_bins]
+    delivered = np.bincount(bins, weights=(rx.outcome == "delivered").to_numpy(), minlength=n_bins + 1)[
+        :n_bins
+    ]
+    return candidates, delivered
+
+
+def compare(name: str, folder: Path, seed: int, extra: list[str]) -> list[dict]:
+    """Run desim on the twin with the settings of one reference file; one row per 50 m bin."""
+    reference = json.loads((REFERENCE / f"{name}.json").read_text())["pdr_by_distance"]
+    (folder / name).mkdir(parents=True, exist_ok=True)
+    cfg = build_twin(folder / name, seed)
+    overrides = [*NS3_SETTINGS, *LOSS_MODELS[name], f"simulation.duration_s={DURATION_S}"]
+    config, _ = load_scenario(str(cfg), [*overrides, f"simulation.seed={seed}", *extra])
+    run = folder / name / "run"
+    run_one(config, run, overwrite=True)
+    candidates, delivered = desim_pdr(run / "messages.parquet", len(reference))
+    rows = []
+    for ref, n, k in zip(reference, candidates, delivered, strict=True):
+        pdr = float(k / n) if n else float("nan")
+        row = {
+            "file": name,
+            "bin_start_m": ref["bin_start_m"],
+            "ns3_pdr": ref["pdr"],
+            "desim_pdr": round(pdr, 4),
+        }
+        rows.append(row | {"desim_candidates": int(n), "diff": round(pdr - ref["pdr"], 4)})
+    return rows
+
+
+def plot(rows: list[dict], path: Path) -> None:
+    fig = new_figure(7.0, 3.2)
+    axes = fig.subplots(1, len(LOSS_MODELS), sharey=True)
+    for ax, name in zip(np.atleast_1d(axes), LOSS_MODELS, strict=True):
+        r = [x for x in rows if x["file"] == name]
+        centre = [x["bin_start_m"] + BIN_M / 2 for x in r]
+        ax.plot(centre, [x["ns3_pdr"] for x in r], "k-", label="ns-3.37")
+        ax.plot(centre, [x["desim_pdr"] for x in r], "o", ms=3, label="desim")
+        ax.set_title(name, fontsize=8)
+        ax.set_xlabel("distance (m)")
+    np.atleast_1d(axes)[0].set_ylabel("PDR")
+    np.atleast_1d(axes)[0].legend(fontsize=7)
+    save_figure(fig, path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=ROOT / "runs" / "validation_ns3")
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--set", action="append", default=[], help="extra desim --set overrides")
+    args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        rows = [row for name in LOSS_MODELS for row in compare(name, Path(tmp), args.seed, args.set)]
+    with (args.out / "pdr_vs_ns3.csv").open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    plot(rows, args.out / "pdr_vs_ns3.png")
+    worst = {
+        name: max(abs(r["diff"]) for r in rows if r["file"] == name and r["desim_candidates"])
+        for name in LOSS_MODELS
+    }
+    (args.out / "pdr_vs_ns3.json").write_text(
+        json.dumps({"max_abs_diff": worst, "bins": rows}, indent=1) + "\n"
+    )
+    for r in rows:
+        pdrs = f"ns-3 {r['ns3_pdr']:.3f}  desim {r['desim_pdr']:.3f}  {r['diff']:+.3f}"
+        print(f"{r['file']:28s} {r['bin_start_m']:5d} m  {pdrs}")
+    print(json.dumps({"max_abs_diff": worst}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
