@@ -5,7 +5,7 @@ Importing the package registers every model; build one with `create(name, **para
 `real(default, ge=..., gt=...)`.
 """
 
-from radio_models import fading, latency, pathloss, reception, shadowing
+from radio_models import error_rate, fading, latency, pathloss, reception, shadowing
 from radio_models.phy80211p import (
     airtime_s,
     dbm_to_mw,
@@ -20,6 +20,7 @@ __all__ = [
     "available",
     "create",
     "dbm_to_mw",
+    "error_rate",
     "fading",
     "kind_of",
     "latency",

@@ -17,7 +17,7 @@ EXPECTED = {
     ],
     "shadowing": ["correlated_lognormal", "lognormal", "no_shadowing", "vehicle_blockage"],
     "fading": ["nakagami", "no_fading", "rayleigh"],
-    "reception": ["sensitivity", "sinr"],
+    "reception": ["nist", "sensitivity", "sinr"],
     "latency": ["constant", "empirical", "lognormal_latency", "shifted_gamma", "uniform"],
 }
 

@@ -1,0 +1,102 @@
+"""OFDM error rates of the 802.11p modes: the NIST model (Pei & Pederson, "Validation of OFDM error rate
+model in ns-3", 2010; ns-3 NistErrorRateModel, Veins NistErrorRate).
+
+Per chunk of constant SINR: the uncoded bit error rate of the mode's constellation on AWGN, then the
+union bound of the Viterbi-decoded convolutional code (K = 7, generators 133/171, punctured to 2/3 and
+3/4) on the first error event probability, P_u = sum_d a_d P_d with P_d ~ D^d, D = sqrt(4 p (1 - p))
+[distance spectra: Frenger, Orten & Ottosson 1999 (1/2); Haccoun & Begin 1989 (2/3, 3/4)], and the chunk
+succeeds with (1 - min(P_u, 1))^bits. A frame succeeds if every chunk does (product over chunks); its
+PLCP header (SIGNAL, 24 bits) goes at the base mode (BPSK 1/2), the rest at the data rate
+[IEEE 802.11-2016 17.3.4].
+"""
+
+import numpy as np
+from scipy.special import erfc
+
+from radio_models.phy80211p import RATES_MBPS, rate_index
+from radio_models.registry import model
+from radio_models.validate import Model, real
+
+MODES = (
+    ("bpsk", 2),
+    ("bpsk", 4),
+    ("qpsk", 2),
+    ("qpsk", 4),
+    ("16qam", 2),
+    ("16qam", 4),
+    ("64qam", 3),
+    ("64qam", 4),
+)
+"""Per rate of RATES_MBPS (3..27 Mb/s in 10 MHz): constellation and code (2: rate 1/2, 3: 2/3, 4: 3/4)
+[IEEE 802.11-2016 Table 17-4]."""
+SIGNAL_BITS = 24
+"""PLCP SIGNAL field, sent at BPSK 1/2 [IEEE 802.11-2016 17.3.4]."""
+_SPECTRA = {
+    2: (10, 2, 0.5, (36, 211, 1404, 11633, 77433, 502690, 3322763, 21292910, 134365911)),
+    3: (6, 1, 1.0 / 4, (3, 70, 285, 1276, 6160, 27128, 117019, 498860, 2103891, 8784123)),
+    4: (5, 1, 1.0 / 6, (42, 201, 1492, 10469, 62935, 379644, 2253373, 13073811, 75152755, 428005675)),
+}
+"""Code -> (free distance, distance step, weight, a_d): the union bound's terms (K = 7 code; rate 1/2:
+only even distances, weight 1/2; punctured 2/3 and 3/4: weight 1 / (2 b), b = 2, 3, as the NIST model)."""
+
+
+def uncoded_ber(constellation: str, snr) -> np.ndarray:
+    """Bit error rate on AWGN at linear SNR (per symbol over the channel bandwidth) [Pei & Pederson 2010]."""
+    snr = np.asarray(snr, dtype=float)
+    if constellation == "bpsk":
+        return 0.5 * erfc(np.sqrt(snr))
+    if constellation == "qpsk":
+        return 0.5 * erfc(np.sqrt(snr / 2.0))
+    if constellation == "16qam":
+        return 0.75 * 0.5 * erfc(np.sqrt(snr / 10.0))
+    return 7.0 / 12.0 * 0.5 * erfc(np.sqrt(snr / 42.0))
+
+
+def coded_error_event(ber, code: int) -> np.ndarray:
+    """Union bound on the Viterbi decoder's first error event probability for bit error rate `ber`."""
+    free, step, weight, spectrum = _SPECTRA[code]
+    p = np.asarray(ber, dtype=float)
+    d = np.sqrt(4.0 * p * (1.0 - p))
+    total = np.zeros_like(d)
+    for i, a in enumerate(spectrum):
+        total += a * d ** (free + step * i)
+    return np.minimum(weight * total, 1.0)
+
+
+def chunk_success(sinr_db, bits, rate_mbps) -> np.ndarray:
+    """Probability that `bits` bits at `rate_mbps` all decode at SINR `sinr_db` (arrays broadcast)."""
+    constellation, code = MODES[int(rate_index(rate_mbps))]
+    snr = np.power(10.0, np.asarray(sinr_db, dtype=float) / 10.0)
+    pe = coded_error_event(uncoded_ber(constellation, snr), code)
+    return np.power(1.0 - pe, np.asarray(bits, dtype=float))
+
+
+@model("reception", "nist")
+class NistErrorRate(Model):
+    """A frame is detected if its power reaches detect_dbm and its SNR detect_snr_db (ns-3.37
+    ThresholdPreambleDetectionModel MinimumRssi -82 dBm, Threshold 4 dB), then decoded with the NIST
+    error rate of its chunks (module docstring); `received` gives the no-interference decision of a
+    frame of reference_bytes at success probability >= 0.5 (for curves and the contract)."""
+
+    detect_dbm: float = real(-82.0)
+    detect_snr_db: float = real(4.0)
+    reference_bytes: float = real(236.0, gt=0.0)
+    """The ns-3 reference's 236 B frame (../shared/reference/ns3-3.37-80211p)."""
+
+    def frame_success(self, sinr_db, payload_bits, rate_mbps) -> np.ndarray:
+        """Success probability of a frame at one SINR: header at BPSK 1/2 and payload at the data rate."""
+        header = chunk_success(sinr_db, SIGNAL_BITS, RATES_MBPS[0])
+        return header * chunk_success(sinr_db, payload_bits, rate_mbps)
+
+    def detected(self, rx_power_dbm, snr_db) -> np.ndarray:
+        return (np.asarray(rx_power_dbm) >= self.detect_dbm) & (np.asarray(snr_db) >= self.detect_snr_db)
+
+    def received(self, rx_power_dbm, sinr_db, rate_mbps) -> np.ndarray:
+        power, sinr, rate = np.broadcast_arrays(rx_power_dbm, sinr_db, rate_mbps)
+        ok = np.array(self.detected(power, sinr), ndmin=1)
+        sinr, rate = sinr.reshape(ok.shape), rate.reshape(ok.shape)
+        bits = 16 + 8 * self.reference_bytes + 6  # SERVICE + PSDU + tail [IEEE 802.11-2016 17.3.5]
+        for r in np.unique(rate):
+            at = rate == r
+            ok[at] &= self.frame_success(sinr[at], bits, float(r)) >= 0.5
+        return ok.reshape(power.shape)
