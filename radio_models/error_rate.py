@@ -10,6 +10,8 @@ PLCP header (SIGNAL, 24 bits) goes at the base mode (BPSK 1/2), the rest at the 
 [IEEE 802.11-2016 17.3.4].
 """
 
+from dataclasses import dataclass
+
 import numpy as np
 from scipy.special import erfc
 
@@ -71,25 +73,38 @@ def chunk_success(sinr_db, bits, rate_mbps) -> np.ndarray:
     return np.power(1.0 - pe, np.asarray(bits, dtype=float))
 
 
+@dataclass(frozen=True, kw_only=True)
+class ErrorRateModel(Model):
+    """A reception model that decides by error rate: preamble detection, then chunk success rates
+    (desim.net.error_reception uses `detected` at a frame's start and `chunk_success` per chunk)."""
+
+    detect_dbm: float = real(-82.0)
+    detect_snr_db: float = real(4.0)
+
+    def detected(self, rx_power_dbm, snr_db) -> np.ndarray:
+        return (np.asarray(rx_power_dbm) >= self.detect_dbm) & (np.asarray(snr_db) >= self.detect_snr_db)
+
+    def chunk_success(self, sinr_db, bits, rate_mbps) -> np.ndarray:
+        raise NotImplementedError
+
+
 @model("reception", "nist")
-class NistErrorRate(Model):
+class NistErrorRate(ErrorRateModel):
     """A frame is detected if its power reaches detect_dbm and its SNR detect_snr_db (ns-3.37
     ThresholdPreambleDetectionModel MinimumRssi -82 dBm, Threshold 4 dB), then decoded with the NIST
     error rate of its chunks (module docstring); `received` gives the no-interference decision of a
     frame of reference_bytes at success probability >= 0.5 (for curves and the contract)."""
 
-    detect_dbm: float = real(-82.0)
-    detect_snr_db: float = real(4.0)
     reference_bytes: float = real(236.0, gt=0.0)
     """The ns-3 reference's 236 B frame (../shared/reference/ns3-3.37-80211p)."""
+
+    def chunk_success(self, sinr_db, bits, rate_mbps) -> np.ndarray:
+        return chunk_success(sinr_db, bits, rate_mbps)
 
     def frame_success(self, sinr_db, payload_bits, rate_mbps) -> np.ndarray:
         """Success probability of a frame at one SINR: header at BPSK 1/2 and payload at the data rate."""
         header = chunk_success(sinr_db, SIGNAL_BITS, RATES_MBPS[0])
         return header * chunk_success(sinr_db, payload_bits, rate_mbps)
-
-    def detected(self, rx_power_dbm, snr_db) -> np.ndarray:
-        return (np.asarray(rx_power_dbm) >= self.detect_dbm) & (np.asarray(snr_db) >= self.detect_snr_db)
 
     def received(self, rx_power_dbm, sinr_db, rate_mbps) -> np.ndarray:
         power, sinr, rate = np.broadcast_arrays(rx_power_dbm, sinr_db, rate_mbps)

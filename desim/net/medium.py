@@ -28,6 +28,7 @@ from desim.geometry import as_xy
 from desim.kernel.env import Kernel, Priority
 from desim.net.batches import Aired
 from desim.net.devices import ALTERNATING, DeviceTable
+from desim.net.error_reception import decode_at_end, lock_at_start
 from desim.net.frames import (
     BELOW_SENSITIVITY,
     CHANNEL_INTERVAL,
@@ -39,6 +40,7 @@ from desim.net.frames import (
 )
 from radio_models import wave1609
 from radio_models.derived import constant
+from radio_models.error_rate import ErrorRateModel
 from radio_models.phy80211p import dbm_to_mw, thermal_noise_dbm
 from radio_models.shadowing import count_blockers
 
@@ -67,6 +69,7 @@ class Transmission:
     power_mw: np.ndarray  # dense over devices (0 where not a candidate), for interference
     any_alternating: bool = True  # whether a candidate may be a 1609.4 alternating device
     end_event: object = None  # the kernel event at t_end_s
+    locked: np.ndarray | None = None  # error-rate reception: candidates locked on this frame
 
 
 def _faded_dbm(channel: "Channel", distance_m: np.ndarray, mean_rx_dbm: np.ndarray) -> np.ndarray:
@@ -108,6 +111,11 @@ class Channel:
         """sample_links_db(n, rng) of a shadowing model that needs no positions (the same draws)."""
         self.fading = cfg.fading.build()
         self.reception = cfg.reception.build()
+        self.error_rate = isinstance(self.reception, ErrorRateModel)
+        """Decide by error rate and receiver state (desim.net.error_reception), else by the model's
+        `received` on mean and faded power."""
+        self.locked_until_s = np.zeros(0)
+        """Error-rate reception: end of the frame each device is locked on."""
         self.blockage = radio_models.create("vehicle_blockage") if cfg.vehicle_blockage else None
         self.noise_dbm = thermal_noise_dbm(10e6, cfg.noise_figure_db)
         self.noise_mw = dbm_to_mw(self.noise_dbm)
@@ -143,6 +151,7 @@ class Channel:
             self.busy_s = np.concatenate((self.busy_s, np.zeros(pad)))
             self.busy_until_s = np.concatenate((self.busy_until_s, np.zeros(pad)))
             self.device_power_dbm = np.concatenate((self.device_power_dbm, np.full(pad, np.nan)))
+            self.locked_until_s = np.concatenate((self.locked_until_s, np.zeros(pad)))
 
     def keep_recent(self, tx: "Transmission", duration_s: float) -> None:
         """Add a frame to `recent`, dropping those that can no longer overlap a frame on the air."""
@@ -234,6 +243,8 @@ class Medium:
         )
         self._next_tx_id += 1
         self.links_evaluated += len(cand)
+        if channel.error_rate:
+            lock_at_start(channel, tx, [o for o in channel.recent if o.t_end_s > now])
         self._account_busy(channel, tx, (power_mw >= channel.cca_mw).nonzero()[0])
         channel.keep_recent(tx, duration_s)
         tx.end_event = self.kernel.at(t_end_s, Priority.DELIVER, "dsrc.end")
@@ -305,7 +316,11 @@ class Medium:
             sinr_db = tx.rx_dbm - 10.0 * np.log10(interference_mw)  # > 0: the noise is in
         else:
             sinr_db = tx.rx_dbm - channel.noise_dbm  # no other frame on the air: SINR = SNR
-        outcome = self._decide(tx, overlapping, sinr_db)
+        if channel.error_rate:
+            outcome, sinr_db, below = decode_at_end(channel, tx, overlapping)
+            outcome = self._receiver_state(tx, overlapping, outcome, below)
+        else:
+            outcome = self._decide(tx, overlapping, sinr_db)
         arrival_s = np.divide(tx.distance_m, SPEED_OF_LIGHT_MPS)
         arrival_s += t_end_s
         self.out.put(
@@ -349,6 +364,14 @@ class Medium:
         else:
             outcome = np.multiply(fails_sinr.view(np.int8), _COLLISION)
             outcome[fails_faded] = FADING
+        return self._receiver_state(tx, overlapping, outcome, fails_mean)
+
+    def _receiver_state(self, tx: Transmission, overlapping: list, outcome: np.ndarray, below: np.ndarray):
+        """Causes over the link's: channel interval (an alternating receiver tuned away), half duplex (it
+        was sending), then `below` sensitivity (mean power for the step models, this frame's power for
+        error-rate ones) and out of range."""
+        channel, cand = tx.channel, tx.candidates
+        n = len(cand)
         alternating = None
         if tx.any_alternating:
             alternating = self.devices.access[cand] == ALTERNATING
@@ -367,7 +390,7 @@ class Medium:
                 if ch is not channel:
                     for o in ch.overlapping(tx.t_start_s, tx.t_end_s):
                         outcome[(cand == o.frame.device) & alternating] = HALF_DUPLEX
-        outcome[fails_mean] = BELOW_SENSITIVITY
+        outcome[below] = BELOW_SENSITIVITY
         if channel.may_be_out_of_range:
             outcome[~np.isfinite(tx.mean_rx_dbm)] = OUT_OF_RANGE
         return outcome

@@ -1,0 +1,75 @@
+"""Reception by error rate (a reception model of radio_models.error_rate, e.g. "nist"), as ns-3 and Veins
+decide it: on each frame's instantaneous power, with receiver state.
+
+At a frame's start, a candidate detects its preamble if the frame's power (path loss, shadowing and this
+frame's fading) reaches the model's detect_dbm and its SNR against noise plus the frames already on the
+air reaches detect_snr_db; a receiver not transmitting and not locked on an earlier frame still on the
+air locks on it (ns-3.37 default: no frame capture, so a later frame never takes the lock). At its end,
+each locked receiver decodes it chunk by chunk: the SINR is constant between the start and end instants
+of the overlapping frames; the PLCP header (the first 40 us) at the base mode, the rest at the data rate;
+success = product of the chunks' success rates, decided by a draw from the channel's stream.
+
+Causes (the first that applies, desim.net.frames): out_of_range; below_sensitivity (the frame's power
+misses detect_dbm, or its SNR detect_snr_db against noise alone); half_duplex; channel_interval;
+collision (not detected or not locked because of other frames, or lost in decoding where noise alone
+would have let it through); fading (lost at the SNR of its faded power); else delivered.
+"""
+
+import numpy as np
+
+from desim.net.frames import COLLISION, DELIVERED, FADING
+from radio_models.error_rate import SIGNAL_BITS
+from radio_models.phy80211p import PREAMBLE_US, RATES_MBPS, SIGNAL_US
+
+HEADER_S = (PREAMBLE_US + SIGNAL_US) / 1e6
+"""Preamble + SIGNAL: sent before the data at the base mode [IEEE 802.11-2016 17.3.2, 10 MHz]."""
+
+
+def interference_mw(candidates: np.ndarray, frames) -> np.ndarray:
+    """Summed power (mW) of `frames` at each candidate device (0 where a frame began before the device)."""
+    total = np.zeros(len(candidates))
+    for o in frames:
+        inside = candidates < len(o.power_mw)
+        total[inside] += o.power_mw[candidates[inside]]
+    return total
+
+
+def lock_at_start(channel, tx, on_air: list) -> None:
+    """Detection and lock of a frame starting now: sets tx.locked (bool per candidate) and the channel's
+    per-device lock."""
+    cand, model = tx.candidates, channel.reception
+    rx_mw = np.power(10.0, tx.rx_dbm / 10.0)
+    snr_db = 10.0 * np.log10(rx_mw / (channel.noise_mw + interference_mw(cand, on_air)))
+    detected = model.detected(tx.rx_dbm, snr_db)
+    free = channel.locked_until_s[cand] <= tx.t_start_s
+    senders = {o.frame.device for o in on_air}
+    sending = np.isin(cand, list(senders)) if senders else np.zeros(len(cand), bool)
+    tx.locked = detected & free & ~sending
+    channel.locked_until_s[cand[tx.locked]] = tx.t_end_s
+
+
+def decode_at_end(channel, tx, overlapping: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(outcome code, lowest chunk SINR dB, below sensitivity) per candidate of an ended frame; the medium
+    applies the receivers' state (channel interval, half duplex) and then below sensitivity over it."""
+    cand, model, rate = tx.candidates, channel.reception, channel.cfg.rate_mbps
+    edges = sorted(
+        {tx.t_start_s, tx.t_end_s, tx.t_start_s + HEADER_S}
+        | {t for o in overlapping for t in (o.t_start_s, o.t_end_s) if tx.t_start_s < t < tx.t_end_s}
+    )
+    rx_mw = np.power(10.0, tx.rx_dbm / 10.0)
+    data_s = max(tx.t_end_s - tx.t_start_s - HEADER_S, 1e-12)
+    data_bits = 8 * tx.frame.mpdu_bytes + 16 + 6  # SERVICE + PSDU + tail [IEEE 802.11-2016 17.3.5]
+    success, alone, worst_db = np.ones(len(cand)), np.ones(len(cand)), np.full(len(cand), np.inf)
+    snr_db = tx.rx_dbm - channel.noise_dbm
+    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+        active = [o for o in overlapping if o.t_start_s < hi and o.t_end_s > lo]
+        sinr_db = 10.0 * np.log10(rx_mw / (channel.noise_mw + interference_mw(cand, active)))
+        header = lo < tx.t_start_s + HEADER_S
+        bits, mode = (SIGNAL_BITS, RATES_MBPS[0]) if header else (data_bits * (hi - lo) / data_s, rate)
+        success *= model.chunk_success(sinr_db, bits, mode)
+        alone *= model.chunk_success(snr_db, bits, mode)
+        worst_db = np.minimum(worst_db, sinr_db)
+    draw = channel.rng.random(len(cand))
+    outcome = np.where(draw < success, DELIVERED, np.where(draw < alone, COLLISION, FADING)).astype(np.int8)
+    outcome[~tx.locked] = COLLISION
+    return outcome, worst_db, ~model.detected(tx.rx_dbm, snr_db)  # not detectable even without others

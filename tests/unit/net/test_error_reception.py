@@ -1,0 +1,82 @@
+"""Reception by error rate (desim.net.error_reception, the "nist" model) on hand-worked scenes: the frame's
+own faded power decides detection (an analytical Nakagami check), chunked SINR, and receiver lock."""
+
+import numpy as np
+import pytest
+from scipy.special import gammaincc
+
+from desim.config import ModelSpec
+from tests.unit.net.harness import Harness, channel_cfg
+
+C = 299_792_458.0
+NOISE_DBM = -174 + 10 * np.log10(10e6) + 5.0  # thermal noise in 10 MHz + the harness's 5 dB noise figure
+
+
+def fspl_db(d_m, f_hz=5.890e9):
+    return 20 * np.log10(4 * np.pi * d_m * f_hz / C)
+
+
+def distance_for_m(rx_dbm, tx_dbm=20.0, f_hz=5.890e9):
+    """Free-space distance at which a tx_dbm frame arrives at rx_dbm."""
+    return 10 ** ((tx_dbm - rx_dbm) / 20) * C / (4 * np.pi * f_hz)
+
+
+def nist(detect_dbm=-82.0, **channel):
+    return channel_cfg(reception=ModelSpec(type="nist", detect_dbm=detect_dbm), **channel)
+
+
+def test_detection_uses_the_frame_s_faded_power_beyond_the_mean_power_range():
+    # mean power 3 dB below the detection level: only fading lifts frames above it. With the SNR far above
+    # what QPSK 1/2 needs, a frame is delivered iff its faded power reaches -82 dBm, which happens with
+    # probability gammaincc(m, m x / W) under Nakagami-m (m = 0.75 beyond 80 m)
+    d_m = distance_for_m(-85.0)
+    cfg = nist(fading=ModelSpec(type="nakagami"))
+    h = Harness([[0, 0], [d_m, 0]], cch=cfg)
+    n = 3000
+    for k in range(n):
+        h.transmit_at(0.01 + k * 0.001, sender=1)
+    h.kernel.run()
+    delivered = sum(h.outcomes(k)["d0"] == "delivered" for k in range(n))
+    p = gammaincc(0.75, 0.75 * 10 ** (-82 / 10) / 10 ** (-85 / 10))
+    assert abs(delivered / n - p) < 3.29 * np.sqrt(p * (1 - p) / n)  # 99.9 % binomial interval
+    assert delivered > 0 and {h.outcomes(k)["d0"] for k in range(n)} <= {"delivered", "below_sensitivity"}
+
+
+def test_interference_counts_only_where_it_overlaps_the_frame():
+    # a 13.9 dB reception with two 40 us interferers, one over its start and one over its end, each
+    # 0.41 x the noise: one at a time the SINR is 12.4 dB, both at once it would be 11.3 dB
+    signal_dbm = NOISE_DBM + 13.9
+    interferer_dbm = NOISE_DBM + 10 * np.log10(0.41)
+    h = Harness(
+        [
+            [0, 0],
+            [distance_for_m(signal_dbm), 0],
+            [-distance_for_m(interferer_dbm), 0],
+            [0, distance_for_m(interferer_dbm)],
+        ],
+        cch=nist(detect_dbm=-100.0),
+    )
+    h.transmit_at(0.010, sender=1, mpdu_bytes=170)  # a BSM: 272 us
+    h.transmit_at(0.010 - 20e-6, sender=2, duration_s=40e-6)
+    h.transmit_at(0.010 + 272e-6 - 20e-6, sender=3, duration_s=40e-6)
+    h.kernel.run()
+    bsm = next(i for i, (tx, _, _) in enumerate(h.ended) if tx.frame.device == 1)
+    tx, outcome, sinr_db = h.ended[bsm]
+    d0 = list(tx.candidates).index(0)
+    assert h.outcomes(bsm)["d0"] == "delivered"
+    assert sinr_db[d0] == pytest.approx(12.4, abs=0.05)  # the worst chunk holds one interferer, not two
+
+
+def test_a_receiver_locked_on_a_frame_loses_a_later_stronger_one():
+    # d1 (200 m) starts first and d0 locks on it; d2 (20 m, 20 dB stronger) starts 50 us later: d0 stays
+    # locked (no frame capture, ns-3.37's default), so it loses d2's frame although its SINR is ~20 dB,
+    # and d1's frame is lost to d2's interference
+    h = Harness([[0, 0], [200, 0], [-20, 0]], cch=nist())
+    h.transmit_at(0.010, sender=1)
+    h.transmit_at(0.010 + 50e-6, sender=2)
+    h.kernel.run()
+    first = next(i for i, (tx, _, _) in enumerate(h.ended) if tx.frame.device == 1)
+    second = next(i for i, (tx, _, _) in enumerate(h.ended) if tx.frame.device == 2)
+    assert h.outcomes(first)["d0"] == "collision" and h.outcomes(second)["d0"] == "collision"
+    tx, _, sinr_db = h.ended[second]
+    assert sinr_db[list(tx.candidates).index(0)] > 15.0  # lost to the lock, not to its SINR
