@@ -44,7 +44,7 @@ NS3_SETTINGS = [
     "radio.cch.tx_power_dbm=20",  # TxPowerStart/End 20 dBm
     "radio.cch.noise_figure_db=7",  # YansWifiPhy RxNoiseFigure 7 dB
     "radio.cch.cca_threshold_dbm=-82",  # CcaSensitivity -82 dBm
-    "radio.cch.reception={type='sinr', sensitivity_dbm=-82.0}",  # preamble detection MinimumRssi -82 dBm
+    "radio.cch.reception={type='nist', detect_dbm=-82.0, detect_snr_db=4.0}",  # ThresholdPreambleDetection
     "radio.cch.shadowing={type='no_shadowing'}",  # the reference has no shadowing
     "radio.cch.candidate_range_m=5000",  # every vehicle a candidate (the reference counts all)
     "radio.bsm_ac='AC_BE'",  # best effort: ns-3's non-QoS OcbWifiMac
