@@ -27,6 +27,28 @@ BACKOFF_BLOCK = 256
 """Backoffs are drawn this many at a time per access category (one rng call instead of 256)."""
 
 
+def queue_drop(frame: Frame, channel_number: int, t_s: float) -> Transmitted:
+    """The record of a frame dropped at a full queue (outcome queue_drop)."""
+    message = frame.message
+    return Transmitted(
+        message, "dsrc", channel_number, t_s, len(message.payload), frame.mpdu_bytes, outcome="queue_drop"
+    )
+
+
+class Airtimes:
+    """Airtime of an MPDU at one rate, memoised by size (a run has few sizes)."""
+
+    def __init__(self, rate_mbps: float):
+        self.rate_mbps = rate_mbps
+        self._s: dict[int, float] = {}
+
+    def of(self, mpdu_bytes: int) -> float:
+        duration = self._s.get(mpdu_bytes)
+        if duration is None:
+            duration = self._s[mpdu_bytes] = float(airtime_s(mpdu_bytes, self.rate_mbps))
+        return duration
+
+
 class ChannelMac:
     """The MAC of every device on one channel; frames go to `medium.start` when they win access."""
 
@@ -35,7 +57,7 @@ class ChannelMac:
     ):
         """`tap` takes the Transmitted record of a frame dropped at a full queue (outcome queue_drop)."""
         self.kernel, self.medium, self.kind, self.rng = kernel, medium, channel_kind, rng
-        self.rate_mbps = medium.channels[channel_kind].cfg.rate_mbps
+        self.airtimes = Airtimes(medium.channels[channel_kind].cfg.rate_mbps)
         self.channel_number = medium.channels[channel_kind].cfg.number
         self.queue_limit, self.tap = queue_limit, tap
         self.queues: dict[int, list[Frame]] = defaultdict(list)
@@ -44,7 +66,6 @@ class ChannelMac:
         self.sending_until_s: dict[int, float] = {}
         """End of each device's last frame: one sent with nothing queued behind it has no end event;
         a frame queued before that end waits for it, as if there had been one."""
-        self._airtime_s: dict[int, float] = {}
         self._backoffs: dict[str, list[int]] = {}
 
     def enqueue(self, frame: Frame) -> None:
@@ -52,18 +73,7 @@ class ChannelMac:
         device = frame.device
         queue = self.queues[device]
         if len(queue) >= self.queue_limit:
-            message = frame.message
-            self.tap.put(
-                Transmitted(
-                    message,
-                    "dsrc",
-                    self.channel_number,
-                    self.kernel.now,
-                    len(message.payload),
-                    frame.mpdu_bytes,
-                    outcome="queue_drop",
-                )
-            )
+            self.tap.put(queue_drop(frame, self.channel_number, self.kernel.now))
             return
         queue.append(frame)
         if len(queue) > 1:
@@ -77,10 +87,7 @@ class ChannelMac:
 
     def duration_s(self, frame: Frame) -> float:
         """Airtime of the frame at this channel's rate (memoised by size)."""
-        duration = self._airtime_s.get(frame.mpdu_bytes)
-        if duration is None:
-            duration = self._airtime_s[frame.mpdu_bytes] = float(airtime_s(frame.mpdu_bytes, self.rate_mbps))
-        return duration
+        return self.airtimes.of(frame.mpdu_bytes)
 
     def _backoff_slots(self, ac: str) -> int:
         """Next broadcast backoff of the category: uniform in [0, CWmin] slots, drawn in blocks."""
