@@ -8,6 +8,9 @@ SLOT_US = 13
 """Slot time [IEEE 802.11 OCB; Veins Mac1609_4]."""
 SIFS_US = 32
 """SIFS [IEEE 802.11 OCB; Veins Mac1609_4]."""
+VULNERABLE_US = 11
+"""A frame that started less than this ago is not yet sensed by a station deciding to send:
+aCCATime 8 + aRxTxTurnaroundTime 2 + aAirPropagationTime 1 us [IEEE 802.11-2016 Table 17-21, 10 MHz]."""
 SLOT_S = SLOT_US / 1e6
 SIFS_S = SIFS_US / 1e6
 
@@ -27,6 +30,8 @@ EDCA = {
     "AC_BK": Edca(9, 15, 1023),
 }
 """Per access category [IEEE 802.11 EDCA for OCB; Veins Mac1609_4]."""
+DCF = Edca(2, 15, 1023)
+"""Every frame alike without QoS: DIFS = SIFS + 2 slots, CW 15..1023 [ns-3.37 OcbWifiMac, non-QoS Txop]."""
 
 
 def edca(ac: str) -> Edca:

@@ -71,6 +71,12 @@ def next_start_s(t_s, duration_s, channel_kind: str, mode: str):
     return np.where(fits_now, t, wait_ns / _NS)[()]
 
 
+def interval_end_s(t_s, channel_kind: str):
+    """End of the latest interval of that channel kind beginning at or before t [IEEE 1609.4]."""
+    _check(channel_kind, "alternating")
+    return ((_interval_start_ns(_ns(t_s), channel_kind) + _HALF_NS) / _NS)[()]
+
+
 def listening(t_start_s, t_end_s, channel_kind: str, mode: str):
     """Whether a device is tuned to that channel kind, past the guard, for the whole frame [IEEE 1609.4]."""
     _check(channel_kind, mode)

@@ -17,6 +17,13 @@ class ChannelSection(Section):
     noise_figure_db: float = Field(5.0, ge=0.0, le=20.0)
     """Added to thermal noise (-104 dBm in 10 MHz); 5 dB is a typical receiver (unverified)."""
     cca_threshold_dbm: float = -85.0  # carrier sense at the minimum sensitivity (ASTM E2213-03: -85 dBm)
+    """Preamble-detect CCA: busy while a frame this strong is on the air at the device."""
+    cca_ed_threshold_dbm: float = -65.0  # 802.11-2016 17.3.10.6: 20 dB above -85 (ns-3.37 CcaEdThreshold -62)
+    """Energy-detect CCA (edca MAC): busy while the sum of every frame's power at the device reaches it."""
+    mac: Literal["legacy", "edca"] = "legacy"  # legacy until the whole radio is validated (issue 11)
+    """legacy: desim.net.mac (deferral to sensed frame ends); edca: desim.net.edca (slotted, 802.11-2016)."""
+    contention: Literal["edca", "dcf"] = "edca"  # 802.11-2016 10.22.2: EDCA per access category
+    """edca MAC: AIFS/CW per access category, or dcf: AIFSN 2, CWmin 15 for all (ns-3.37 OcbWifiMac)."""
     pathloss: ModelSpec = ModelSpec(type="two_ray_interference")  # Sommer & Dressler 2011 (Veins default)
     shadowing: ModelSpec = ModelSpec(type="lognormal", sigma_db=3.0)  # 3GPP TR 37.885: 3 dB (LOS)
     fading: ModelSpec = ModelSpec(type="nakagami")  # m 1.5 below 80 m, 0.75 beyond (Veins)
@@ -35,6 +42,8 @@ class ChannelSection(Section):
 
         if self.number not in (172, 174, 176, 178, 180, 182, 184):
             raise ValueError(f"number must be a US DSRC channel 172..184 (even), got {self.number}")
+        if self.mac == "legacy" and self.contention != "edca":
+            raise ValueError(f"contention={self.contention!r} needs mac='edca' (the legacy MAC is EDCA only)")
         for kind in ("pathloss", "shadowing", "fading", "reception"):
             spec = getattr(self, kind)
             if radio_models.kind_of(spec.type) != kind:
