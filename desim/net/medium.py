@@ -27,6 +27,7 @@ from desim.config import ChannelSection
 from desim.geometry import as_xy
 from desim.kernel.env import Kernel, Priority
 from desim.net.batches import Aired
+from desim.net.cca import NoCca
 from desim.net.devices import ALTERNATING, DeviceTable
 from desim.net.frames import (
     BELOW_SENSITIVITY,
@@ -163,8 +164,10 @@ class Channel:
 class Medium:
     """Both DSRC channels; `start(frame)` puts a frame on the air, `out.put(Aired)` takes it when it ends."""
 
-    def __init__(self, kernel: Kernel, devices: DeviceTable, channels: dict[str, Channel], out):
+    def __init__(self, kernel: Kernel, devices: DeviceTable, channels: dict[str, Channel], out, cca=None):
+        """`cca`: told of every frame's start and end (desim.net.cca.Cca; default: nothing kept)."""
         self.kernel, self.devices, self.channels, self.out = kernel, devices, channels, out
+        self.cca = cca or NoCca()
         self.links_evaluated = 0
         self._next_tx_id = 0
         self._listeners: dict[str, Listeners] = {}
@@ -236,6 +239,7 @@ class Medium:
         self.links_evaluated += len(cand)
         self._account_busy(channel, tx, (power_mw >= channel.cca_mw).nonzero()[0])
         channel.keep_recent(tx, duration_s)
+        self.cca.on_start(tx)
         tx.end_event = self.kernel.at(t_end_s, Priority.DELIVER, "dsrc.end")
         tx.end_event.callbacks.append(lambda _e: self._end(tx))
         return tx
@@ -289,6 +293,7 @@ class Medium:
         return latest_s
 
     def _end(self, tx: Transmission) -> None:
+        self.cca.on_end(tx)
         channel, cand = tx.channel, tx.candidates
         t_start_s, t_end_s = tx.t_start_s, tx.t_end_s
         overlapping = [

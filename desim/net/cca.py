@@ -1,0 +1,124 @@
+"""Clear channel assessment: what every device senses on each DSRC channel, and when that changes.
+
+A device senses its channel busy while it transmits, while a frame whose own power at it reaches the
+preamble-detect threshold is on the air, or while the sum of the powers of every frame on the air at
+it reaches the energy-detect threshold [IEEE 802.11-2016 17.3.10.6]. The medium calls `on_start(tx)`
+and `on_end(tx)`; the listener of the channel (its MAC) hears `on_busy(devices, t_s)` and
+`on_idle(devices, t_s)` with the devices whose sensed state changed. The work per frame is array
+code over the frame's candidate receivers and its sender, never a loop over devices.
+"""
+
+import numpy as np
+
+from radio_models.phy80211p import dbm_to_mw
+
+
+class SenseListener:
+    """What a channel's CCA tells (its MAC): the devices whose sensed state just changed."""
+
+    def on_busy(self, devices: np.ndarray, t_s: float) -> None:
+        """`devices` [k] int: device indices that went idle -> busy at t_s [s]."""
+
+    def on_idle(self, devices: np.ndarray, t_s: float) -> None:
+        """`devices` [k] int: device indices that went busy -> idle at t_s [s]."""
+
+
+class ChannelSense:
+    """Per-device CCA state of one channel (arrays over device indices, grown on demand)."""
+
+    def __init__(self, *, preamble_dbm: float, energy_dbm: float):
+        self.preamble_mw, self.energy_mw = float(dbm_to_mw(preamble_dbm)), float(dbm_to_mw(energy_dbm))
+        self.listener: SenseListener = SenseListener()
+        self.power_mw = np.zeros(0)
+        """[n] float, mW: sum of the powers of the frames on the air at each device."""
+        self.on_air = np.zeros(0, np.int32)
+        """[n] int: frames on the air that reach each device (its power sum is reset to 0 at none)."""
+        self.detected = np.zeros(0, np.int32)
+        """[n] int: frames on the air at or above the preamble-detect threshold at each device."""
+        self.sending = np.zeros(0, np.int32)
+        """[n] int: the device's own frames on the air."""
+        self.busy = np.zeros(0, bool)
+        self.idle_since_s = np.zeros(0)
+        """[n] float, s: start of each device's latest idle period (kept while busy)."""
+        self.busy_since_s = np.zeros(0)
+        """[n] float, s: start of each device's latest busy period."""
+
+    def ensure(self, n: int) -> None:
+        """Grow the arrays to n devices (new devices sense idle since t = 0)."""
+        pad = n - len(self.busy)
+        if pad > 0:
+            grow = lambda a: np.concatenate((a, np.zeros(pad, a.dtype)))  # noqa: E731
+            self.power_mw, self.on_air, self.detected = map(grow, (self.power_mw, self.on_air, self.detected))
+            self.sending, self.busy = grow(self.sending), grow(self.busy)
+            self.idle_since_s, self.busy_since_s = grow(self.idle_since_s), grow(self.busy_since_s)
+
+    def sensed_idle_since_s(self, device: int, t_s: float, vulnerable_s: float) -> float | None:
+        """Start of the idle period the device senses at t_s, or None if busy. A busy period that
+        began less than `vulnerable_s` before t_s is not sensed yet (CCA and turnaround time)."""
+        if device >= len(self.busy) or not self.busy[device]:
+            return float(self.idle_since_s[device]) if device < len(self.busy) else 0.0
+        if t_s - self.busy_since_s[device] < vulnerable_s:
+            return float(self.idle_since_s[device])
+        return None
+
+    def change(self, tx, sign: int, t_s: float) -> None:
+        """Add (sign 1, at its start) or remove (sign -1, at its end) a frame, then report changes."""
+        cand, sender = tx.candidates, tx.frame.device
+        self.ensure(max(len(tx.power_mw), sender + 1))
+        power = tx.power_mw[cand]
+        if sign > 0:
+            self.power_mw[cand] += power
+        else:
+            self.power_mw[cand] -= power
+        self.on_air[cand] += sign
+        self.detected[cand[power >= self.preamble_mw]] += sign
+        self.sending[sender] += sign
+        self.power_mw[cand[self.on_air[cand] == 0]] = 0.0  # no residue of float sums
+        affected = np.append(cand, sender)
+        now_busy = (self.sending[affected] > 0) | (self.detected[affected] > 0)
+        now_busy |= self.power_mw[affected] >= self.energy_mw
+        changed = affected[now_busy != self.busy[affected]]
+        if not len(changed):
+            return
+        self.busy[changed] = sign > 0
+        if sign > 0:
+            self.busy_since_s[changed] = t_s
+            self.listener.on_busy(changed, t_s)
+        else:
+            self.idle_since_s[changed] = t_s
+            self.listener.on_idle(changed, t_s)
+
+
+class Cca:
+    """The CCA of both channels, hooked into the medium at each frame's start and end."""
+
+    def __init__(self, sense: dict[str, ChannelSense], *, now):
+        """`sense`: channel kind -> its ChannelSense; `now()`: the kernel's current time [s]."""
+        self.sense, self.now = sense, now
+
+    @classmethod
+    def of_channels(cls, channels: dict, *, now) -> "Cca":
+        """A CCA for each channel from its section's thresholds (cca_threshold_dbm, cca_ed_threshold_dbm)."""
+        sense = {
+            kind: ChannelSense(preamble_dbm=ch.cfg.cca_threshold_dbm, energy_dbm=ch.cfg.cca_ed_threshold_dbm)
+            for kind, ch in channels.items()
+        }
+        return cls(sense, now=now)
+
+    def on_start(self, tx) -> None:
+        """A frame (desim.net.medium.Transmission) went on the air now."""
+        self.sense[tx.channel.kind].change(tx, 1, self.now())
+
+    def on_end(self, tx) -> None:
+        """A frame left the air now."""
+        self.sense[tx.channel.kind].change(tx, -1, self.now())
+
+
+class NoCca:
+    """No CCA state kept (the legacy MAC senses through Medium.sensed_busy_until_s)."""
+
+    def on_start(self, tx) -> None:
+        pass
+
+    def on_end(self, tx) -> None:
+        pass
