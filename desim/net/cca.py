@@ -54,10 +54,11 @@ class ChannelSense:
 
     def sensed_idle_since_s(self, device: int, t_s: float, vulnerable_s: float) -> float | None:
         """Start of the idle period the device senses at t_s, or None if busy. A busy period that
-        began less than `vulnerable_s` before t_s is not sensed yet (CCA and turnaround time)."""
+        began less than `vulnerable_s` before t_s is not sensed yet (CCA and turnaround time), unless
+        the device is sending itself."""
         if device >= len(self.busy) or not self.busy[device]:
             return float(self.idle_since_s[device]) if device < len(self.busy) else 0.0
-        if t_s - self.busy_since_s[device] < vulnerable_s:
+        if not self.sending[device] and t_s - self.busy_since_s[device] < vulnerable_s:
             return float(self.idle_since_s[device])
         return None
 
