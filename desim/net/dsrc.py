@@ -1,13 +1,15 @@
 """The DSRC path: a message becomes a frame of its class's channel (WAVE layer sizes), waits in its
-device's EDCA queue (desim.net.mac) and goes on the shared medium (desim.net.medium), which hands the
-ended frame to the DSRC reception element."""
+device's MAC queue (desim.net.mac or desim.net.edca, by the channel's `mac`) and goes on the shared
+medium (desim.net.medium), which hands the ended frame to the DSRC reception element."""
 
 import numpy as np
 
 from desim import messages
 from desim.config import RadioSection
 from desim.net.batches import DsrcSend
+from desim.net.cca import Cca
 from desim.net.devices import DeviceTable
+from desim.net.edca import EdcaMac
 from desim.net.frames import Frame
 from desim.net.mac import ChannelMac
 from desim.net.medium import Channel, Medium
@@ -28,18 +30,29 @@ class DsrcPath:
         self.ac = {"bsm": cfg.bsm_ac, "superframe": cfg.superframe_ac}
         self._mpdu_bytes: dict[tuple[str, int], int] = {}
         """(class, payload bytes) -> MPDU bytes: a run has few sizes."""
-        self.medium = Medium(kernel, devices, channels, out)
-        self.macs = {
-            kind: ChannelMac(
-                kernel,
-                self.medium,
-                kind,
-                rngs.stream(f"radio.mac.{kind}"),
-                queue_limit=ch.cfg.queue_limit,
-                tap=tap,
-            )
-            for kind, ch in channels.items()
-        }
+        edca = any(ch.cfg.mac == "edca" for ch in channels.values())
+        self.cca = Cca.of_channels(channels, now=lambda: kernel.now) if edca else None
+        self.medium = Medium(kernel, devices, channels, out, cca=self.cca)
+        self.macs = {kind: self._mac(kind, ch, rngs, tap) for kind, ch in channels.items()}
+
+    def _mac(self, kind: str, channel: Channel, rngs, tap):
+        """The channel's MAC by its `mac` key: legacy (desim.net.mac) or edca (desim.net.edca)."""
+        cfg, rng = channel.cfg, rngs.stream(f"radio.mac.{kind}")
+        if cfg.mac == "legacy":
+            return ChannelMac(self.kernel, self.medium, kind, rng, queue_limit=cfg.queue_limit, tap=tap)
+        sense = self.cca.sense[kind]
+        mac = EdcaMac(
+            self.kernel,
+            self.medium,
+            kind,
+            rng,
+            sense=sense,
+            queue_limit=cfg.queue_limit,
+            tap=tap,
+            contention=cfg.contention,
+        )
+        sense.listener = mac
+        return mac
 
     def put(self, item: DsrcSend) -> None:
         message = item.message

@@ -5,7 +5,9 @@ import numpy as np
 from desim.config import ChannelSection, ModelSpec
 from desim.kernel import Kernel
 from desim.net.batches import Aired
+from desim.net.cca import Cca
 from desim.net.devices import CONTINUOUS, DeviceTable
+from desim.net.edca import EdcaMac
 from desim.net.frames import Frame, Message
 from desim.net.mac import ChannelMac
 from desim.net.medium import Channel, Medium
@@ -25,7 +27,8 @@ def channel_cfg(number=178, **overrides) -> ChannelSection:
 
 
 class Harness:
-    def __init__(self, positions_m, access=None, cch=None, sch=None, seed=1, length_m=0.0):
+    def __init__(self, positions_m, access=None, cch=None, sch=None, seed=1, length_m=0.0, *, mac="legacy"):
+        """`mac`: "legacy" (desim.net.mac) or "edca" / "dcf" (desim.net.edca with that contention)."""
         self.kernel = Kernel(seed)
         self.world = World()
         n = len(positions_m)
@@ -55,18 +58,20 @@ class Harness:
             "sch": Channel("sch", sch or channel_cfg(172), rng.stream("sch")),
         }
         self.ended = []
-        self.medium = Medium(
-            self.kernel,
-            self.devices,
-            self.channels,
-            self,
-        )
+        self.cca = Cca.of_channels(self.channels, now=lambda: self.kernel.now) if mac != "legacy" else None
+        self.medium = Medium(self.kernel, self.devices, self.channels, self, cca=self.cca)
         self.drops = []
-        self.macs = {
-            k: ChannelMac(self.kernel, self.medium, k, rng.stream(f"mac.{k}"), queue_limit=4, tap=self)
-            for k in ("cch", "sch")
-        }
+        self.macs = {k: self._mac(k, mac, rng.stream(f"mac.{k}")) for k in ("cch", "sch")}
         self._ids = 0
+
+    def _mac(self, kind, mac, rng):
+        if mac == "legacy":
+            return ChannelMac(self.kernel, self.medium, kind, rng, queue_limit=4, tap=self)
+        sense = self.cca.sense[kind]
+        sense.listener = EdcaMac(
+            self.kernel, self.medium, kind, rng, sense=sense, queue_limit=4, tap=self, contention=mac
+        )
+        return sense.listener
 
     def put(self, record) -> None:
         """The medium's ended frames (Aired) and the MACs' queue drops (Transmitted) land here."""
