@@ -71,3 +71,22 @@ def test_scenario_root_is_the_shipped_scenarios_folder():
     shipped = Path(__file__).resolve().parents[2] / "scenarios"
     assert shipped == SCENARIO_ROOT
     assert (SCENARIO_ROOT / "lane_change" / "setting1.toml").is_file()
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("radio.cch.mac='slotted'", "radio.cch.mac: Input should be 'legacy' or 'edca'"),
+        ("radio.sch.contention='dcf'", "radio.sch: contention='dcf' needs mac='edca'"),
+    ],
+)
+def test_mac_keys_fail_in_one_line(override, message):
+    with pytest.raises(ConfigError, match=message) as error:
+        load_scenario("lane_change/setting1", [override])
+    assert "\n" not in str(error.value)
+
+
+def test_mac_keys_default_to_the_legacy_mac():
+    c, _ = load_scenario("lane_change/setting1", ["radio.cch.mac='edca'", "radio.cch.contention='dcf'"])
+    assert (c.radio.cch.mac, c.radio.cch.contention, c.radio.sch.mac) == ("edca", "dcf", "legacy")
+    assert (c.radio.cch.cca_threshold_dbm, c.radio.cch.cca_ed_threshold_dbm) == (-85.0, -65.0)

@@ -7,9 +7,15 @@ import numpy as np
 import pytest
 from scipy.stats import binom
 
+from desim.config import RadioSection
+from desim.net.batches import DsrcSend
 from desim.net.devices import ALTERNATING, CONTINUOUS
+from desim.net.dsrc import DsrcPath
+from desim.net.edca import EdcaMac
+from desim.net.mac import ChannelMac
+from desim.net.medium import Channel
 from radio_models import airtime_s
-from radio_models.mac80211p import EDCA, SLOT_US, VULNERABLE_US, aifs_s
+from radio_models.mac80211p import DCF, EDCA, SLOT_US, VULNERABLE_US, aifs_s
 from tests.unit.net.harness import Harness, channel_cfg
 
 SLOT_S = SLOT_US / 1e6
@@ -219,3 +225,19 @@ def test_saturated_broadcast_collisions_match_bianchi_without_doubling(n, ac, un
     low, high = binom.interval(0.99, per_station, p)
     assert per_station >= 150
     assert low / per_station <= share <= high / per_station, (share, p)
+
+
+def test_the_dsrc_path_builds_the_mac_each_channel_names():
+    cfg = RadioSection(cch=channel_cfg(178, mac="edca", contention="dcf"), sch=channel_cfg(172))
+    h = Harness([[0, 0], [50, 0]])
+    rng = h.kernel.rng
+    channels = {
+        "cch": Channel("cch", cfg.cch, rng.stream("c")),
+        "sch": Channel("sch", cfg.sch, rng.stream("s")),
+    }
+    path = DsrcPath(cfg, kernel=h.kernel, devices=h.devices, channels=channels, rngs=rng, tap=h, out=h)
+    assert isinstance(path.macs["cch"], EdcaMac) and isinstance(path.macs["sch"], ChannelMac)
+    assert path.cca.sense["cch"].listener is path.macs["cch"] and path.macs["cch"].params == {"DCF": DCF}
+    h.kernel.at(0.01).callbacks.append(lambda _e: path.put(DsrcSend(h.frame(0).message, 0)))
+    h.kernel.run()  # a BSM on a medium idle since t = 0: sent at once
+    assert [tx.t_start_s for tx, _, _ in h.ended] == [0.01] and h.outcomes() == {"d1": "delivered"}

@@ -37,3 +37,8 @@ def test_bianchi_saturated_broadcast_success():
     np.testing.assert_allclose(mac80211p.saturated_broadcast_success(np.array([1, 2]), 15), [1.0, 15 / 17])
     with pytest.raises(ValueError, match="n_stations"):
         mac80211p.saturated_broadcast_success(0, 15)
+
+
+def test_dcf_and_the_vulnerable_window():
+    assert mac80211p.DCF == (2, 15, 1023)  # ns-3 OcbWifiMac without QoS: DIFS 58 us, CWmin 15
+    assert 0 < mac80211p.VULNERABLE_US < mac80211p.SLOT_US  # a frame is sensed within the slot it starts

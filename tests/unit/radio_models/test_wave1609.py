@@ -91,3 +91,11 @@ def test_listening_for_the_whole_frame():
     )
     assert wave1609.listening(0.049, 0.051, "cch", "alternating") == np.False_  # spans the switch
     np.testing.assert_array_equal(wave1609.listening(start, end, "sch", "continuous"), np.ones(6, bool))
+
+
+@pytest.mark.parametrize(
+    ("t_s", "kind", "end_s"),
+    [(0.0, "cch", 0.05), (0.049, "cch", 0.05), (0.07, "cch", 0.05), (0.104, "cch", 0.15), (0.07, "sch", 0.1)],
+)
+def test_interval_end_is_that_of_the_latest_interval_of_the_channel(t_s, kind, end_s):
+    assert wave1609.interval_end_s(t_s, kind) == pytest.approx(end_s)
