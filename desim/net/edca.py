@@ -237,7 +237,8 @@ class EdcaMac(SenseListener):
 
     def _expire(self, b: Backoff, generation: int) -> None:
         """A counter reached 0: of the device's functions due now, the highest with a frame that fits
-        sends; the other due ones with frames draw again (internal collision), the empty ones end."""
+        sends (none if the device sent in this slot already); the other due ones with frames draw
+        again (internal collision), the empty ones end."""
         if generation != b.generation:
             return
         device, now, now_us = b.device, self.kernel.now, _us(self.kernel.now)
@@ -245,7 +246,7 @@ class EdcaMac(SenseListener):
         if not self.medium.devices.present[device]:
             for f in fns.values():
                 f.queue.clear()
-        winner = None
+        winner, sending = None, bool(self.sense.sending[device])  # it sent in this slot already
         for f in [
             f for f in fns.values() if f.counter is not None and f.counting and f.expiry_us() == now_us
         ]:
@@ -259,7 +260,7 @@ class EdcaMac(SenseListener):
                     f,
                     float(wave1609.next_start_s(now, self.duration_s(f.queue[0]), self.kind, "alternating")),
                 )
-            elif winner is None:
+            elif winner is None and not sending:
                 winner = f
             else:
                 self._draw(f)

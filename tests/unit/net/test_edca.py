@@ -151,6 +151,7 @@ def _spy_starts(h: Harness) -> list[tuple]:
         d = frame.device
         sense.ensure(d + 1)
         busy_since = float(sense.busy_since_s[d]) if sense.busy[d] else None
+        assert not sense.sending[d]  # one frame on the air per device at a time
         seen.append((h.kernel.now, d, busy_since, float(sense.idle_since_s[d]), frame.ac))
         return start(frame, duration_s)
 
@@ -241,3 +242,29 @@ def test_the_dsrc_path_builds_the_mac_each_channel_names():
     h.kernel.at(0.01).callbacks.append(lambda _e: path.put(DsrcSend(h.frame(0).message, 0)))
     h.kernel.run()  # a BSM on a medium idle since t = 0: sent at once
     assert [tx.t_start_s for tx, _, _ in h.ended] == [0.01] and h.outcomes() == {"d1": "delivered"}
+
+
+def _vi_and_vo_after_a_busy_period(seed: int, with_vo: bool) -> dict[str, float]:
+    """Device 0 queues an AC_VI (then an AC_VO) frame during device 1's 500 us frame; their starts."""
+    h = Harness([[0, 0], [50, 0]], seed=seed, mac="edca")
+    h.transmit_at(0.010, sender=1, duration_s=500e-6)
+    enqueue_at(h, 0.0101, sender=0, ac="AC_VI")
+    if with_vo:
+        enqueue_at(h, 0.0101, sender=0, ac="AC_VO")
+    h.kernel.run()
+    return {tx.frame.ac: tx.t_start_s for tx, _, _ in h.ended if tx.frame.device == 0}
+
+
+def test_a_device_whose_two_categories_are_due_in_the_same_slot_sends_the_higher_one():
+    # after idle at 10.5 ms: AC_VO sends at AIFS 58 + c_VO slots, AC_VI at 71 + c_VI slots: the same
+    # slot when c_VO = c_VI + 1. Internal collision: AC_VO sends, AC_VI draws again [802.11-2016 10.22.2.4]
+    idle_s, same_slot = 0.0105, 0
+    for seed in range(40):
+        c_vi = (us(_vi_and_vo_after_a_busy_period(seed, False)["AC_VI"]) - us(idle_s + aifs_s("AC_VI"))) // 13
+        starts = _vi_and_vo_after_a_busy_period(seed, True)  # the AC_VI counter is the same draw
+        c_vo = (us(starts["AC_VO"]) - us(idle_s + VO_AIFS_S)) // 13
+        assert abs(starts["AC_VI"] - starts["AC_VO"]) >= FRAME_S - 1e-9  # never two frames at once
+        if c_vo == c_vi + 1:
+            same_slot += 1
+            assert starts["AC_VI"] >= starts["AC_VO"] + FRAME_S + aifs_s("AC_VI") - 1e-9
+    assert same_slot > 0
