@@ -164,10 +164,8 @@ class EdcaMac(SenseListener):
         """A new backoff counter, uniform in [0, CWmin] (broadcast), frozen until counted from an idle."""
         pool = self._backoffs.get(b.key)
         if not pool:
-            cw = self.params[b.key].cw_min
-            pool = self._backoffs[b.key] = self.rng.integers(0, cw, BACKOFF_BLOCK, endpoint=True).tolist()[
-                ::-1
-            ]
+            block = self.rng.integers(0, self.params[b.key].cw_min, BACKOFF_BLOCK, endpoint=True)
+            pool = self._backoffs[b.key] = block.tolist()[::-1]
         b.counter, b.ref_us = pool.pop(), None
         b.generation += 1
         self.counting[b.device] = True
@@ -246,20 +244,17 @@ class EdcaMac(SenseListener):
         if not self.medium.devices.present[device]:
             for f in fns.values():
                 f.queue.clear()
+        due = [f for f in fns.values() if f.counter is not None and f.counting and f.expiry_us() == now_us]
         winner, sending = None, bool(self.sense.sending[device])  # it sent in this slot already
-        for f in [
-            f for f in fns.values() if f.counter is not None and f.counting and f.expiry_us() == now_us
-        ]:
+        for f in due:
             f.counter, f.ref_us = None, None
             f.generation += 1
             if not f.queue:
                 continue
             if not self._fits(device, now, f.queue[0]):  # a frame queued during its post-backoff
                 f.counter = 0
-                self._away_until(
-                    f,
-                    float(wave1609.next_start_s(now, self.duration_s(f.queue[0]), self.kind, "alternating")),
-                )
+                duration_s = self.duration_s(f.queue[0])
+                self._away_until(f, float(wave1609.next_start_s(now, duration_s, self.kind, "alternating")))
             elif winner is None and not sending:
                 winner = f
             else:

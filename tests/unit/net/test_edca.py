@@ -268,3 +268,22 @@ def test_a_device_whose_two_categories_are_due_in_the_same_slot_sends_the_higher
             same_slot += 1
             assert starts["AC_VI"] >= starts["AC_VO"] + FRAME_S + aifs_s("AC_VI") - 1e-9
     assert same_slot > 0
+
+
+def test_the_cca_reports_each_devices_transitions_by_preamble_detection_sending_and_energy():
+    # d1 at 100 m hears d0 at -67.8 dBm (>= -85: preamble detected); d2 at 5 km hears nothing
+    h = Harness([[0, 0], [100, 0], [5000, 0]], mac="edca")
+    changes = []
+
+    class Listener:
+        def on_busy(self, devices, t_s):
+            changes.append(("busy", sorted(devices.tolist()), round(t_s * 1e6)))
+
+        def on_idle(self, devices, t_s):
+            changes.append(("idle", sorted(devices.tolist()), round(t_s * 1e6)))
+
+    h.cca.sense["cch"].listener = Listener()
+    h.transmit_at(0.001, sender=0, duration_s=100e-6)
+    h.transmit_at(0.00105, sender=1, duration_s=100e-6)  # d0 and d1 already busy: no change then
+    h.kernel.run()
+    assert changes == [("busy", [0, 1], 1000), ("idle", [0, 1], 1150)]
