@@ -8,6 +8,7 @@ import pytest
 from scipy.stats import binom
 
 from desim.config import RadioSection
+from desim.kernel.env import Priority
 from desim.net.batches import DsrcSend
 from desim.net.devices import ALTERNATING, CONTINUOUS
 from desim.net.dsrc import DsrcPath
@@ -287,3 +288,23 @@ def test_the_cca_reports_each_devices_transitions_by_preamble_detection_sending_
     h.transmit_at(0.00105, sender=1, duration_s=100e-6)  # d0 and d1 already busy: no change then
     h.kernel.run()
     assert changes == [("busy", [0, 1], 1000), ("idle", [0, 1], 1150)]
+
+
+def test_a_frame_sent_at_once_makes_a_function_due_in_the_same_slot_draw_again():
+    # two AC_VI frames: the first sent at once, the second after its post-transmission backoff; an
+    # AC_VO frame arriving in that very slot (before the AC_VI decision) is sent at once, and the AC_VI
+    # function draws again instead of sending a second frame at the same time
+    def run(vo_at_s=None):
+        h = Harness([[0, 0], [50, 0]], seed=3, mac="edca")
+        enqueue_at(h, 0.010, sender=0, ac="AC_VI")
+        enqueue_at(h, 0.010, sender=0, ac="AC_VI")
+        if vo_at_s is not None:
+            frame = h.frame(0, ac="AC_VO")
+            h.kernel.at(vo_at_s, Priority.SEND).callbacks.append(lambda _e: h.macs["cch"].enqueue(frame))
+        h.kernel.run()
+        return {tx.frame.ac: tx.t_start_s for tx, _, _ in h.ended if tx.t_start_s > 0.010}
+
+    vi_s = run()["AC_VI"]
+    starts = run(vi_s)
+    assert starts["AC_VO"] == vi_s
+    assert starts["AC_VI"] >= vi_s + FRAME_S + aifs_s("AC_VI") - 1e-9
