@@ -2,19 +2,18 @@
 
 At the start of a frame the medium evaluates all candidate receivers with arrays: distance
 (positions extrapolated to that instant), path loss, shadowing (and optional NLOSv blockage),
-fading -> received power. At its end it sums the power of every overlapping frame on the
-same channel into the SINR at each receiver and decides each reception by the first cause
-that applies: out_of_range (infinite loss), below_sensitivity (the mean power with shadowing
-fails the reception model even without interference), half_duplex (the receiver was
-transmitting on that radio), channel_interval (an alternating receiver was tuned away, IEEE
-1609.4), fading (fails with fading), collision (fails only because of interference), else
-delivered. Receivers beyond the channel's candidate range are not evaluated; their power is
-treated as negligible (the default range keeps everything down to 6 dB below the noise floor).
+fading -> received power. With a step reception model (`sinr`, `sensitivity`) its end sums the power
+of every overlapping frame into the SINR at each receiver and decides by the first cause that
+applies: out_of_range (infinite loss), below_sensitivity (the mean power with shadowing fails the
+model even without interference), half_duplex (the receiver was sending on that radio),
+channel_interval (an alternating receiver was tuned away, IEEE 1609.4), fading (fails with fading),
+collision (fails only because of interference), else delivered; an error-rate model decides as
+desim.net.error_reception says. Receivers beyond the candidate range are not evaluated (the default
+range keeps everything down to 6 dB below the noise floor).
 
-Cost: the listeners of each channel and their motion (complex x + iy, velocity, acceleration) are
-cached per World step, so a frame costs one extrapolation to its start instant (the same constant-
-acceleration formula as World.position_at); position-free shadowing (`sample_links_db`) needs no
-coordinates; a reception model offering `min_power_dbm` decides mean and faded power by one
+Cost: the listeners of each channel and their motion are cached per World step, so a frame costs one
+extrapolation to its start instant (desim.geometry.Motion); position-free shadowing (`sample_links_db`)
+needs no coordinates; a reception model offering `min_power_dbm` decides mean and faded power by one
 comparison each; busy time is a plain addition when no other frame is on the air.
 """
 
