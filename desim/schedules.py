@@ -17,6 +17,7 @@ from desim.roles import Role
 from desim.world import World
 
 PHASE_RESOLUTION_S = 1e-3
+"""Default phase grid (schedules.phase_resolution_s): at most 100 wake-ups per 10 Hz period."""
 Handler = Callable[[float, np.ndarray], None]
 
 
@@ -38,11 +39,13 @@ class PeriodicSchedule:
         members: Callable[[World], np.ndarray],
         *,
         phased: bool = False,
+        phase_resolution_s: float = PHASE_RESOLUTION_S,
     ):
         if period_s <= 0:
             raise ValueError(f"schedule {name}: period_s must be > 0")
         self.kernel, self.world, self.name = kernel, world, name
         self.period_s, self.priority, self.members, self.phased = period_s, priority, members, phased
+        self.phase_resolution_s = phase_resolution_s
         self.column = f"phase.{name}"
         self.handlers: list[Handler] = []
         if phased:
@@ -56,10 +59,10 @@ class PeriodicSchedule:
             self._process = self.kernel.process(self._run())
 
     def draw_phase_s(self, vehicle_id: str) -> float:
-        """Phase of one vehicle in [0, period), quantized to PHASE_RESOLUTION_S."""
-        slots = max(int(round(self.period_s / PHASE_RESOLUTION_S)), 1)
+        """Phase of one vehicle in [0, period), quantized to phase_resolution_s."""
+        slots = max(int(round(self.period_s / self.phase_resolution_s)), 1)
         slot = self.kernel.rng.fresh(f"{self.column}/{vehicle_id}").integers(slots)
-        return float(slot * PHASE_RESOLUTION_S)
+        return float(slot * self.phase_resolution_s)
 
     def _phases(self) -> np.ndarray:
         return self.world.column(self.column) if self.phased else np.zeros(self.world.n)
@@ -129,6 +132,7 @@ def standard_schedules(kernel: Kernel, world: World, config) -> Schedules:
             Priority.SEND,
             connected,
             phased=config.bsm_phase == "random",
+            phase_resolution_s=config.phase_resolution_s,
         ),
         superframe=PeriodicSchedule(
             kernel, world, "superframe", 1.0 / config.superframe_hz, Priority.SEND, avs

@@ -44,10 +44,13 @@ NS3_SETTINGS = [
     "radio.cch.tx_power_dbm=20",  # TxPowerStart/End 20 dBm
     "radio.cch.noise_figure_db=7",  # YansWifiPhy RxNoiseFigure 7 dB
     "radio.cch.cca_threshold_dbm=-82",  # CcaSensitivity -82 dBm
+    "radio.cch.cca_ed_threshold_dbm=-62",  # CcaEdThreshold -62 dBm
     "radio.cch.reception={type='nist', detect_dbm=-82.0, detect_snr_db=4.0}",  # ThresholdPreambleDetection
     "radio.cch.shadowing={type='no_shadowing'}",  # the reference has no shadowing
     "radio.cch.candidate_range_m=5000",  # every vehicle a candidate (the reference counts all)
-    "radio.bsm_ac='AC_BE'",  # best effort: ns-3's non-QoS OcbWifiMac
+    "radio.cch.mac='edca'",  # the slotted 802.11 MAC ...
+    "radio.cch.contention='dcf'",  # ... as ns-3's non-QoS OcbWifiMac: CWmin 15, AIFSN 2
+    "schedules.phase_resolution_s=1e-6",  # first packets at U[0, 100 ms), continuous
     "radio.security='certificate'",  # 40 B BSM + 160 B + WSMP + LLC + MAC + FCS = 237 B (ns-3: 236)
     "truth.ssm=false",
     "output.positions=false",
@@ -97,7 +100,8 @@ def build_twin(folder: Path, seed: int) -> Path:
     lane = rng.integers(0, LANES, VEHICLES)
     speed = rng.uniform(25.0, 33.0, VEHICLES)
     vehicles = "\n".join(
-        f'  <vType id="t{i}" length="4.5" minGap="0.5" maxSpeed="{v:.3f}" speedDev="0" sigma="0"/>\n'
+        f'  <vType id="t{i}" length="4.5" minGap="0.1" tau="0.05" decel="9" emergencyDecel="9" '
+        f'maxSpeed="{v:.3f}" speedDev="0" sigma="0"/>\n'
         f'  <vehicle id="v{i:03d}" type="t{i}" depart="0" departPos="{x:.2f}" departLane="{k}" '
         f'departSpeed="{v:.3f}" route="r"/>'
         for i, (x, k, v) in enumerate(zip(x_m, lane, speed, strict=True))

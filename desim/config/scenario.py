@@ -82,6 +82,10 @@ class SchedulesSection(Section):
     bsm_hz: float = Field(10.0, gt=0.0, le=100.0)  # SAE J2945/1: BSM every 100 ms
     superframe_hz: float = Field(1.0, gt=0.0, le=100.0)  # thesis 4.1: every 10 steps
     bsm_phase: Literal["random", "aligned"] = "random"
+    phase_resolution_s: float = Field(1e-3, ge=1e-6, le=0.1)
+    """Grid of the random BSM phases: 1 ms wakes the schedule at most 100 times per period (design
+    choice); with the slotted EDCA MAC, vehicles sharing a 1 ms phase start in the same slot and
+    collide, where real generation times are continuous: use 1e-6 there."""
 
 
 class TruthSection(Section):
