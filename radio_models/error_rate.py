@@ -11,6 +11,8 @@ PLCP header (SIGNAL, 24 bits) goes at the base mode (BPSK 1/2), the rest at the 
 """
 
 from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
 
 import numpy as np
 from scipy.special import erfc
@@ -114,4 +116,45 @@ class NistErrorRate(ErrorRateModel):
         for r in np.unique(rate):
             at = rate == r
             ok[at] &= self.frame_success(sinr[at], bits, float(r)) >= 0.5
+        return ok.reshape(power.shape)
+
+
+_NS3_TABLE = Path(__file__).with_name("ns3_table_log_success_per_bit.txt")
+"""ln(success) per bit of ns-3.37's TableBasedErrorRateModel (its default) for 1910- and 24-bit chunks,
+by rate and SINR (0.05 dB steps, -5..30 dB), from benchmarks/validation/ns3_table_log_success_per_bit.cc."""
+
+
+@cache
+def _ns3_table() -> dict[float, tuple[np.ndarray, np.ndarray]]:
+    """rate -> (SINR dB, ln success per bit): of 1910-bit chunks, of 24-bit ones where those underflow."""
+    data = np.loadtxt(_NS3_TABLE)
+    per_bit = np.where(data[:, 2] > -1e299, data[:, 2], data[:, 3])
+    return {rate: (data[data[:, 0] == rate, 1], per_bit[data[:, 0] == rate]) for rate in RATES_MBPS}
+
+
+@model("reception", "ns3_table")
+class Ns3TableErrorRate(ErrorRateModel):
+    """ns-3.37's default error rate (TableBasedErrorRateModel: AWGN tables of link simulations, Patidar et
+    al., WNS3 2017) as it behaves: success = exp(bits x g(SINR)), g tabulated from ns-3 for 1910-bit
+    chunks (24-bit ones where those underflow) and interpolated linearly (ln success per bit varies by
+    about 1 % over 24..1910 bits); 1 above 30 dB, 0 below -5 dB. Detection as the NIST model."""
+
+    reference_bytes: float = real(236.0, gt=0.0)
+
+    def chunk_success(self, sinr_db, bits, rate_mbps) -> np.ndarray:
+        snr_db, per_bit = _ns3_table()[float(RATES_MBPS[int(rate_index(rate_mbps))])]
+        g = np.interp(
+            np.asarray(sinr_db, dtype=float), snr_db, np.maximum(per_bit, -50.0), left=-50.0, right=0.0
+        )
+        return np.exp(np.asarray(bits, dtype=float) * g)
+
+    def received(self, rx_power_dbm, sinr_db, rate_mbps) -> np.ndarray:
+        power, sinr, rate = np.broadcast_arrays(rx_power_dbm, sinr_db, rate_mbps)
+        ok = np.array(self.detected(power, sinr), ndmin=1)
+        sinr, rate = sinr.reshape(ok.shape), rate.reshape(ok.shape)
+        bits = 16 + 8 * self.reference_bytes + 6
+        for r in np.unique(rate):
+            at = rate == r
+            header = self.chunk_success(sinr[at], SIGNAL_BITS, RATES_MBPS[0])
+            ok[at] &= header * self.chunk_success(sinr[at], bits, float(r)) >= 0.5
         return ok.reshape(power.shape)

@@ -45,7 +45,7 @@ NS3_SETTINGS = [
     "radio.cch.noise_figure_db=7",  # YansWifiPhy RxNoiseFigure 7 dB
     "radio.cch.cca_threshold_dbm=-82",  # CcaSensitivity -82 dBm
     "radio.cch.cca_ed_threshold_dbm=-62",  # CcaEdThreshold -62 dBm
-    "radio.cch.reception={type='nist', detect_dbm=-82.0, detect_snr_db=4.0}",  # ThresholdPreambleDetection
+    "radio.cch.reception={type='ns3_table', detect_dbm=-82.0, detect_snr_db=4.0}",  # TableBased, preamble
     "radio.cch.shadowing={type='no_shadowing'}",  # the reference has no shadowing
     "radio.cch.candidate_range_m=5000",  # every vehicle a candidate (the reference counts all)
     "radio.cch.mac='edca'",  # the slotted 802.11 MAC ...

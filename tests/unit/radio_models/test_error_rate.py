@@ -69,3 +69,16 @@ def test_chunk_success_matches_ns3_nist_error_rate_model():
     ns3 = np.loadtxt(Path(__file__).with_name("data") / "ns3_nist_chunk_success.txt")
     ours = np.array([chunk_success(sinr_db, bits, rate) for rate, sinr_db, bits, _ in ns3])
     np.testing.assert_allclose(ours, ns3[:, 3], rtol=0, atol=1e-12)
+
+
+def test_ns3_table_model_reproduces_ns3_table_based_error_rate_model():
+    # ns-3.37 TableBasedErrorRateModel::GetChunkSuccessRate (its default error model) for every 10 MHz mode,
+    # SINR -2..26 dB, 24 / 500 / 1910 bits; desim tabulates ln(success) per bit for 1910 bits
+    ns3 = np.loadtxt(Path(__file__).with_name("data") / "ns3_table_chunk_success.txt")
+    table = radio_models.create("ns3_table")
+    ours = np.array([table.chunk_success(sinr_db, bits, rate) for rate, sinr_db, bits, _ in ns3])
+    exact = ns3[:, 2] == 1910
+    np.testing.assert_allclose(ours[exact], ns3[exact, 3], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(ours[~exact], ns3[~exact, 3], rtol=0, atol=0.01)  # ln per bit: ~1 % spread
+    # ns-3's tables need about 3 dB less SINR than NIST for a 236 B frame at QPSK 1/2
+    assert table.chunk_success(3.0, 1910, 6.0) > 0.5 > chunk_success(3.0, 1910, 6.0)

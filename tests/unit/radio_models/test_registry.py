@@ -17,7 +17,7 @@ EXPECTED = {
     ],
     "shadowing": ["correlated_lognormal", "lognormal", "no_shadowing", "vehicle_blockage"],
     "fading": ["nakagami", "no_fading", "rayleigh"],
-    "reception": ["nist", "sensitivity", "sinr"],
+    "reception": ["nist", "ns3_table", "sensitivity", "sinr"],
     "latency": ["constant", "empirical", "lognormal_latency", "shifted_gamma", "uniform"],
 }
 
