@@ -82,6 +82,8 @@ class ErrorRateModel(Model):
 
     detect_dbm: float = real(-82.0)
     detect_snr_db: float = real(4.0)
+    reference_bytes: float = real(236.0, gt=0.0)
+    """Frame size of the no-interference decision `received` (the ns-3 reference's 236 B frame)."""
 
     def detected(self, rx_power_dbm, snr_db) -> np.ndarray:
         return (np.asarray(rx_power_dbm) >= self.detect_dbm) & (np.asarray(snr_db) >= self.detect_snr_db)
@@ -89,26 +91,13 @@ class ErrorRateModel(Model):
     def chunk_success(self, sinr_db, bits, rate_mbps) -> np.ndarray:
         raise NotImplementedError
 
-
-@model("reception", "nist")
-class NistErrorRate(ErrorRateModel):
-    """A frame is detected if its power reaches detect_dbm and its SNR detect_snr_db (ns-3.37
-    ThresholdPreambleDetectionModel MinimumRssi -82 dBm, Threshold 4 dB), then decoded with the NIST
-    error rate of its chunks (module docstring); `received` gives the no-interference decision of a
-    frame of reference_bytes at success probability >= 0.5 (for curves and the contract)."""
-
-    reference_bytes: float = real(236.0, gt=0.0)
-    """The ns-3 reference's 236 B frame (../shared/reference/ns3-3.37-80211p)."""
-
-    def chunk_success(self, sinr_db, bits, rate_mbps) -> np.ndarray:
-        return chunk_success(sinr_db, bits, rate_mbps)
-
     def frame_success(self, sinr_db, payload_bits, rate_mbps) -> np.ndarray:
         """Success probability of a frame at one SINR: header at BPSK 1/2 and payload at the data rate."""
-        header = chunk_success(sinr_db, SIGNAL_BITS, RATES_MBPS[0])
-        return header * chunk_success(sinr_db, payload_bits, rate_mbps)
+        header = self.chunk_success(sinr_db, SIGNAL_BITS, RATES_MBPS[0])
+        return header * self.chunk_success(sinr_db, payload_bits, rate_mbps)
 
     def received(self, rx_power_dbm, sinr_db, rate_mbps) -> np.ndarray:
+        """Detected, and a reference_bytes frame at least as likely received as lost (curves, contract)."""
         power, sinr, rate = np.broadcast_arrays(rx_power_dbm, sinr_db, rate_mbps)
         ok = np.array(self.detected(power, sinr), ndmin=1)
         sinr, rate = sinr.reshape(ok.shape), rate.reshape(ok.shape)
@@ -117,6 +106,16 @@ class NistErrorRate(ErrorRateModel):
             at = rate == r
             ok[at] &= self.frame_success(sinr[at], bits, float(r)) >= 0.5
         return ok.reshape(power.shape)
+
+
+@model("reception", "nist")
+class NistErrorRate(ErrorRateModel):
+    """A frame is detected if its power reaches detect_dbm and its SNR detect_snr_db (ns-3.37
+    ThresholdPreambleDetectionModel MinimumRssi -82 dBm, Threshold 4 dB), then decoded with the NIST
+    error rate of its chunks (module docstring)."""
+
+    def chunk_success(self, sinr_db, bits, rate_mbps) -> np.ndarray:
+        return chunk_success(sinr_db, bits, rate_mbps)
 
 
 _NS3_TABLE = Path(__file__).with_name("ns3_table_log_success_per_bit.txt")
@@ -139,22 +138,9 @@ class Ns3TableErrorRate(ErrorRateModel):
     chunks (24-bit ones where those underflow) and interpolated linearly (ln success per bit varies by
     about 1 % over 24..1910 bits); 1 above 30 dB, 0 below -5 dB. Detection as the NIST model."""
 
-    reference_bytes: float = real(236.0, gt=0.0)
-
     def chunk_success(self, sinr_db, bits, rate_mbps) -> np.ndarray:
         snr_db, per_bit = _ns3_table()[float(RATES_MBPS[int(rate_index(rate_mbps))])]
         g = np.interp(
             np.asarray(sinr_db, dtype=float), snr_db, np.maximum(per_bit, -50.0), left=-50.0, right=0.0
         )
         return np.exp(np.asarray(bits, dtype=float) * g)
-
-    def received(self, rx_power_dbm, sinr_db, rate_mbps) -> np.ndarray:
-        power, sinr, rate = np.broadcast_arrays(rx_power_dbm, sinr_db, rate_mbps)
-        ok = np.array(self.detected(power, sinr), ndmin=1)
-        sinr, rate = sinr.reshape(ok.shape), rate.reshape(ok.shape)
-        bits = 16 + 8 * self.reference_bytes + 6
-        for r in np.unique(rate):
-            at = rate == r
-            header = self.chunk_success(sinr[at], SIGNAL_BITS, RATES_MBPS[0])
-            ok[at] &= header * self.chunk_success(sinr[at], bits, float(r)) >= 0.5
-        return ok.reshape(power.shape)
