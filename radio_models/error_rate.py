@@ -120,7 +120,7 @@ class NistErrorRate(ErrorRateModel):
 
 _NS3_TABLE = Path(__file__).with_name("ns3_table_log_success_per_bit.txt")
 """ln(success) per bit of ns-3.37's TableBasedErrorRateModel (its default) for 1910- and 24-bit chunks,
-by rate and SINR (0.05 dB steps, -5..30 dB), from benchmarks/validation/ns3_table_log_success_per_bit.cc."""
+by rate and SINR (0.05 dB steps, -5..30 dB), from benchmarks/validation/ns3_error_rates.cc (log)."""
 
 
 @cache

@@ -65,7 +65,7 @@ def test_the_nist_reception_model_detects_then_decodes():
 
 def test_chunk_success_matches_ns3_nist_error_rate_model():
     # ns-3.37 (Debian libns3-dev) NistErrorRateModel::GetChunkSuccessRate for every 10 MHz OFDM mode,
-    # SINR -2..26 dB, 24 / 500 / 1910 bits (benchmarks/validation/ns3_nist_chunk_success.cc)
+    # SINR -2..26 dB, 24 / 500 / 1910 bits (benchmarks/validation/ns3_error_rates.cc)
     ns3 = np.loadtxt(Path(__file__).with_name("data") / "ns3_nist_chunk_success.txt")
     ours = np.array([chunk_success(sinr_db, bits, rate) for rate, sinr_db, bits, _ in ns3])
     np.testing.assert_allclose(ours, ns3[:, 3], rtol=0, atol=1e-12)
