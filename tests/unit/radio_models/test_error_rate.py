@@ -65,7 +65,7 @@ def test_the_nist_reception_model_detects_then_decodes():
 
 def test_chunk_success_matches_ns3_nist_error_rate_model():
     # ns-3.37 (Debian libns3-dev) NistErrorRateModel::GetChunkSuccessRate for every 10 MHz OFDM mode,
-    # SINR -2..26 dB, 24 / 500 / 1910 bits (benchmarks/validation/ns3_error_rates.cc)
+    # SINR -2..26 dB, 24 / 500 / 1910 bits (benchmarks/validation/ns3_error_rates.cc nist)
     ns3 = np.loadtxt(Path(__file__).with_name("data") / "ns3_nist_chunk_success.txt")
     ours = np.array([chunk_success(sinr_db, bits, rate) for rate, sinr_db, bits, _ in ns3])
     np.testing.assert_allclose(ours, ns3[:, 3], rtol=0, atol=1e-12)
@@ -73,7 +73,7 @@ def test_chunk_success_matches_ns3_nist_error_rate_model():
 
 def test_ns3_table_model_reproduces_ns3_table_based_error_rate_model():
     # ns-3.37 TableBasedErrorRateModel::GetChunkSuccessRate (its default error model) for every 10 MHz mode,
-    # SINR -2..26 dB, 24 / 500 / 1910 bits; desim tabulates ln(success) per bit for 1910 bits
+    # SINR -2..26 dB, 24 / 500 / 1910 bits (ns3_error_rates.cc table); desim tabulates ln(success) per bit
     ns3 = np.loadtxt(Path(__file__).with_name("data") / "ns3_table_chunk_success.txt")
     table = radio_models.create("ns3_table")
     ours = np.array([table.chunk_success(sinr_db, bits, rate) for rate, sinr_db, bits, _ in ns3])
