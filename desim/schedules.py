@@ -2,8 +2,8 @@
 
 A schedule fires every `period_s` at its priority. With per-vehicle phases (e.g. BSMs, so
 that vehicles do not all transmit at the same instant) it wakes once per distinct phase in
-the period and hands the handlers only the rows due then; phases are quantized to 1 ms, so a
-10 Hz schedule wakes at most 100 times per period whatever the number of vehicles.
+the period and hands the handlers only the rows due then; phases are quantized to
+`phase_resolution_s` (schedules.phase_resolution_s).
 """
 
 import math
@@ -16,8 +16,8 @@ from desim.kernel.env import Kernel, Priority
 from desim.roles import Role
 from desim.world import World
 
-PHASE_RESOLUTION_S = 1e-3
-"""Default phase grid (schedules.phase_resolution_s): at most 100 wake-ups per 10 Hz period."""
+PHASE_RESOLUTION_S = 1e-6
+"""Default phase grid (schedules.phase_resolution_s): the kernel's microsecond."""
 Handler = Callable[[float, np.ndarray], None]
 
 
@@ -101,7 +101,8 @@ class Schedules:
     bsm: PeriodicSchedule
     """BSM instants of every connected vehicle, AVs included (schedules.bsm_hz, phased per vehicle)."""
     superframe: PeriodicSchedule
-    """Superframe instants of every AV (schedules.superframe_hz)."""
+    """Superframe instants of every AV (schedules.superframe_hz, phased per AV when superframe_phase =
+    "random")."""
 
     def phase_columns(self, vehicle_id: str) -> dict[str, float]:
         """Static World columns of a departing vehicle: its phase in every phased schedule."""
@@ -113,8 +114,8 @@ class Schedules:
 
 
 def standard_schedules(kernel: Kernel, world: World, config) -> Schedules:
-    """LIDAR frames and superframes for AVs, BSMs for every connected vehicle (AVs included), each BSM
-    sender with its own phase when bsm_phase = "random" (`Schedules.phase_columns` draws it)."""
+    """LIDAR frames and superframes for AVs, BSMs for every connected vehicle (AVs included), each sender
+    with its own phase when bsm_phase / superframe_phase = "random" (`Schedules.phase_columns` draws it)."""
 
     def avs(w: World) -> np.ndarray:
         return w.rows_with_role(Role.AV)
@@ -135,6 +136,13 @@ def standard_schedules(kernel: Kernel, world: World, config) -> Schedules:
             phase_resolution_s=config.phase_resolution_s,
         ),
         superframe=PeriodicSchedule(
-            kernel, world, "superframe", 1.0 / config.superframe_hz, Priority.SEND, avs
+            kernel,
+            world,
+            "superframe",
+            1.0 / config.superframe_hz,
+            Priority.SEND,
+            avs,
+            phased=config.superframe_phase == "random",
+            phase_resolution_s=config.phase_resolution_s,
         ),
     )

@@ -82,6 +82,14 @@ class ErrorRateModel(Model):
 
     detect_dbm: float = real(-82.0)
     detect_snr_db: float = real(4.0)
+    capture_margin_db: float | None = real(None, ge=0.0)
+    """Frame capture: a receiver locked on a frame switches to one that starts within that frame's
+    preamble and is this much stronger (ns-3.37 SimpleFrameCaptureModel Margin 5 dB); None: no capture
+    (ns-3.37's default)."""
+    floor_dbm: float | None = real(None)
+    """Frames weaker than this at a receiver are not seen at all: no detection, no interference, no CCA
+    energy (ns-3.37 YansWifiChannel drops them below RxSensitivity, -101 dBm per 20 MHz: -104 dBm in
+    10 MHz); None: every frame counts."""
     reference_bytes: float = real(236.0, gt=0.0)
     """Frame size of the no-interference decision `received` (the ns-3 reference's 236 B frame)."""
 

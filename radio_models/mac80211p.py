@@ -11,6 +11,11 @@ SIFS_US = 32
 VULNERABLE_US = 11
 """A frame that started less than this ago is not yet sensed by a station deciding to send:
 aCCATime 8 + aRxTxTurnaroundTime 2 + aAirPropagationTime 1 us [IEEE 802.11-2016 Table 17-21, 10 MHz]."""
+ACK_US = 88
+"""An ACK at the base rate, 3 Mb/s in 10 MHz: 40 us preamble + SIGNAL, 6 symbols of 8 us (ns-3.37 WifiPhy)."""
+EIFS_EXTRA_US = SIFS_US + ACK_US
+"""EIFS - DIFS (EIFS - DIFS + AIFS[AC] for EDCA): waited in addition after a reception that failed
+[IEEE 802.11-2016 10.3.2.3.7, 10.22.2.4; ns-3.37 ChannelAccessManager EifsNoDifs]."""
 SLOT_S = SLOT_US / 1e6
 SIFS_S = SIFS_US / 1e6
 

@@ -1,25 +1,32 @@
 """Reception probability and mean received power against distance of one DSRC channel's models.
 
 A curve is what the medium (desim.net.medium) decides for one isolated frame: no interference, so the
-SINR is the received power over the noise floor. The medium delivers a frame only if both the mean
-power with shadowing (else below_sensitivity) and the power with fading (else fading) pass the
-reception model. Without shadowing or blockage and with Nakagami-family fading this has a closed form:
-with the effective threshold x (sensitivity for the `sensitivity` model, max(sensitivity, noise +
-SINR threshold of the rate) for `sinr`) and the mean power W = Pt - PL(d),
+SINR is the received power over the noise floor.
 
-    P(d) = 1[W >= x] * gammaincc(m(d), m(d) x / W)   (m = inf, no fading: the step 1[W >= x]).
+- Step reception models (`sensitivity`, `sinr`): a frame is delivered only if both the mean power with
+  shadowing (else below_sensitivity) and the power with fading (else fading) pass the model. Without
+  shadowing or blockage and with Nakagami-family fading this has a closed form: with the effective
+  threshold x (sensitivity for `sensitivity`, max(sensitivity, noise + SINR threshold of the rate) for
+  `sinr`) and the mean power W = Pt - PL(d),
 
-The indicator is the medium's below_sensitivity rule: fading never rescues a frame whose mean power
-fails. Every other configuration is estimated by Monte Carlo with the channel's own models, drawing
-shadowing (and, with vehicle_blockage, the NLOSv loss of a link behind one vehicle) and fading and
-calling the reception model exactly as the medium does.
+      P(d) = 1[W >= x] * gammaincc(m(d), m(d) x / W)   (m = inf, no fading: the step 1[W >= x]).
+
+- Error-rate models (radio_models.error_rate): a frame is delivered if its faded power is detected and
+  it then decodes, with the model's frame success probability at its SNR for a frame of the model's
+  reference_bytes (desim.net.error_reception); estimated by Monte Carlo over shadowing and fading, each
+  draw contributing its success probability.
+
+Every configuration without a closed form is estimated by Monte Carlo with the channel's own models,
+drawing shadowing (and, with vehicle_blockage, the NLOSv loss of a link behind one vehicle) and fading
+and calling the reception model exactly as the medium does.
 """
 
 import numpy as np
 
 from desim.config import ChannelSection
 from desim.net.medium import Channel
-from radio_models.phy80211p import dbm_to_mw, nakagami_reception_probability
+from radio_models.error_rate import ErrorRateModel
+from radio_models.phy80211p import SERVICE_BITS, TAIL_BITS, dbm_to_mw, nakagami_reception_probability
 
 CLOSED_FORM, MONTE_CARLO = "closed_form", "monte_carlo"
 CLOSED_FORM_FADING = ("no_fading", "rayleigh", "nakagami")
@@ -126,11 +133,15 @@ def _received_counts(
         mean_dbm = mean_dbm - ch.blockage.sample_db(tx_xy, rx_xy, rng, np.ones(shape, dtype=np.int64))
     gain = ch.fading.sample_gain(distance_m, rng)
     rx_dbm = mean_dbm + 10.0 * np.log10(np.maximum(gain, 1e-30))
-    rate = ch.cfg.rate_mbps
-    # medium._decide: the mean power with shadowing (below_sensitivity) and the faded power (fading)
-    ok = ch.reception.received(mean_dbm, mean_dbm - ch.noise_dbm, rate)
-    ok &= ch.reception.received(rx_dbm, rx_dbm - ch.noise_dbm, rate)
-    ok &= np.isfinite(mean_dbm)  # out_of_range
+    rate, model = ch.cfg.rate_mbps, ch.reception
+    if isinstance(model, ErrorRateModel):  # error_reception: detection, then the frame's success rate
+        bits = SERVICE_BITS + 8 * model.reference_bytes + TAIL_BITS
+        snr_db = rx_dbm - ch.noise_dbm
+        ok = np.where(model.detected(rx_dbm, snr_db), model.frame_success(snr_db, bits, rate), 0.0)
+    else:  # medium._decide: the mean power with shadowing (below_sensitivity), the faded power (fading)
+        ok = model.received(mean_dbm, mean_dbm - ch.noise_dbm, rate)
+        ok &= model.received(rx_dbm, rx_dbm - ch.noise_dbm, rate)
+    ok = np.where(np.isfinite(mean_dbm), ok, 0.0)  # out_of_range
     return ok.sum(axis=0)
 
 

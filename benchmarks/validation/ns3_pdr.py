@@ -40,16 +40,10 @@ TWO_RAY_CROSSOVER_M = 555.5
 """ns-3 TwoRayGroundPropagationLossModel crossover 4 pi ht hr / lambda at ht = hr = 1.5 m, 5.89 GHz."""
 
 NS3_SETTINGS = [
+    "radio.preset='ns3_wave'",  # ns-3.37's PHY, CCA and MAC attributes (desim.config.radio_presets)
     "roles.connected_share=1.0",  # every vehicle broadcasts (the reference's 100 nodes)
     "radio.cch.tx_power_dbm=20",  # TxPowerStart/End 20 dBm
-    "radio.cch.noise_figure_db=7",  # YansWifiPhy RxNoiseFigure 7 dB
-    "radio.cch.cca_threshold_dbm=-82",  # CcaSensitivity -82 dBm
-    "radio.cch.cca_ed_threshold_dbm=-62",  # CcaEdThreshold -62 dBm
-    "radio.cch.reception={type='ns3_table', detect_dbm=-82.0, detect_snr_db=4.0}",  # TableBased, preamble
-    "radio.cch.shadowing={type='no_shadowing'}",  # the reference has no shadowing
     "radio.cch.candidate_range_m=5000",  # every vehicle a candidate (the reference counts all)
-    "radio.cch.mac='edca'",  # the slotted 802.11 MAC ...
-    "radio.cch.contention='dcf'",  # ... as ns-3's non-QoS OcbWifiMac: CWmin 15, AIFSN 2
     "schedules.phase_resolution_s=1e-6",  # first packets at U[0, 100 ms), continuous
     "radio.security='certificate'",  # 40 B BSM + 160 B + WSMP + LLC + MAC + FCS = 237 B (ns-3: 236)
     "truth.ssm=false",

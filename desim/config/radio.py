@@ -4,6 +4,7 @@ from typing import Literal
 
 from pydantic import Field, field_validator, model_validator
 
+from desim.config.radio_presets import PRESETS, under
 from desim.config.section import ModelSpec, Section, Zone
 
 
@@ -20,14 +21,17 @@ class ChannelSection(Section):
     """Preamble-detect CCA: busy while a frame this strong is on the air at the device."""
     cca_ed_threshold_dbm: float = -65.0  # 802.11-2016 17.3.10.6: 20 dB above -85 (ns-3.37 CcaEdThreshold -62)
     """Energy-detect CCA (edca MAC): busy while the sum of every frame's power at the device reaches it."""
-    mac: Literal["legacy", "edca"] = "legacy"  # legacy until the whole radio is validated (issue 11)
-    """legacy: desim.net.mac (deferral to sensed frame ends); edca: desim.net.edca (slotted, 802.11-2016)."""
+    mac: Literal["legacy", "edca"] = "edca"  # IEEE 802.11-2016 10.22.2 (validated: README "Radio")
+    """edca: desim.net.edca (slotted, 802.11-2016); legacy: desim.net.mac (deferral to sensed frame ends,
+    no same-slot collisions)."""
     contention: Literal["edca", "dcf"] = "edca"  # 802.11-2016 10.22.2: EDCA per access category
     """edca MAC: AIFS/CW per access category, or dcf: AIFSN 2, CWmin 15 for all (ns-3.37 OcbWifiMac)."""
     pathloss: ModelSpec = ModelSpec(type="two_ray_interference")  # Sommer & Dressler 2011 (Veins default)
     shadowing: ModelSpec = ModelSpec(type="lognormal", sigma_db=3.0)  # 3GPP TR 37.885: 3 dB (LOS)
     fading: ModelSpec = ModelSpec(type="nakagami")  # m 1.5 below 80 m, 0.75 beyond (Veins)
-    reception: ModelSpec = ModelSpec(type="sinr", sensitivity_dbm=-92.0)  # u-blox VERA-P1 at 6 Mb/s
+    reception: ModelSpec = ModelSpec(type="ns3_table", detect_dbm=-92.0)  # ns-3.37 default; u-blox VERA-P1
+    """Error rate of ns-3.37's default model (TableBasedErrorRateModel), preamble detected from -92 dBm
+    (u-blox VERA-P1 sensitivity at 6 Mb/s) and 4 dB SNR; "nist" (Veins's) and the step "sinr" also."""
     vehicle_blockage: bool = False
     """Add NLOSv loss (3GPP TR 37.885) for links whose line of sight crosses other vehicles."""
     candidate_range_m: float | None = Field(None, gt=0.0)
@@ -114,8 +118,26 @@ class RouterSection(Section):
 
 class RadioSection(Section):
     enabled: bool = True
+    preset: Literal["none", "ns3_wave"] = "none"
+    """Channel settings under the scenario's own (desim.config.radio_presets): ns3_wave mirrors ns-3.37."""
     cch: ChannelSection = ChannelSection()
     sch: ServiceChannelSection = ServiceChannelSection()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _preset(cls, data):
+        """Both channels' settings start from the preset's, then the scenario's keys apply."""
+        if not isinstance(data, dict) or data.get("preset", "none") not in PRESETS:
+            return data  # not a preset name: the field's own check says what is allowed
+        preset = PRESETS[data.get("preset", "none")]
+        if not preset:
+            return data
+        out = dict(data)
+        for channel in ("cch", "sch"):
+            given = out.get(channel, {})
+            if isinstance(given, dict):
+                out[channel] = under(preset, given)
+        return out
 
     @field_validator("sch", mode="before")
     @classmethod

@@ -82,10 +82,14 @@ class SchedulesSection(Section):
     bsm_hz: float = Field(10.0, gt=0.0, le=100.0)  # SAE J2945/1: BSM every 100 ms
     superframe_hz: float = Field(1.0, gt=0.0, le=100.0)  # thesis 4.1: every 10 steps
     bsm_phase: Literal["random", "aligned"] = "random"
-    phase_resolution_s: float = Field(1e-3, ge=1e-6, le=0.1)
-    """Grid of the random BSM phases: 1 ms wakes the schedule at most 100 times per period (design
-    choice); with the slotted EDCA MAC, vehicles sharing a 1 ms phase start in the same slot and
-    collide, where real generation times are continuous: use 1e-6 there."""
+    superframe_phase: Literal["random", "aligned"] = "random"
+    """random: each AV sends its superframes at its own phase of the period (AVs' clocks are not
+    synchronized; design choice); aligned: all at the period boundary, where under the EDCA MAC they all
+    find the medium idle and start in the same slot."""
+    phase_resolution_s: float = Field(1e-6, ge=1e-6, le=0.1)
+    """Grid of the random phases: 1 us, as continuous as the kernel's clock (vehicles sharing a phase start
+    in the same EDCA slot and collide, where real generation times differ); coarser grids wake a
+    schedule fewer times per period."""
 
 
 class TruthSection(Section):

@@ -90,7 +90,7 @@ def assemble(
     stepper.arrival_hooks.append(fleet.on_arrival)
     core = Core(config, kernel, world, bridge, stepper, schedules, recorder)
     collisions, conflicts, positions = _truth_logs(core, folder)
-    visibility = Visibility(world)
+    visibility = Visibility(world, keep_s=config.fusion.window_s + config.fusion.evaluation_delay_s)
     q_m2ps3 = process_noise_q_m2ps3(schedules.sensing.period_s, config.perception.accel_sigma_mps2)
     perception = Perception(
         config.perception,

@@ -25,6 +25,7 @@ from desim.fusion.decisions import decide_combinatorial
 from desim.fusion.received import OwnBoxes, Received, received_objects
 from desim.fusion.records import Contributor, Correction, Evaluation
 from desim.kernel.env import Kernel, Priority
+from desim.roles import Role
 from desim.world import World
 
 
@@ -64,7 +65,7 @@ class CooperativeFusion:
         """Schedule handler: remember the AVs' boxes now; evaluate them evaluation_delay_s later (rows are
         found again then)."""
         ids = [self.world.ids[r] for r in rows]
-        self.own_boxes.remember(now_s, self.world, rows)
+        self.own_boxes.remember(now_s, self.world, self.world.rows_with_role(Role.AV).nonzero()[0])
 
         def run(_event):
             t_s = self.kernel.now

@@ -63,9 +63,11 @@ class OwnBoxes:
         """Superframe instant (ms) -> (AV -> index, (xy, heading, length, width) of the AVs' boxes then)."""
 
     def remember(self, now_s: float, world, rows: np.ndarray) -> None:
+        """The boxes of the AVs in `rows` now (extrapolated from the last SUMO step)."""
         w = world
+        z_m = w.motion(rows).at(now_s)
         box = (
-            np.column_stack((w.x_m[rows], w.y_m[rows])),
+            np.column_stack((z_m.real, z_m.imag)),
             w.heading_rad[rows],
             w.length_m[rows],
             w.width_m[rows],

@@ -13,6 +13,8 @@ LON_UNAVAILABLE = 1800000001  # J2735 DE_Longitude (1/10 micro degree)
 HEADING_UNAVAILABLE = 28800  # J2735 DE_Heading (0.0125 deg)
 HEADING_UNIT_DEG = 0.0125  # J2735 DE_Heading
 MINUTE_MS = 60000  # J2735 DE_DSecond: ms within the minute; 60000..60999 leap second, 65535 unavailable
+SEC_MARK_S = 1e-3
+"""Resolution of a J2735 DSecond (secMark): message times travel rounded to the millisecond."""
 MSG_COUNT_MODULUS = 128  # J2735 DE_MsgCount 0..127
 
 

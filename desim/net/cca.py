@@ -3,13 +3,19 @@
 A device senses its channel busy while it transmits, while a frame whose own power at it reaches the
 preamble-detect threshold is on the air, or while the sum of the powers of every frame on the air at
 it reaches the energy-detect threshold [IEEE 802.11-2016 17.3.10.6]. The medium calls `on_start(tx)`
-and `on_end(tx)`; the listener of the channel (its MAC) hears `on_busy(devices, t_s)` and
+and `on_end(tx, failed)`; the listener of the channel (its MAC) hears `on_busy(devices, t_s)` and
 `on_idle(devices, t_s)` with the devices whose sensed state changed. The work per frame is array
 code over the frame's candidate receivers and its sender, never a loop over devices.
+
+A device whose last locked reception failed (error-rate reception) counts its AIFS from EIFS_EXTRA_US
+after that reception's end, until it decodes a frame again (`aifs_from_s`) [IEEE 802.11-2016
+10.3.2.3.7].
 """
 
 import numpy as np
 
+from desim.net.frames import DELIVERED
+from radio_models.mac80211p import EIFS_EXTRA_US
 from radio_models.phy80211p import dbm_to_mw
 
 
@@ -42,6 +48,8 @@ class ChannelSense:
         """[n] float, s: start of each device's latest idle period (kept while busy)."""
         self.busy_since_s = np.zeros(0)
         """[n] float, s: start of each device's latest busy period."""
+        self.eifs_until_s = np.zeros(0)
+        """[n] float, s: after a failed reception, its end + EIFS_EXTRA_US (AIFS counts from there)."""
 
     def ensure(self, n: int) -> None:
         """Grow the arrays to n devices (new devices sense idle since t = 0)."""
@@ -51,6 +59,7 @@ class ChannelSense:
             self.power_mw, self.on_air, self.detected = map(grow, (self.power_mw, self.on_air, self.detected))
             self.sending, self.busy = grow(self.sending), grow(self.busy)
             self.idle_since_s, self.busy_since_s = grow(self.idle_since_s), grow(self.busy_since_s)
+            self.eifs_until_s = grow(self.eifs_until_s)
 
     def sensed_idle_since_s(self, device: int, t_s: float, vulnerable_s: float) -> float | None:
         """Start of the idle period the device senses at t_s, or None if busy. A busy period that
@@ -61,6 +70,15 @@ class ChannelSense:
         if not self.sending[device] and t_s - self.busy_since_s[device] < vulnerable_s:
             return float(self.idle_since_s[device])
         return None
+
+    def aifs_from_s(self, device: int, idle_s: float) -> float:
+        """The instant a device's AIFS counts from, for an idle period that began at idle_s (EIFS)."""
+        return max(idle_s, float(self.eifs_until_s[device])) if device < len(self.eifs_until_s) else idle_s
+
+    def received(self, decoded: np.ndarray, failed: np.ndarray, t_s: float) -> None:
+        """Locked receptions ended at t_s: `decoded` devices clear their EIFS, `failed` ones start one."""
+        self.eifs_until_s[decoded] = 0.0
+        self.eifs_until_s[failed] = t_s + EIFS_EXTRA_US / 1e6
 
     def change(self, tx, sign: int, t_s: float) -> None:
         """Add (sign 1, at its start) or remove (sign -1, at its end) a frame, then report changes."""
@@ -110,9 +128,16 @@ class Cca:
         """A frame (desim.net.medium.Transmission) went on the air now."""
         self.sense[tx.channel.kind].change(tx, 1, self.now())
 
-    def on_end(self, tx) -> None:
-        """A frame left the air now."""
-        self.sense[tx.channel.kind].change(tx, -1, self.now())
+    def on_end(self, tx, outcome: np.ndarray) -> None:
+        """A frame left the air now; `outcome` per candidate (error-rate reception: its locked receivers
+        that did not decode it use EIFS)."""
+        sense = self.sense[tx.channel.kind]
+        if tx.locked is not None:
+            sense.ensure(len(tx.power_mw))
+            locked = tx.candidates[tx.locked]
+            ok = outcome[tx.locked] == DELIVERED
+            sense.received(locked[ok], locked[~ok], self.now())
+        sense.change(tx, -1, self.now())
 
 
 class NoCca:
@@ -121,5 +146,5 @@ class NoCca:
     def on_start(self, tx) -> None:
         pass
 
-    def on_end(self, tx) -> None:
+    def on_end(self, tx, outcome: np.ndarray) -> None:
         pass

@@ -14,6 +14,8 @@ counts the frames of all of them. With `contention="dcf"` a device has one funct
   each idle slot only, not at the AIFS boundary (ns-3.37 ChannelAccessManager::UpdateBackoff counts
   that boundary for QoS only).
 - Post-transmission backoff: a new counter after each own frame, counted down even with an empty queue.
+- EIFS: after a reception it failed to decode, a device waits EIFS - DIFS more before its AIFS
+  (desim.net.cca `aifs_from_s`) [10.3.2.3.7].
 - A frame that started less than VULNERABLE_US before a device decides is not sensed by it: stations
   whose counters reach 0 in the same slot transmit together (same-slot collisions).
 - Internal collision: functions of one device reaching 0 in the same slot: the highest category
@@ -137,7 +139,7 @@ class EdcaMac(SenseListener):
         if b.counter is not None:  # a countdown is under way (the queue was not empty, or post-backoff)
             return
         idle_s = self.sense.sensed_idle_since_s(device, now, VULNERABLE_US / 1e6)
-        idle_for_us = -1 if idle_s is None else _us(now) - _us(idle_s)
+        idle_for_us = -1 if idle_s is None else _us(now) - _us(self.sense.aifs_from_s(device, idle_s))
         if idle_for_us >= b.aifs_us and self._fits(device, now, frame):
             self._send(b)
             return
@@ -154,7 +156,7 @@ class EdcaMac(SenseListener):
         for device in self._contending(devices):
             for b in self.functions[device].values():
                 if b.counter is not None and b.ref_us is None and not b.away:
-                    self._count_from(b, _us(t_s))
+                    self._count_from(b, _us(self.sense.aifs_from_s(device, t_s)))
 
     def _contending(self, devices: np.ndarray) -> list[int]:
         inside = devices[devices < len(self.counting)]
@@ -176,7 +178,7 @@ class EdcaMac(SenseListener):
         idle_s = sense.sensed_idle_since_s(b.device, now, VULNERABLE_US / 1e6)
         if idle_s is None:
             return
-        self._count_from(b, max(_us(idle_s), floor_us))
+        self._count_from(b, max(_us(sense.aifs_from_s(b.device, idle_s)), floor_us))
         if sense.busy[b.device] and b.counting:  # a frame it cannot sense yet
             self._freeze(b, _us(float(sense.busy_since_s[b.device])), VULNERABLE_US)
 

@@ -4,25 +4,36 @@ decide it: on each frame's instantaneous power, with receiver state.
 At a frame's start, a candidate detects its preamble if the frame's power (path loss, shadowing and this
 frame's fading) reaches the model's detect_dbm and its SNR against noise plus the frames already on the
 air reaches detect_snr_db; a receiver not transmitting and not locked on an earlier frame still on the
-air locks on it (ns-3.37 default: no frame capture, so a later frame never takes the lock). At its end,
-each locked receiver decodes it chunk by chunk: the SINR is constant between the start and end instants
-of the overlapping frames; the PLCP header (the first 40 us) at the base mode, the rest at the data rate;
-success = product of the chunks' success rates, decided by a draw from the channel's stream.
+air locks on it. A receiver already locked gives its lock up only
+- to a stronger frame starting within PREAMBLE_DETECTION_S of the locked one: frames whose preambles
+  arrive together compete and the strongest is kept, and if it is then not detected (SNR against the
+  others) neither is (ns-3.37 PhyEntity::EndPreambleDetectionPeriod, PreambleDetectionDuration 4 us);
+- with frame capture (the model's capture_margin_db), to a frame stronger by the margin that starts
+  within the locked frame's preamble (ns-3.37 SimpleFrameCaptureModel; off by default, as in ns-3).
+At its end, each locked receiver decodes it chunk by chunk: the SINR is constant between the start and
+end instants of the overlapping frames; the PLCP header (the first 40 us) at the base mode, the rest at
+the data rate; success = product of the chunks' success rates, decided by a draw from the channel's
+stream. Frames below the model's floor_dbm at a receiver are not seen there (no power anywhere).
 
 Causes (the first that applies, desim.net.frames): out_of_range; below_sensitivity (the frame's power
 misses detect_dbm, or its SNR detect_snr_db against noise alone); half_duplex; channel_interval;
-collision (not detected or not locked because of other frames, or lost in decoding where noise alone
-would have let it through); fading (lost at the SNR of its faded power); else delivered.
+receiver_busy (the receiver was locked on another frame when this one began); collision (not detected
+because of other frames, its lock taken by a stronger frame, or lost in decoding where noise alone would
+have let it through); fading (lost at the SNR of its faded power); else delivered.
 """
 
 import numpy as np
 
-from desim.net.frames import COLLISION, DELIVERED, FADING
+from desim.net.frames import COLLISION, DELIVERED, FADING, RECEIVER_BUSY
 from radio_models.error_rate import SIGNAL_BITS
 from radio_models.phy80211p import PREAMBLE_US, RATES_MBPS, SIGNAL_US
 
 HEADER_S = (PREAMBLE_US + SIGNAL_US) / 1e6
 """Preamble + SIGNAL: sent before the data at the base mode [IEEE 802.11-2016 17.3.2, 10 MHz]."""
+PREAMBLE_DETECTION_S = 4e-6
+"""Frames starting within this of each other compete for the lock (ns-3.37 PreambleDetectionDuration)."""
+CAPTURE_WINDOW_S = PREAMBLE_US / 1e6
+"""Frame capture switches to a frame that starts within the locked frame's preamble (10 MHz: 32 us)."""
 
 
 def interference_mw(candidates: np.ndarray, frames) -> np.ndarray:
@@ -35,17 +46,50 @@ def interference_mw(candidates: np.ndarray, frames) -> np.ndarray:
 
 
 def lock_at_start(channel, tx, on_air: list) -> None:
-    """Detection and lock of a frame starting now: sets tx.locked (bool per candidate) and the channel's
-    per-device lock."""
+    """Detection and lock of a frame starting now: sets tx.locked and tx.busy (bool per candidate), the
+    locks it takes from frames on the air (their `locked`) and the channel's per-device lock."""
     cand, model = tx.candidates, channel.reception
     rx_mw = np.power(10.0, tx.rx_dbm / 10.0)
     snr_db = 10.0 * np.log10(rx_mw / (channel.noise_mw + interference_mw(cand, on_air)))
     detected = model.detected(tx.rx_dbm, snr_db)
-    free = channel.locked_until_s[cand] <= tx.t_start_s
     senders = {o.frame.device for o in on_air}
     sending = np.isin(cand, list(senders)) if senders else np.zeros(len(cand), bool)
-    tx.locked = detected & free & ~sending
-    channel.locked_until_s[cand[tx.locked]] = tx.t_end_s
+    held = channel.locked_until_s[cand] > tx.t_start_s
+    released, competed = _release(channel, tx, held, on_air) if held.any() else (held, held)
+    tx.locked = detected & ~sending & (~held | released)
+    tx.busy = held & ~released & ~competed
+    taken, freed = cand[tx.locked], cand[released & ~tx.locked]
+    channel.locked_until_s[taken], channel.lock_tx[taken] = tx.t_end_s, tx.tx_id
+    channel.locked_until_s[freed], channel.lock_tx[freed] = tx.t_start_s, -1
+
+
+def _release(channel, tx, held: np.ndarray, on_air: list) -> tuple[np.ndarray, np.ndarray]:
+    """Per candidate: whether its lock on an earlier frame ends now (module docstring: preamble detection
+    and capture; those frames lose the candidate, their `locked` is cleared), and whether this frame
+    competed with that frame's preamble (lost to it: a collision, not a busy receiver)."""
+    cand, released = tx.candidates, np.zeros(len(tx.candidates), bool)
+    competed = np.zeros(len(cand), bool)
+    margin_db = channel.reception.capture_margin_db
+    lock_tx = channel.lock_tx[cand]
+    for o in on_air:
+        age_s = tx.t_start_s - o.t_start_s
+        if age_s > PREAMBLE_DETECTION_S and (margin_db is None or age_s > CAPTURE_WINDOW_S):
+            continue
+        at = (held & (lock_tx == o.tx_id)).nonzero()[0]
+        if not len(at):
+            continue
+        old_mw, new_mw = o.power_mw[cand[at]], tx.power_mw[cand[at]]
+        if age_s <= PREAMBLE_DETECTION_S:
+            competed[at] = True
+            others_mw = channel.noise_mw + interference_mw(cand[at], [x for x in on_air if x is not o])
+            old_snr_db = 10.0 * np.log10(old_mw / (others_mw + new_mw))
+            gives_up = (new_mw > old_mw) | ~channel.reception.detected(10.0 * np.log10(old_mw), old_snr_db)
+        else:
+            gives_up = new_mw >= old_mw * 10.0 ** (margin_db / 10.0)
+        at = at[gives_up]
+        released[at] = True
+        o.locked[o.candidates.searchsorted(cand[at])] = False
+    return released, competed
 
 
 def decode_at_end(channel, tx, overlapping: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -72,4 +116,5 @@ def decode_at_end(channel, tx, overlapping: list) -> tuple[np.ndarray, np.ndarra
     draw = channel.rng.random(len(cand))
     outcome = np.where(draw < success, DELIVERED, np.where(draw < alone, COLLISION, FADING)).astype(np.int8)
     outcome[~tx.locked] = COLLISION
+    outcome[tx.busy] = RECEIVER_BUSY
     return outcome, worst_db, ~model.detected(tx.rx_dbm, snr_db)  # not detectable even without others

@@ -15,6 +15,7 @@ OUTCOMES = (
     "stale",
     "decode_error",
     "cellular_loss",
+    "receiver_busy",
 )
 (
     DELIVERED,
@@ -29,6 +30,7 @@ OUTCOMES = (
     STALE,
     DECODE_ERROR,
     CELLULAR_LOSS,
+    RECEIVER_BUSY,
 ) = range(len(OUTCOMES))
 
 

@@ -70,6 +70,7 @@ class Transmission:
     any_alternating: bool = True  # whether a candidate may be a 1609.4 alternating device
     end_event: object = None  # the kernel event at t_end_s
     locked: np.ndarray | None = None  # error-rate reception: candidates locked on this frame
+    busy: np.ndarray | None = None  # error-rate reception: candidates locked on another frame at its start
 
 
 def _faded_dbm(channel: "Channel", distance_m: np.ndarray, mean_rx_dbm: np.ndarray) -> np.ndarray:
@@ -116,6 +117,11 @@ class Channel:
         `received` on mean and faded power."""
         self.locked_until_s = np.zeros(0)
         """Error-rate reception: end of the frame each device is locked on."""
+        self.lock_tx = np.zeros(0, np.int64)
+        """Error-rate reception: tx_id of the frame each device is locked on (-1: none)."""
+        floor = getattr(self.reception, "floor_dbm", None)
+        self.floor_mw = 0.0 if floor is None else dbm_to_mw(floor)
+        """Frames weaker than this at a receiver have no power there (not seen)."""
         self.blockage = radio_models.create("vehicle_blockage") if cfg.vehicle_blockage else None
         self.noise_dbm = thermal_noise_dbm(10e6, cfg.noise_figure_db)
         self.noise_mw = dbm_to_mw(self.noise_dbm)
@@ -152,6 +158,7 @@ class Channel:
             self.busy_until_s = np.concatenate((self.busy_until_s, np.zeros(pad)))
             self.device_power_dbm = np.concatenate((self.device_power_dbm, np.full(pad, np.nan)))
             self.locked_until_s = np.concatenate((self.locked_until_s, np.zeros(pad)))
+            self.lock_tx = np.concatenate((self.lock_tx, np.full(pad, -1, np.int64)))
 
     def keep_recent(self, tx: "Transmission", duration_s: float) -> None:
         """Add a frame to `recent`, dropping those that can no longer overlap a frame on the air."""
@@ -227,6 +234,8 @@ class Medium:
         rx_dbm = _faded_dbm(channel, distance_m, mean_rx_dbm)
         rx_mw = np.multiply(rx_dbm, DB_TO_NEPER)
         np.exp(rx_mw, rx_mw)  # 10^(P / 10) mW
+        if channel.floor_mw:
+            rx_mw[rx_mw < channel.floor_mw] = 0.0
         power_mw = np.zeros(devices.n)
         power_mw[cand] = rx_mw
         t_end_s = now + duration_s
@@ -303,7 +312,6 @@ class Medium:
         return latest_s
 
     def _end(self, tx: Transmission) -> None:
-        self.cca.on_end(tx)
         channel, cand = tx.channel, tx.candidates
         t_start_s, t_end_s = tx.t_start_s, tx.t_end_s
         overlapping = [
@@ -325,6 +333,7 @@ class Medium:
             outcome = self._receiver_state(tx, overlapping, outcome, below)
         else:
             outcome = self._decide(tx, overlapping, sinr_db)
+        self.cca.on_end(tx, outcome)
         arrival_s = np.divide(tx.distance_m, SPEED_OF_LIGHT_MPS)
         arrival_s += t_end_s
         self.out.put(

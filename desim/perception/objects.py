@@ -6,12 +6,14 @@ from desim.messages import ObjectType, Superframe, temporary_id
 
 
 def superframe_of(world, row: int, t_s: float, *, object_ids, xy_m, vel_mps, cov_m2, age_s) -> Superframe:
-    """The superframe of the AV in World row `row` at t_s (every object a vehicle, thesis 4.1.2)."""
+    """The superframe of the AV in World row `row` at t_s (every object a vehicle, thesis 4.1.2); its
+    reference position is the AV's at t_s (extrapolated from the last SUMO step)."""
+    ref_m = world.motion(np.array([row])).at(t_s)[0]
     return Superframe(
         sender_id=temporary_id(world.ids[row]),
         t_s=t_s,
-        ref_x_m=float(world.x_m[row]),
-        ref_y_m=float(world.y_m[row]),
+        ref_x_m=float(ref_m.real),
+        ref_y_m=float(ref_m.imag),
         ref_heading_rad=float(world.heading_rad[row]),
         object_ids=np.asarray(object_ids, dtype=np.int64) % 65536,
         xy_m=xy_m,

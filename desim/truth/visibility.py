@@ -7,17 +7,19 @@ Perception hands each frame over (`put(LidarFrame)`); the superframe schedule ta
 
 import numpy as np
 
+from desim.messages.units import SEC_MARK_S
 from desim.perception.records import LidarFrame
 
 
 class Visibility:
-    """put(LidarFrame) keeps the last frame; on_superframe_instant keeps what the AVs saw at that instant."""
+    """put(LidarFrame) keeps the last frame; on_superframe_instant keeps what the AVs saw at that instant,
+    for `keep_s` (a superframe is graded as long as fusion may use it: window + evaluation delay)."""
 
-    def __init__(self, world):
-        self.world = world
+    def __init__(self, world, *, keep_s: float):
+        self.world, self.keep_s = world, keep_s
         self._frame = LidarFrame([], np.zeros((0, 0)), np.zeros((0, 0), int), [])
         self._index: dict[str, int] = {}
-        self._at_superframe: dict[str, tuple[float, set[str]]] = {}
+        self._at_superframe: dict[str, list[tuple[float, set[str]]]] = {}
 
     def put(self, frame: LidarFrame) -> None:
         self._frame, self._index = frame, {v: i for i, v in enumerate(frame.sensors)}
@@ -33,9 +35,13 @@ class Visibility:
         """Schedule handler: what each AV due now saw in its frame of this instant."""
         for row in rows:
             vid = self.world.ids[row]
-            self._at_superframe[vid] = (now_s, self.visible(vid))
+            kept = [
+                (t_s, seen) for t_s, seen in self._at_superframe.get(vid, []) if now_s - t_s <= self.keep_s
+            ]
+            self._at_superframe[vid] = [*kept, (now_s, self.visible(vid))]
 
     def seen_by(self, vehicle_id: str, t_s: float) -> set[str]:
-        """Vehicles the AV's LIDAR hit in the frame of its superframe of t_s (empty if not that one)."""
-        t_seen, seen = self._at_superframe.get(vehicle_id, (None, set()))
-        return seen if t_seen is not None and abs(t_seen - t_s) < 1e-6 else set()
+        """Vehicles the AV's LIDAR hit in the frame of its superframe of t_s (empty if not that one); t_s as
+        received, to the secMark's millisecond."""
+        kept = self._at_superframe.get(vehicle_id, [])
+        return next((seen for t_seen, seen in kept if abs(t_seen - t_s) <= SEC_MARK_S / 2), set())

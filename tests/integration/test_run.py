@@ -84,11 +84,14 @@ class Probe:
         ctx.stepper.step_hooks.append(self.on_step)
         for name, schedule in named.items():
             schedule.subscribe(
-                lambda t, rows, name=name: self.calls[name].append((t, list(rows), self.roles(rows)))
+                lambda t, rows, name=name: self.calls[name].append((t, self.ids(rows), self.roles(rows)))
             )
 
     def roles(self, rows):
         return set(self.ctx.world.role[rows].tolist())
+
+    def ids(self, rows):
+        return [self.ctx.world.ids[r] for r in rows]
 
     def on_step(self, data):
         w = self.ctx.world
@@ -124,7 +127,12 @@ def test_kernel_clock_world_and_schedules_in_a_full_lane_change_run(tmp_path):
     assert all(roles <= {int(Role.AV), int(Role.CONNECTED)} for _, _, roles in bsm)
     assert {int(Role.CONNECTED), int(Role.AV)} <= set().union(*(r for _, _, r in bsm))
     assert all(abs(t * 10 - round(t * 10)) < 1e-6 for t, _, _ in sensing)  # on the 100 ms grid
-    assert all(abs(t - round(t)) < 1e-6 for t, _, _ in superframe)  # on whole seconds
+    # each AV at its own phase (superframe_phase "random"), then every whole second
+    senders = {vid for _, ids, _ in superframe for vid in ids}
+    assert len({t % 1.0 for t, _, _ in superframe}) > 1
+    for vid in senders:
+        times = [t for t, ids, _ in superframe if vid in ids]
+        assert all(abs(b - a - 1.0) < 1e-6 for a, b in zip(times, times[1:], strict=False))
     # 10 Hz BSMs: each connected vehicle sends about 10 per second it spends in the network.
     n_bsm_slots = sum(len(rows) for _, rows, _ in bsm)
     connected = vehicles[vehicles.role.isin(["av", "connected"])]

@@ -128,6 +128,8 @@ def test_radio_command_writes_curves_and_airtimes(tmp_path, cli):
         tmp_path / "radio",
         "--set",
         "radio.cch.shadowing={type='no_shadowing'}",
+        "--set",
+        "radio.cch.reception={type='sinr', sensitivity_dbm=-92.0}",
         "--max-distance",
         "800",
     )
@@ -135,7 +137,7 @@ def test_radio_command_writes_curves_and_airtimes(tmp_path, cli):
     for name in ("radio_cch.csv", "radio_sch.csv", "airtime.csv", "radio.png"):
         assert (tmp_path / "radio" / name).stat().st_size > 0
     assert (tmp_path / "radio/radio.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert "closed_form" in stdout and "monte_carlo" in stdout  # CCH without shadowing has a closed form
+    assert "closed_form" in stdout and "monte_carlo" in stdout  # a step model without shadowing: closed form
     status, _, stderr = cli("radio", "lane_change/setting1", "--set", "radio.cch.fading={type='nope'}")
     assert status == 2 and "radio.cch.fading" in stderr and "nakagami" in stderr
 

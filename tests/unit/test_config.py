@@ -74,19 +74,54 @@ def test_scenario_root_is_the_shipped_scenarios_folder():
 
 
 @pytest.mark.parametrize(
-    ("override", "message"),
+    ("overrides", "message"),
     [
-        ("radio.cch.mac='slotted'", "radio.cch.mac: Input should be 'legacy' or 'edca'"),
-        ("radio.sch.contention='dcf'", "radio.sch: contention='dcf' needs mac='edca'"),
+        (["radio.cch.mac='slotted'"], "radio.cch.mac: Input should be 'legacy' or 'edca'"),
+        (
+            ["radio.sch.mac='legacy'", "radio.sch.contention='dcf'"],
+            "radio.sch: contention='dcf' needs mac='edca'",
+        ),
     ],
 )
-def test_mac_keys_fail_in_one_line(override, message):
+def test_mac_keys_fail_in_one_line(overrides, message):
     with pytest.raises(ConfigError, match=message) as error:
-        load_scenario("lane_change/setting1", [override])
+        load_scenario("lane_change/setting1", overrides)
     assert "\n" not in str(error.value)
 
 
-def test_mac_keys_default_to_the_legacy_mac():
-    c, _ = load_scenario("lane_change/setting1", ["radio.cch.mac='edca'", "radio.cch.contention='dcf'"])
+def test_mac_keys_default_to_the_slotted_edca_mac():
+    c, _ = load_scenario("lane_change/setting1", ["radio.cch.contention='dcf'", "radio.sch.mac='legacy'"])
     assert (c.radio.cch.mac, c.radio.cch.contention, c.radio.sch.mac) == ("edca", "dcf", "legacy")
+    assert c.radio.sch.contention == "edca" and c.radio.cch.reception.type == "ns3_table"
     assert (c.radio.cch.cca_threshold_dbm, c.radio.cch.cca_ed_threshold_dbm) == (-85.0, -65.0)
+
+
+def test_the_ns3_wave_preset_sets_both_channels_under_the_scenario_s_own_keys():
+    c, _ = load_scenario(
+        "lane_change/setting1",
+        ["radio.preset='ns3_wave'", "radio.cch.reception.detect_dbm=-90", "radio.sch.noise_figure_db=9"],
+    )
+    cch, sch = c.radio.cch, c.radio.sch
+    assert (cch.mac, cch.contention, cch.cca_threshold_dbm, cch.cca_ed_threshold_dbm) == (
+        "edca",
+        "dcf",
+        -82,
+        -62,
+    )
+    assert cch.reception.type == "ns3_table" and cch.reception.params == {
+        "detect_dbm": -90,  # the scenario's key wins
+        "detect_snr_db": 4.0,
+        "floor_dbm": -104.0,
+    }
+    assert (cch.noise_figure_db, sch.noise_figure_db, sch.number, sch.shadowing.type) == (
+        7,
+        9,
+        172,
+        "no_shadowing",
+    )
+    other, _ = load_scenario(
+        "lane_change/setting1", ["radio.preset='ns3_wave'", "radio.cch.reception={type='nist'}"]
+    )
+    assert other.radio.cch.reception.type == "nist" and other.radio.cch.reception.params == {}  # replaced
+    plain, _ = load_scenario("lane_change/setting1")
+    assert plain.radio.preset == "none" and plain.radio.cch.noise_figure_db == 5.0

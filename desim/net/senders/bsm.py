@@ -30,10 +30,11 @@ class BsmSender:
             xy = np.column_stack((w.x_m, w.y_m))
             rows = rows[self.congestion.admit(now_s, devices, xy[rows], xy)]
         ids = [w.ids[r] for r in rows]
+        z_m = w.motion(rows).at(now_s)  # positions at the generation instant, between SUMO steps
         fields = messages.bsm_fields(
             ids,
-            x_m=w.x_m[rows],
-            y_m=w.y_m[rows],
+            x_m=z_m.real,
+            y_m=z_m.imag,
             heading_rad=w.heading_rad[rows],
             speed_mps=w.speed_mps[rows],
             accel_mps2=w.accel_mps2[rows],

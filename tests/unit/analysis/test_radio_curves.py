@@ -149,7 +149,7 @@ def test_vehicle_blockage_is_a_monte_carlo_nlosv_link():
 
 
 def test_default_channel_is_monte_carlo_over_two_ray():
-    d = np.linspace(0.0, 1500.0, 61)
+    d = np.linspace(0.0, 3000.0, 61)  # Nakagami m = 0.75 lifts a few frames far beyond the mean-power range
     curves = channel_curves(RadioSection().cch, d, rng(), n_monte_carlo=500)
     assert curves["method"] == "monte_carlo"
     p = curves["reception_probability"]

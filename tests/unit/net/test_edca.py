@@ -230,7 +230,7 @@ def test_saturated_broadcast_collisions_match_bianchi_without_doubling(n, ac, un
 
 
 def test_the_dsrc_path_builds_the_mac_each_channel_names():
-    cfg = RadioSection(cch=channel_cfg(178, mac="edca", contention="dcf"), sch=channel_cfg(172))
+    cfg = RadioSection(cch=channel_cfg(178, mac="edca", contention="dcf"), sch=channel_cfg(172, mac="legacy"))
     h = Harness([[0, 0], [50, 0]])
     rng = h.kernel.rng
     channels = {
@@ -308,3 +308,24 @@ def test_a_frame_sent_at_once_makes_a_function_due_in_the_same_slot_draw_again()
     starts = run(vi_s)
     assert starts["AC_VO"] == vi_s
     assert starts["AC_VI"] >= vi_s + FRAME_S + aifs_s("AC_VI") - 1e-9
+
+
+@pytest.mark.parametrize("interfered", [False, True])
+def test_a_device_waits_eifs_after_a_reception_it_failed_to_decode(interfered):
+    # d0 locks on d1's frame (200 m); with `interfered`, d2 (200 m on the other side, as strong) starts
+    # 50 us later and d1's frame fails at d0 (SINR 0 dB); d0's frame, queued during d1's, then waits
+    # EIFS - DIFS = SIFS + ACK = 120 us more than AIFS after d1's end (802.11-2016 10.3.2.3.7)
+    nist = channel_cfg(reception={"type": "nist"})
+    offsets = set()
+    for seed in range(24):
+        h = Harness([[0, 0], [200, 0], [-200, 0]], cch=nist, seed=seed, mac="edca")
+        h.transmit_at(0.010, sender=1)
+        if interfered:
+            h.transmit_at(0.010 + 50e-6, sender=2, mpdu_bytes=10)  # 80 us: ends before d1's (184 us)
+        enqueue_at(h, 0.010 + 100e-6, sender=0)
+        h.kernel.run()
+        first = next(i for i, (tx, _, _) in enumerate(h.ended) if tx.frame.device == 1)
+        assert h.outcomes(first)["d0"] == ("collision" if interfered else "delivered")
+        (start,) = starts_of(h, 0)
+        offsets.add(us(start) - us(0.010 + FRAME_S + VO_AIFS_S + (120e-6 if interfered else 0.0)))
+    assert offsets == {k * SLOT_US for k in range(4)}  # then the backoff, 0..3 slots of AC_VO

@@ -1,5 +1,6 @@
 """Reception by error rate (desim.net.error_reception, the "nist" model) on hand-worked scenes: the frame's
-own faded power decides detection (an analytical Nakagami check), chunked SINR, and receiver lock."""
+own faded power decides detection (an analytical Nakagami check), chunked SINR, receiver lock, preamble
+competition, frame capture and the receiver floor."""
 
 import numpy as np
 import pytest
@@ -69,14 +70,66 @@ def test_interference_counts_only_where_it_overlaps_the_frame():
 
 def test_a_receiver_locked_on_a_frame_loses_a_later_stronger_one():
     # d1 (200 m) starts first and d0 locks on it; d2 (20 m, 20 dB stronger) starts 50 us later: d0 stays
-    # locked (no frame capture, ns-3.37's default), so it loses d2's frame although its SINR is ~20 dB,
-    # and d1's frame is lost to d2's interference
+    # locked (no frame capture, ns-3.37's default), so it misses d2's frame although its SINR is ~20 dB
+    # (receiver busy), and d1's frame is lost to d2's interference
     h = Harness([[0, 0], [200, 0], [-20, 0]], cch=nist())
     h.transmit_at(0.010, sender=1)
     h.transmit_at(0.010 + 50e-6, sender=2)
     h.kernel.run()
     first = next(i for i, (tx, _, _) in enumerate(h.ended) if tx.frame.device == 1)
     second = next(i for i, (tx, _, _) in enumerate(h.ended) if tx.frame.device == 2)
-    assert h.outcomes(first)["d0"] == "collision" and h.outcomes(second)["d0"] == "collision"
+    assert h.outcomes(first)["d0"] == "collision" and h.outcomes(second)["d0"] == "receiver_busy"
     tx, _, sinr_db = h.ended[second]
     assert sinr_db[list(tx.candidates).index(0)] > 15.0  # lost to the lock, not to its SINR
+
+
+def _pair(cfg, first_m, second_m, delay_s):
+    """d0 hears d1 (first_m away, starting at 10 ms) and d2 (second_m away, delay_s later): their outcomes."""
+    h = Harness([[0, 0], [first_m, 0], [-second_m, 0]], cch=cfg)
+    h.transmit_at(0.010, sender=1)
+    h.transmit_at(0.010 + delay_s, sender=2)
+    h.kernel.run()
+    by_sender = {tx.frame.device: i for i, (tx, _, _) in enumerate(h.ended)}
+    return h.outcomes(by_sender[1])["d0"], h.outcomes(by_sender[2])["d0"]
+
+
+@pytest.mark.parametrize("weak_first", [True, False])
+def test_frames_starting_together_leave_the_lock_to_the_stronger(weak_first):
+    # a same-slot collision: both preambles arrive within ns-3's 4 us detection window, so the receiver keeps
+    # the stronger (20 dB above the other: decoded), whichever the medium processed first
+    weak, strong = (200.0, 20.0) if weak_first else (20.0, 200.0)
+    first, second = _pair(nist(), weak, strong, 0.0)
+    assert (first, second) == (("collision", "delivered") if weak_first else ("delivered", "collision"))
+
+
+def test_frames_starting_together_with_close_powers_are_both_lost():
+    # 0.8 dB apart: the stronger's SNR against the other is below the 4 dB detection threshold, so neither
+    # is detected (ns-3.37 drops every competing preamble when the strongest fails detection)
+    assert _pair(nist(), 100.0, 110.0, 0.0) == ("collision", "collision")
+    assert _pair(nist(), 100.0, 110.0, 3e-6) == ("collision", "collision")  # still inside the 4 us window
+
+
+def test_capture_switches_to_a_much_stronger_frame_within_the_preamble():
+    capture = channel_cfg(reception=ModelSpec(type="nist", capture_margin_db=5.0))
+    assert _pair(capture, 200.0, 20.0, 20e-6) == ("collision", "delivered")  # 20 dB stronger, 20 us later
+    assert _pair(capture, 200.0, 20.0, 40e-6) == ("collision", "receiver_busy")  # after the 32 us preamble
+    assert _pair(capture, 100.0, 80.0, 20e-6) == ("collision", "receiver_busy")  # 1.9 dB: under the margin
+    assert _pair(nist(), 200.0, 20.0, 20e-6) == ("collision", "receiver_busy")  # no capture by default
+
+
+def test_frames_under_the_floor_are_not_interference():
+    # a 10 dB reception and an interferer 3 dB under the noise over the whole frame: without a floor the
+    # SINR is 10 - 10 log10(1 + 0.5) = 8.2 dB; with the floor above the interferer's power it stays 10 dB
+    signal_dbm, interferer_dbm = NOISE_DBM + 10.0, NOISE_DBM - 3.0
+    sinr = {}
+    for floor in (None, interferer_dbm + 1.0):
+        cfg = channel_cfg(reception=ModelSpec(type="nist", detect_dbm=-100.0, floor_dbm=floor))
+        h = Harness([[0, 0], [distance_for_m(signal_dbm), 0], [-distance_for_m(interferer_dbm), 0]], cch=cfg)
+        h.transmit_at(0.010, sender=1)
+        h.transmit_at(0.010 - 10e-6, sender=2, mpdu_bytes=300)
+        h.kernel.run()
+        i = next(i for i, (tx, _, _) in enumerate(h.ended) if tx.frame.device == 1)
+        tx, _, sinr_db = h.ended[i]
+        sinr[floor] = sinr_db[list(tx.candidates).index(0)]
+    assert sinr[None] == pytest.approx(10.0 - 10 * np.log10(1.5), abs=0.02)
+    assert sinr[interferer_dbm + 1.0] == pytest.approx(10.0, abs=0.02)
