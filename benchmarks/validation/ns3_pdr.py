@@ -12,6 +12,12 @@ candidate receptions per bin (the candidate range is set beyond the road, so eve
 candidate). Prints both curves and their largest gap, writes `pdr_vs_ns3.csv`, `.json` and `.png`.
 
     .venv/bin/python benchmarks/validation/ns3_pdr.py [--out runs/validation_ns3] [--seed 1]
+
+Against any other output of benchmarks/validation/ns3_road.cc (e.g. benchmarks/validation/ns3_cases/),
+name the file, its vehicle count and loss chain (the twin then has that many vehicles):
+
+    .venv/bin/python benchmarks/validation/ns3_pdr.py --reference FILE --vehicles 200 \
+        --loss logdistance_nakagami --exponent 2.5 [--seed 1]
 """
 
 import argparse
@@ -55,22 +61,37 @@ NS3_SETTINGS = [
     "truth.ssm=false",
     "output.positions=false",
 ]
+
+
+def loss_settings(loss: str, exponent: float = 2.0) -> list[str]:
+    """desim's path loss and fading mirroring an ns-3 chain of ns3_road.cc: `tworay` (TwoRayGround, Friis
+    up to the crossover) or `logdistance_nakagami` (LogDistance `exponent` from 47.85 dB at 1 m, then
+    Nakagami m = 1.5 / 0.75 / 0.75 split at 80 and 200 m)."""
+    if loss == "tworay":
+        return [
+            f"radio.cch.pathloss={{type='log_distance', exponent=2.0, reference_loss_db={FRIIS_1M_DB}, "
+            f"breakpoint_m={TWO_RAY_CROSSOVER_M}, exponent2=4.0}}",
+            "radio.cch.fading={type='no_fading'}",
+        ]
+    if loss == "logdistance_nakagami":
+        return [
+            f"radio.cch.pathloss={{type='log_distance', exponent={float(exponent)}, "
+            f"reference_loss_db={FRIIS_1M_DB}}}",
+            "radio.cch.fading={type='nakagami', m_near=1.5, m_far=0.75, breakpoint_m=80.0, "
+            "breakpoint2_m=200.0}",
+        ]
+    raise ValueError(f"unknown loss {loss!r} (tworay | logdistance_nakagami)")
+
+
 LOSS_MODELS = {
-    "logdistance2_nakagami_n100": [
-        f"radio.cch.pathloss={{type='log_distance', exponent=2.0, reference_loss_db={FRIIS_1M_DB}}}",
-        "radio.cch.fading={type='nakagami', m_near=1.5, m_far=0.75, breakpoint_m=80.0, breakpoint2_m=200.0}",
-    ],
-    "tworay_n100": [
-        f"radio.cch.pathloss={{type='log_distance', exponent=2.0, reference_loss_db={FRIIS_1M_DB}, "
-        f"breakpoint_m={TWO_RAY_CROSSOVER_M}, exponent2=4.0}}",
-        "radio.cch.fading={type='no_fading'}",
-    ],
+    "logdistance2_nakagami_n100": loss_settings("logdistance_nakagami", 2.0),
+    "tworay_n100": loss_settings("tworay"),
 }
 """Reference file -> the loss models that mirror its ns-3 chain (LogDistance n=2 + Nakagami; TwoRayGround)."""
 
 
-def build_twin(folder: Path, seed: int) -> Path:
-    """The road, its 100 vehicles (seeded positions, lanes and speeds) and a .sumocfg; returns it."""
+def build_twin(folder: Path, seed: int, vehicles: int = VEHICLES) -> Path:
+    """The road, its vehicles (seeded positions, lanes and speeds) and a .sumocfg; returns it."""
     length_m = ROAD_M + EXTRA_M
     (folder / "road.nod.xml").write_text(
         f'<nodes><node id="a" x="0" y="0"/><node id="b" x="{length_m}" y="0"/></nodes>\n'
@@ -96,9 +117,9 @@ def build_twin(folder: Path, seed: int) -> Path:
         capture_output=True,
     )
     rng = np.random.default_rng(seed)
-    x_m = np.sort(rng.uniform(0.0, ROAD_M, VEHICLES))
-    lane = rng.integers(0, LANES, VEHICLES)
-    speed = rng.uniform(25.0, 33.0, VEHICLES)
+    x_m = np.sort(rng.uniform(0.0, ROAD_M, vehicles))
+    lane = rng.integers(0, LANES, vehicles)
+    speed = rng.uniform(25.0, 33.0, vehicles)
     vehicles = "\n".join(
         f'  <vType id="t{i}" length="4.5" minGap="0.1" tau="0.05" decel="9" emergencyDecel="9" '
         f'maxSpeed="{v:.3f}" speedDev="0" sigma="0"/>\n'
@@ -128,12 +149,23 @@ def desim_pdr(messages_path: Path, n_bins: int) -> tuple[np.ndarray, np.ndarray]
     return candidates, delivered
 
 
-def compare(name: str, folder: Path, seed: int, extra: list[str]) -> list[dict]:
-    """Run desim on the twin with the settings of one reference file; one row per 50 m bin."""
-    reference = json.loads((REFERENCE / f"{name}.json").read_text())["pdr_by_distance"]
+def compare(
+    name: str,
+    folder: Path,
+    seed: int,
+    extra: list[str],
+    reference_path: Path | None = None,
+    vehicles: int = VEHICLES,
+    loss: list[str] | None = None,
+) -> list[dict]:
+    """Run desim on the twin with the settings of one reference file (default: the shipped `name`.json
+    with its LOSS_MODELS entry and 100 vehicles); one row per 50 m bin."""
+    reference_path = reference_path or REFERENCE / f"{name}.json"
+    reference = json.loads(reference_path.read_text())["pdr_by_distance"]
     (folder / name).mkdir(parents=True, exist_ok=True)
-    cfg = build_twin(folder / name, seed)
-    overrides = [*NS3_SETTINGS, *LOSS_MODELS[name], f"simulation.duration_s={DURATION_S}"]
+    cfg = build_twin(folder / name, seed, vehicles)
+    loss = LOSS_MODELS[name] if loss is None else loss
+    overrides = [*NS3_SETTINGS, *loss, f"simulation.duration_s={DURATION_S}"]
     config, _ = load_scenario(str(cfg), [*overrides, f"simulation.seed={seed}", *extra])
     run = folder / name / "run"
     run_one(config, run, overwrite=True)
@@ -152,9 +184,10 @@ def compare(name: str, folder: Path, seed: int, extra: list[str]) -> list[dict]:
 
 
 def plot(rows: list[dict], path: Path) -> None:
+    names = list(dict.fromkeys(r["file"] for r in rows))
     fig = new_figure(7.0, 3.2)
-    axes = fig.subplots(1, len(LOSS_MODELS), sharey=True)
-    for ax, name in zip(np.atleast_1d(axes), LOSS_MODELS, strict=True):
+    axes = fig.subplots(1, len(names), sharey=True)
+    for ax, name in zip(np.atleast_1d(axes), names, strict=True):
         r = [x for x in rows if x["file"] == name]
         centre = [x["bin_start_m"] + BIN_M / 2 for x in r]
         ax.plot(centre, [x["ns3_pdr"] for x in r], "k-", label="ns-3.37")
@@ -171,10 +204,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=ROOT / "runs" / "validation_ns3")
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--set", action="append", default=[], help="extra desim --set overrides")
+    parser.add_argument("--reference", type=Path, help="an ns3_road.cc output instead of the shipped two")
+    parser.add_argument("--vehicles", type=int, default=VEHICLES, help="vehicles of --reference's run")
+    parser.add_argument("--loss", choices=["tworay", "logdistance_nakagami"], help="--reference's loss chain")
+    parser.add_argument("--exponent", type=float, default=2.0, help="LogDistance exponent of --reference")
     args = parser.parse_args(argv)
+    if args.reference is not None and args.loss is None:
+        parser.error("--reference needs --loss")
     args.out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
-        rows = [row for name in LOSS_MODELS for row in compare(name, Path(tmp), args.seed, args.set)]
+        if args.reference is None:
+            rows = [row for name in LOSS_MODELS for row in compare(name, Path(tmp), args.seed, args.set)]
+        else:
+            loss = loss_settings(args.loss, args.exponent)
+            rows = compare(
+                args.reference.stem, Path(tmp), args.seed, args.set, args.reference, args.vehicles, loss
+            )
+    names = list(dict.fromkeys(r["file"] for r in rows))
     with (args.out / "pdr_vs_ns3.csv").open("w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()
@@ -182,7 +228,7 @@ def main(argv: list[str] | None = None) -> int:
     plot(rows, args.out / "pdr_vs_ns3.png")
     worst = {
         name: max(abs(r["diff"]) for r in rows if r["file"] == name and r["desim_candidates"])
-        for name in LOSS_MODELS
+        for name in names
     }
     (args.out / "pdr_vs_ns3.json").write_text(
         json.dumps({"max_abs_diff": worst, "bins": rows}, indent=1) + "\n"
