@@ -111,7 +111,7 @@ void TxBegin(Ptr<const Packet> p, double) { g_frame_bytes[p->GetSize()]++; }
 int main(int argc, char** argv) {
   uint32_t vehicles = 100, seed = 1;
   std::string loss = "tworay", out = "ns3_road.json";
-  double exponent = 2.0;
+  double exponent = 2.0, rx_sensitivity_dbm = -101.0, cca_sensitivity_dbm = -82.0;
   CommandLine cmd(__FILE__);
   cmd.AddValue("vehicles", "number of vehicles", vehicles);
   cmd.AddValue("loss", "tworay | logdistance_nakagami", loss);
@@ -120,6 +120,10 @@ int main(int argc, char** argv) {
   cmd.AddValue("duration", "simulated seconds", g_duration_s);
   cmd.AddValue("warmup", "packets generated before this time (s) are not counted", g_warmup_s);
   cmd.AddValue("out", "output JSON file", out);
+  cmd.AddValue("rxSensitivity", "WifiPhy RxSensitivity (dBm; diagnostics only, the references use -101)",
+               rx_sensitivity_dbm);
+  cmd.AddValue("ccaSensitivity", "WifiPhy CcaSensitivity (dBm; diagnostics only, the references use -82)",
+               cca_sensitivity_dbm);
   cmd.Parse(argc, argv);
   NS_ABORT_MSG_IF(loss != "tworay" && loss != "logdistance_nakagami", "unknown --loss " << loss);
   RngSeedManager::SetSeed(1);
@@ -166,8 +170,8 @@ int main(int argc, char** argv) {
   phy.Set("TxPowerStart", DoubleValue(20.0));
   phy.Set("TxPowerEnd", DoubleValue(20.0));
   phy.Set("RxNoiseFigure", DoubleValue(7.0));
-  phy.Set("RxSensitivity", DoubleValue(-101.0));
-  phy.Set("CcaSensitivity", DoubleValue(-82.0));
+  phy.Set("RxSensitivity", DoubleValue(rx_sensitivity_dbm));
+  phy.Set("CcaSensitivity", DoubleValue(cca_sensitivity_dbm));
   phy.SetErrorRateModel("ns3::TableBasedErrorRateModel");
   phy.SetPreambleDetectionModel("ns3::ThresholdPreambleDetectionModel");
   NqosWaveMacHelper mac = NqosWaveMacHelper::Default();
