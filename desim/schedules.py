@@ -73,23 +73,33 @@ class PeriodicSchedule:
             t0_s = k * self.period_s
             yield self.kernel.at(t0_s, self.priority, self.name)
             done_phase_s = -1.0
-            while True:
-                pending = self._phases()[self.members(self.world) & (self._phases() > done_phase_s)]
-                if pending.size == 0:
+            while True:  # one plan per period, made again when the World's rows change
+                plan, version = self._plan(done_phase_s), self.world.version
+                for phase_s, rows in plan:
+                    if phase_s > 0.0 and self.kernel.now < t0_s + phase_s:
+                        yield self.kernel.at(t0_s + phase_s, self.priority, self.name)
+                    if self.world.version != version:
+                        break  # rows moved while waiting: plan again from here (this phase not served)
+                    for handler in self.handlers:
+                        handler(self.kernel.now, rows)
+                    done_phase_s = phase_s
+                else:
                     break
-                phase_s = float(pending.min())
-                if phase_s > 0.0:
-                    yield self.kernel.at(t0_s + phase_s, self.priority, self.name)
-                self._fire(phase_s)
-                done_phase_s = phase_s
             k += 1
 
-    def _fire(self, phase_s: float) -> None:
-        """Hand the rows due at this phase (recomputed now: the World may have stepped) to the handlers."""
-        rows = np.flatnonzero(self.members(self.world) & (self._phases() == phase_s))
-        if rows.size:
-            for handler in self.handlers:
-                handler(self.kernel.now, rows)
+    def _plan(self, after_phase_s: float) -> list[tuple[float, np.ndarray]]:
+        """(phase, rows due then) of the member rows with a phase after `after_phase_s`, by phase."""
+        phases = self._phases()
+        rows = np.flatnonzero(self.members(self.world) & (phases > after_phase_s))
+        if not len(rows):
+            return []
+        rows = rows[np.argsort(phases[rows], kind="stable")]
+        ordered = phases[rows]
+        cuts = np.flatnonzero(np.diff(ordered)) + 1
+        return [
+            (float(group[0]), r)
+            for group, r in zip(np.split(ordered, cuts), np.split(rows, cuts), strict=True)
+        ]
 
 
 @dataclass(frozen=True)

@@ -40,6 +40,7 @@ class World:
         self.speed_mps = self.accel_mps2 = np.empty(0)
         self._angle_deg, self._front_xy_m = np.empty(0), np.empty((0, 2))
         self._geometry: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._motion_all: Motion | None = None
         self.lane_index = np.empty(0, dtype=np.int16)
         self.lane_id: list[str] = []
         self.lane_pos_m = np.empty(0)
@@ -96,6 +97,7 @@ class World:
         if states.ids != self.ids:
             self._rebuild_rows(states.ids)
         self._angle_deg, self._front_xy_m, self._geometry = states.angle_deg, states.front_xy_m, None
+        self._motion_all = None
         self.speed_mps = states.speed_mps
         self.accel_mps2 = states.accel_mps2
         self.lane_index = states.lane_index
@@ -141,10 +143,16 @@ class World:
         return as_xy(self.motion(rows).at(t_s))
 
     def motion(self, rows: np.ndarray | None = None) -> Motion:
-        """Motion of the given rows (default: all) from the last step (desim.geometry.Motion)."""
-        rows = slice(None) if rows is None else rows
-        z = self.x_m[rows] + 1j * self.y_m[rows]
-        return Motion(self.t_s, z, self.speed_mps[rows], self.accel_mps2[rows], self.heading_rad[rows])
+        """Motion of the given rows (default: all, kept until the next step) from the last step
+        (desim.geometry.Motion)."""
+        if rows is None and self._motion_all is not None:
+            return self._motion_all
+        sel = slice(None) if rows is None else rows
+        z = self.x_m[sel] + 1j * self.y_m[sel]
+        motion = Motion(self.t_s, z, self.speed_mps[sel], self.accel_mps2[sel], self.heading_rad[sel])
+        if rows is None:
+            self._motion_all = motion
+        return motion
 
     def rows_with_role(self, *roles: Role) -> np.ndarray:
         """Boolean mask of rows whose role is one of `roles`."""

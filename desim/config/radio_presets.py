@@ -7,8 +7,11 @@ the ns-3.37 attribute it mirrors. A key the scenario or `--set` gives wins over 
 
 NS3_WAVE = {
     "noise_figure_db": 7.0,  # YansWifiPhy RxNoiseFigure 7 dB
-    "cca_threshold_dbm": -82.0,  # WifiPhy CcaSensitivity -82 dBm
-    "cca_ed_threshold_dbm": -62.0,  # WifiPhy CcaEdThreshold -62 dBm
+    # WifiPhy CcaSensitivity -82 dBm per 20 MHz, -85.01 for a 10 MHz PPDU (OfdmPhy::GetCcaThreshold), held
+    # against the energy sum of every signal on the air (PhyEntity::DropPreambleEvent ->
+    # InterferenceHelper::GetEnergyDuration); CcaEdThreshold (-62) is only for non-Wi-Fi energy
+    "cca_threshold_dbm": -85.01,
+    "cca_ed_threshold_dbm": -85.01,
     "mac": "edca",  # ChannelAccessManager slotted access ...
     "contention": "dcf",  # ... of OcbWifiMac without QoS: one Txop, AIFSN 2, CWmin 15
     "reception": {

@@ -48,6 +48,8 @@ class ChannelSense:
         """[n] float, s: start of each device's latest idle period (kept while busy)."""
         self.busy_since_s = np.zeros(0)
         """[n] float, s: start of each device's latest busy period."""
+        self._frames: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        """tx_id -> (power at its candidates, candidates at or above the preamble threshold) on the air."""
         self.eifs_until_s = np.zeros(0)
         """[n] float, s: after a failed reception, its end + EIFS_EXTRA_US (AIFS counts from there)."""
 
@@ -83,20 +85,26 @@ class ChannelSense:
     def change(self, tx, sign: int, t_s: float) -> None:
         """Add (sign 1, at its start) or remove (sign -1, at its end) a frame, then report changes."""
         cand, sender = tx.candidates, tx.frame.device
-        self.ensure(max(len(tx.power_mw), sender + 1))
-        power = tx.power_mw[cand]
+        if len(tx.power_mw) > len(self.busy) or sender >= len(self.busy):
+            self.ensure(max(len(tx.power_mw), sender + 1))
         if sign > 0:
+            power = tx.power_mw[cand]
+            detected = cand[power >= self.preamble_mw]
+            self._frames[tx.tx_id] = power, detected
             self.power_mw[cand] += power
         else:
+            power, detected = self._frames.pop(tx.tx_id)
             self.power_mw[cand] -= power
         self.on_air[cand] += sign
-        self.detected[cand[power >= self.preamble_mw]] += sign
+        self.detected[detected] += sign
         self.sending[sender] += sign
-        self.power_mw[cand[self.on_air[cand] == 0]] = 0.0  # no residue of float sums
-        affected = np.append(cand, sender)
-        now_busy = (self.sending[affected] > 0) | (self.detected[affected] > 0)
-        now_busy |= self.power_mw[affected] >= self.energy_mw
-        changed = affected[now_busy != self.busy[affected]]
+        if sign < 0:
+            self.power_mw[cand[self.on_air[cand] == 0]] = 0.0  # no residue of float sums
+        busy = (self.detected[cand] > 0) | (self.power_mw[cand] >= self.energy_mw) | (self.sending[cand] > 0)
+        changed = cand[busy != self.busy[cand]]
+        sender_busy = self.sending[sender] > 0 or self.detected[sender] > 0
+        if (sender_busy or self.power_mw[sender] >= self.energy_mw) != self.busy[sender]:
+            changed = np.append(changed, sender)
         if not len(changed):
             return
         self.busy[changed] = sign > 0

@@ -11,9 +11,12 @@ air locks on it. A receiver already locked gives its lock up only
 - with frame capture (the model's capture_margin_db), to a frame stronger by the margin that starts
   within the locked frame's preamble (ns-3.37 SimpleFrameCaptureModel; off by default, as in ns-3).
 At its end, each locked receiver decodes it chunk by chunk: the SINR is constant between the start and
-end instants of the overlapping frames; the PLCP header (the first 40 us) at the base mode, the rest at
-the data rate; success = product of the chunks' success rates, decided by a draw from the channel's
-stream. Frames below the model's floor_dbm at a receiver are not seen there (no power anywhere).
+end instants of the overlapping frames; the SIGNAL field (the 8 us after the 32 us preamble) goes at
+the base mode, the rest at the data rate, each chunk with the bits of its share of its field (the
+preamble carries none: its detection is the threshold above, as in ns-3.37
+InterferenceHelper::CalculateNonHtPhyHeaderPer); success = product of the chunks' success rates,
+decided by a draw from the channel's stream. Frames below the model's floor_dbm at a receiver are not
+seen there (no power anywhere).
 
 Causes (the first that applies, desim.net.frames): out_of_range; below_sensitivity (the frame's power
 misses detect_dbm, or its SNR detect_snr_db against noise alone); half_duplex; channel_interval;
@@ -26,10 +29,10 @@ import numpy as np
 
 from desim.net.frames import COLLISION, DELIVERED, FADING, RECEIVER_BUSY
 from radio_models.error_rate import SIGNAL_BITS
-from radio_models.phy80211p import PREAMBLE_US, RATES_MBPS, SIGNAL_US
+from radio_models.phy80211p import PREAMBLE_US, RATES_MBPS, SERVICE_BITS, SIGNAL_US, TAIL_BITS
 
-HEADER_S = (PREAMBLE_US + SIGNAL_US) / 1e6
-"""Preamble + SIGNAL: sent before the data at the base mode [IEEE 802.11-2016 17.3.2, 10 MHz]."""
+SIGNAL_START_S, HEADER_S = PREAMBLE_US / 1e6, (PREAMBLE_US + SIGNAL_US) / 1e6
+"""The SIGNAL field starts after the preamble; the data after both [IEEE 802.11-2016 17.3.2, 10 MHz]."""
 PREAMBLE_DETECTION_S = 4e-6
 """Frames starting within this of each other compete for the lock (ns-3.37 PreambleDetectionDuration)."""
 CAPTURE_WINDOW_S = PREAMBLE_US / 1e6
@@ -49,18 +52,22 @@ def lock_at_start(channel, tx, on_air: list) -> None:
     """Detection and lock of a frame starting now: sets tx.locked and tx.busy (bool per candidate), the
     locks it takes from frames on the air (their `locked`) and the channel's per-device lock."""
     cand, model = tx.candidates, channel.reception
-    rx_mw = np.power(10.0, tx.rx_dbm / 10.0)
-    snr_db = 10.0 * np.log10(rx_mw / (channel.noise_mw + interference_mw(cand, on_air)))
-    detected = model.detected(tx.rx_dbm, snr_db)
-    senders = {o.frame.device for o in on_air}
-    sending = np.isin(cand, list(senders)) if senders else np.zeros(len(cand), bool)
-    held = channel.locked_until_s[cand] > tx.t_start_s
-    released, competed = _release(channel, tx, held, on_air) if held.any() else (held, held)
-    tx.locked = detected & ~sending & (~held | released)
-    tx.busy = held & ~released & ~competed
-    taken, freed = cand[tx.locked], cand[released & ~tx.locked]
+    if not on_air:  # nothing else on the air: no interference, no receiver locked or sending
+        tx.locked = model.detected(tx.rx_dbm, tx.rx_dbm - channel.noise_dbm)
+        tx.busy = np.zeros(len(cand), bool)
+    else:
+        rx_mw = np.power(10.0, tx.rx_dbm / 10.0)
+        snr_db = 10.0 * np.log10(rx_mw / (channel.noise_mw + interference_mw(cand, on_air)))
+        detected = model.detected(tx.rx_dbm, snr_db)
+        sending = np.isin(cand, [o.frame.device for o in on_air])
+        held = channel.locked_until_s[cand] > tx.t_start_s
+        released, competed = _release(channel, tx, held, on_air) if held.any() else (held, held)
+        tx.locked = detected & ~sending & (~held | released)
+        tx.busy = held & ~released & ~competed
+        freed = cand[released & ~tx.locked]
+        channel.locked_until_s[freed], channel.lock_tx[freed] = tx.t_start_s, -1
+    taken = cand[tx.locked]
     channel.locked_until_s[taken], channel.lock_tx[taken] = tx.t_end_s, tx.tx_id
-    channel.locked_until_s[freed], channel.lock_tx[freed] = tx.t_start_s, -1
 
 
 def _release(channel, tx, held: np.ndarray, on_air: list) -> tuple[np.ndarray, np.ndarray]:
@@ -94,27 +101,46 @@ def _release(channel, tx, held: np.ndarray, on_air: list) -> tuple[np.ndarray, n
 
 def decode_at_end(channel, tx, overlapping: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(outcome code, lowest chunk SINR dB, below sensitivity) per candidate of an ended frame; the medium
-    applies the receivers' state (channel interval, half duplex) and then below sensitivity over it."""
+    applies the receivers' state (channel interval, half duplex) and then below sensitivity over it.
+    Only the locked candidates are decoded (one draw each)."""
     cand, model, rate = tx.candidates, channel.reception, channel.cfg.rate_mbps
+    locked = tx.locked.nonzero()[0]
+    snr_db = tx.rx_dbm - channel.noise_dbm
+    data_bits = 8 * tx.frame.mpdu_bytes + SERVICE_BITS + TAIL_BITS  # [IEEE 802.11-2016 17.3.5]
+    alone = model.frame_success(snr_db[locked], data_bits, rate)
+    if overlapping:
+        success, worst_db = _chunked(channel, tx, overlapping, locked, data_bits)
+    else:
+        success, worst_db = alone, snr_db
+    draw = channel.rng.random(len(locked))
+    outcome = np.full(len(cand), COLLISION, np.int8)
+    outcome[tx.busy] = RECEIVER_BUSY
+    outcome[locked] = np.where(draw < success, DELIVERED, np.where(draw < alone, COLLISION, FADING))
+    return outcome, worst_db, ~model.detected(tx.rx_dbm, snr_db)  # not detectable even without others
+
+
+def _chunked(
+    channel, tx, overlapping: list, locked: np.ndarray, data_bits: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Success probability of the locked candidates over the chunks of constant SINR, and every
+    candidate's lowest chunk SINR (dB)."""
+    cand, model, rate = tx.candidates, channel.reception, channel.cfg.rate_mbps
+    signal_s, data_s = tx.t_start_s + SIGNAL_START_S, tx.t_start_s + HEADER_S
     edges = sorted(
-        {tx.t_start_s, tx.t_end_s, tx.t_start_s + HEADER_S}
+        {tx.t_start_s, tx.t_end_s, signal_s, data_s}
         | {t for o in overlapping for t in (o.t_start_s, o.t_end_s) if tx.t_start_s < t < tx.t_end_s}
     )
     rx_mw = np.power(10.0, tx.rx_dbm / 10.0)
-    data_s = max(tx.t_end_s - tx.t_start_s - HEADER_S, 1e-12)
-    data_bits = 8 * tx.frame.mpdu_bytes + 16 + 6  # SERVICE + PSDU + tail [IEEE 802.11-2016 17.3.5]
-    success, alone, worst_db = np.ones(len(cand)), np.ones(len(cand)), np.full(len(cand), np.inf)
-    snr_db = tx.rx_dbm - channel.noise_dbm
+    data_bits_per_s = data_bits / max(tx.t_end_s - data_s, 1e-12)
+    success, worst_db = np.ones(len(locked)), np.full(len(cand), np.inf)
     for lo, hi in zip(edges[:-1], edges[1:], strict=True):
         active = [o for o in overlapping if o.t_start_s < hi and o.t_end_s > lo]
         sinr_db = 10.0 * np.log10(rx_mw / (channel.noise_mw + interference_mw(cand, active)))
-        header = lo < tx.t_start_s + HEADER_S
-        bits, mode = (SIGNAL_BITS, RATES_MBPS[0]) if header else (data_bits * (hi - lo) / data_s, rate)
-        success *= model.chunk_success(sinr_db, bits, mode)
-        alone *= model.chunk_success(snr_db, bits, mode)
-        worst_db = np.minimum(worst_db, sinr_db)
-    draw = channel.rng.random(len(cand))
-    outcome = np.where(draw < success, DELIVERED, np.where(draw < alone, COLLISION, FADING)).astype(np.int8)
-    outcome[~tx.locked] = COLLISION
-    outcome[tx.busy] = RECEIVER_BUSY
-    return outcome, worst_db, ~model.detected(tx.rx_dbm, snr_db)  # not detectable even without others
+        if lo >= data_s:
+            success *= model.chunk_success(sinr_db[locked], data_bits_per_s * (hi - lo), rate)
+        elif lo >= signal_s:
+            success *= model.chunk_success(
+                sinr_db[locked], SIGNAL_BITS * (hi - lo) / (data_s - signal_s), RATES_MBPS[0]
+            )
+        np.minimum(worst_db, sinr_db, out=worst_db)
+    return success, worst_db

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from desim.geometry import wrap_rad
 from desim.perception.noise import LidarNoise
 
 DEFAULT_SIGMAS = (LidarNoise().sigma_m, LidarNoise().angle_sigma_rad)
@@ -66,13 +67,6 @@ class Clusters:
     """(k,) number of points (beams) in the cluster."""
     label: np.ndarray
     """(k,) most frequent box index among the points (ground truth), -1 without labels."""
-
-
-def _relative_rad(theta_rad: np.ndarray, bearing_rad: np.ndarray) -> np.ndarray:
-    """Angle of each point from its cluster's bearing, in [-pi, pi). Not desim.geometry.wrap_rad: the same
-    angle to 1 ulp of pi, but other bits, and the golden runs (tests/golden) pin these; switch at the next
-    change that regenerates their reference."""
-    return (theta_rad - bearing_rad + np.pi) % (2 * np.pi) - np.pi
 
 
 def _per_sensor(value, n: int) -> np.ndarray:
@@ -161,7 +155,7 @@ def _covariances(
     """(k, 2, 2) covariance of [range, bearing] per cluster: the sensor's noise plus the spread of its
     points (uniform over the range and angle extents: extent^2 / 12)."""
     k = len(bearing_rad)
-    rel_rad = _relative_rad(pts.theta_rad, bearing_rad[cid])
+    rel_rad = wrap_rad(pts.theta_rad - bearing_rad[cid])  # angle of each point from its cluster's bearing
     lo_rad, hi_rad = np.full(k, np.inf), np.full(k, -np.inf)
     np.minimum.at(lo_rad, cid, rel_rad)
     np.maximum.at(hi_rad, cid, rel_rad)

@@ -1,7 +1,7 @@
 """desim's PDR against ns-3.37's 802.11p on the reference road (benchmarks/validation/ns3_pdr.py), for three
 placements of the twin's vehicles (the reference has one of its own): the largest gap over the 50 m bins
-from 0 to 1000 m. Target 0.05 for both files; measured 0.017-0.026 (Nakagami) and 0.020-0.051 (two-ray),
-so two-ray's bound is 0.06 until its last hundredth is explained."""
+from 0 to 1000 m must stay within the issue's 0.05 for both files (measured 2026-12-16: Nakagami
+0.015 / 0.009 / 0.014, two-ray 0.041 / 0.014 / 0.042)."""
 
 import json
 
@@ -9,7 +9,7 @@ import pytest
 
 from benchmarks.validation import ns3_pdr
 
-BOUND = {"logdistance2_nakagami_n100": 0.05, "tworay_n100": 0.06}
+BOUND = {"logdistance2_nakagami_n100": 0.05, "tworay_n100": 0.05}
 
 
 @pytest.mark.slow

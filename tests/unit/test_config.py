@@ -105,8 +105,8 @@ def test_the_ns3_wave_preset_sets_both_channels_under_the_scenario_s_own_keys():
     assert (cch.mac, cch.contention, cch.cca_threshold_dbm, cch.cca_ed_threshold_dbm) == (
         "edca",
         "dcf",
-        -82,
-        -62,
+        -85.01,
+        -85.01,
     )
     assert cch.reception.type == "ns3_table" and cch.reception.params == {
         "detect_dbm": -90,  # the scenario's key wins
