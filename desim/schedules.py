@@ -74,7 +74,7 @@ class PeriodicSchedule:
             yield self.kernel.at(t0_s, self.priority, self.name)
             done_phase_s = -1.0
             while True:  # one plan per period, made again when the World's rows change
-                plan, version = self._plan(done_phase_s), self.world.version
+                plan, version = self._plan(done_phase_s, self.kernel.now - t0_s), self.world.version
                 for phase_s, rows in plan:
                     if phase_s > 0.0 and self.kernel.now < t0_s + phase_s:
                         yield self.kernel.at(t0_s + phase_s, self.priority, self.name)
@@ -87,10 +87,13 @@ class PeriodicSchedule:
                     break
             k += 1
 
-    def _plan(self, after_phase_s: float) -> list[tuple[float, np.ndarray]]:
-        """(phase, rows due then) of the member rows with a phase after `after_phase_s`, by phase."""
+    def _plan(self, after_phase_s: float, elapsed_s: float) -> list[tuple[float, np.ndarray]]:
+        """(phase, rows due then) of the member rows with a phase after `after_phase_s` and not already
+        past in the period (`elapsed_s` into it: a vehicle that departs after its phase waits for the next
+        period), by phase."""
         phases = self._phases()
-        rows = np.flatnonzero(self.members(self.world) & (phases > after_phase_s))
+        due = (phases > after_phase_s) & (phases >= elapsed_s - 1e-9)
+        rows = np.flatnonzero(self.members(self.world) & due)
         if not len(rows):
             return []
         rows = rows[np.argsort(phases[rows], kind="stable")]

@@ -75,3 +75,22 @@ def test_no_process_until_something_subscribes():
     sched.subscribe(lambda t, rows: None)
     k.run(until=7.5)
     assert [t for t, _, label in k.trace if label == "superframe"] == [5.0, 6.0, 7.0]
+
+
+def test_a_vehicle_departing_after_its_phase_first_sends_in_the_next_period():
+    # period 1 s; "a" at phase 0.5; "b" (phase 0.2) and "c" (phase 0.7) depart at 0.3 s, while the
+    # schedule waits for 0.5: "c" sends at 0.7 this period, "b" first at 1.2 (never late, at 0.5)
+    k = Kernel(1)
+    w = world_with([("a", Role.AV, 0.5)])
+    sched = PeriodicSchedule(k, w, "bsm", 1.0, Priority.SEND, lambda w: np.ones(w.n, bool), phased=True)
+    calls = []
+    sched.subscribe(lambda t, rows: calls.append((round(t, 6), [w.ids[r] for r in rows])))
+
+    def arrive(_e):
+        w.depart("b", length_m=4.0, role=int(Role.AV), **{"phase.bsm": 0.2})
+        w.depart("c", length_m=4.0, role=int(Role.AV), **{"phase.bsm": 0.7})
+        w.update(states(0.3, ["a", "b", "c"], np.zeros((3, 2)), [90] * 3, [0] * 3, [0] * 3))
+
+    k.at(0.3, Priority.SUMO_STEP).callbacks.append(arrive)
+    k.run(until=1.8)
+    assert calls == [(0.5, ["a"]), (0.7, ["c"]), (1.2, ["b"]), (1.5, ["a"]), (1.7, ["c"])]

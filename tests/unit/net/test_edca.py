@@ -1,12 +1,11 @@
 """The slotted EDCA MAC (desim.net.edca) and the energy-sum CCA (desim.net.cca) on the real kernel
 and medium (tests.unit.net.harness): hand-worked timings, same-slot collisions, Bianchi's model."""
 
-from collections import Counter
-
 import numpy as np
 import pytest
 from scipy.stats import binom
 
+from benchmarks.validation.mac_bianchi import saturated_collision_share
 from desim.config import RadioSection
 from desim.kernel.env import Priority
 from desim.net.batches import DsrcSend
@@ -179,31 +178,6 @@ def test_no_frame_starts_before_its_sender_sensed_the_medium_idle_for_aifs(acces
         assert us(t_s) - us(idle_since) >= us(aifs_s(ac))
 
 
-def _saturated_collision_share(n: int, ac: str, until_s: float) -> tuple[float, int]:
-    """n stations on a 10 m circle, each with a frame always queued; (share of transmissions that
-    start in the same slot as another's, transmissions per station)."""
-    angle = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
-    h = Harness(np.column_stack((10 * np.cos(angle), 10 * np.sin(angle))), seed=11, mac="edca")
-    mac, starts = h.macs["cch"], []
-    record = h.put
-
-    def put(item):
-        record(item)
-        if h.ended and h.ended[-1][0] is item:
-            starts.append(us(item.t_start_s))
-            if h.kernel.now < until_s:  # keep the sender's queue non-empty
-                mac.enqueue(h.frame(item.frame.device, ac=ac))
-
-    h.put = put
-    for d in range(n):
-        enqueue_at(h, 0.001, d, ac=ac)
-        enqueue_at(h, 0.001, d, ac=ac)
-    h.kernel.run()
-    per_start = Counter(starts)
-    collided = sum(k for k in per_start.values() if k > 1)
-    return collided / len(starts), len(starts) // n
-
-
 @pytest.mark.parametrize(
     ("n", "ac", "until_s"),
     [
@@ -223,7 +197,7 @@ def test_saturated_broadcast_collisions_match_bianchi_without_doubling(n, ac, un
     no more than one station's share, so this is conservative)."""
     w = EDCA[ac].cw_min + 1
     p = 1 - (1 - 2 / (w + 1)) ** (n - 1)
-    share, per_station = _saturated_collision_share(n, ac, until_s)
+    share, per_station = saturated_collision_share(n, ac, until_s)
     low, high = binom.interval(0.99, per_station, p)
     assert per_station >= 150
     assert low / per_station <= share <= high / per_station, (share, p)
