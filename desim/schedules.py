@@ -98,11 +98,9 @@ class PeriodicSchedule:
             return []
         rows = rows[np.argsort(phases[rows], kind="stable")]
         ordered = phases[rows]
-        cuts = np.flatnonzero(np.diff(ordered)) + 1
-        return [
-            (float(group[0]), r)
-            for group, r in zip(np.split(ordered, cuts), np.split(rows, cuts), strict=True)
-        ]
+        starts = np.flatnonzero(np.r_[True, ordered[1:] != ordered[:-1]]).tolist()
+        ends = [*starts[1:], len(rows)]
+        return [(float(ordered[a]), rows[a:b]) for a, b in zip(starts, ends, strict=True)]
 
 
 @dataclass(frozen=True)

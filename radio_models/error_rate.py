@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from scipy.special import erfc
 
-from radio_models.phy80211p import RATES_MBPS, rate_index
+from radio_models.phy80211p import RATES_MBPS, rate_index, scalar_lookup
 from radio_models.registry import model
 from radio_models.validate import Model, real
 
@@ -147,7 +147,10 @@ class Ns3TableErrorRate(ErrorRateModel):
     about 1 % over 24..1910 bits); 1 above 30 dB, 0 below -5 dB. Detection as the NIST model."""
 
     def chunk_success(self, sinr_db, bits, rate_mbps) -> np.ndarray:
-        snr_db, per_bit = _ns3_table()[float(RATES_MBPS[int(rate_index(rate_mbps))])]
+        table = _ns3_table()
+        snr_db, per_bit = (
+            scalar_lookup(table, rate_mbps) or table[float(RATES_MBPS[int(rate_index(rate_mbps))])]
+        )
         g = np.interp(
             np.asarray(sinr_db, dtype=float), snr_db, np.maximum(per_bit, -50.0), left=-50.0, right=0.0
         )

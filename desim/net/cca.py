@@ -18,6 +18,11 @@ from desim.net.frames import DELIVERED
 from radio_models.mac80211p import EIFS_EXTRA_US
 from radio_models.phy80211p import dbm_to_mw
 
+TRACKED_SHARE = 1e-3
+"""A frame is tracked at the devices where its power reaches this share of the lower threshold: weaker
+ones add < 0.1 % of it each, and a handful overlap at a time, so the sums move by < 0.05 dB (design
+choice: it keeps the work per frame to the devices it can affect)."""
+
 
 class SenseListener:
     """What a channel's CCA tells (its MAC): the devices whose sensed state just changed."""
@@ -34,6 +39,7 @@ class ChannelSense:
 
     def __init__(self, *, preamble_dbm: float, energy_dbm: float):
         self.preamble_mw, self.energy_mw = float(dbm_to_mw(preamble_dbm)), float(dbm_to_mw(energy_dbm))
+        self.track_mw = min(self.preamble_mw, self.energy_mw) * TRACKED_SHARE
         self.listener: SenseListener = SenseListener()
         self.power_mw = np.zeros(0)
         """[n] float, mW: sum of the powers of the frames on the air at each device."""
@@ -49,7 +55,7 @@ class ChannelSense:
         self.busy_since_s = np.zeros(0)
         """[n] float, s: start of each device's latest busy period."""
         self._frames: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        """tx_id -> (power at its candidates, candidates at or above the preamble threshold) on the air."""
+        """tx_id -> (its tracked candidates, their power, those at or above the preamble threshold)."""
         self.eifs_until_s = np.zeros(0)
         """[n] float, s: after a failed reception, its end + EIFS_EXTRA_US (AIFS counts from there)."""
 
@@ -89,22 +95,33 @@ class ChannelSense:
             self.ensure(max(len(tx.power_mw), sender + 1))
         if sign > 0:
             power = tx.power_mw[cand]
+            keep = power >= self.track_mw
+            cand, power = cand[keep], power[keep]
             detected = cand[power >= self.preamble_mw]
-            self._frames[tx.tx_id] = power, detected
+            self._frames[tx.tx_id] = cand, power, detected
             self.power_mw[cand] += power
         else:
-            power, detected = self._frames.pop(tx.tx_id)
+            cand, power, detected = self._frames.pop(tx.tx_id)
             self.power_mw[cand] -= power
         self.on_air[cand] += sign
         self.detected[detected] += sign
         self.sending[sender] += sign
         if sign < 0:
             self.power_mw[cand[self.on_air[cand] == 0]] = 0.0  # no residue of float sums
-        busy = (self.detected[cand] > 0) | (self.power_mw[cand] >= self.energy_mw) | (self.sending[cand] > 0)
-        changed = cand[busy != self.busy[cand]]
-        sender_busy = self.sending[sender] > 0 or self.detected[sender] > 0
-        if (sender_busy or self.power_mw[sender] >= self.energy_mw) != self.busy[sender]:
-            changed = np.append(changed, sender)
+        if sign > 0:  # only idle -> busy: the candidates sensing it now
+            changed = cand[
+                ~self.busy[cand] & ((self.detected[cand] > 0) | (self.power_mw[cand] >= self.energy_mw))
+            ]
+        else:  # only busy -> idle
+            busy = (
+                (self.detected[cand] > 0) | (self.power_mw[cand] >= self.energy_mw) | (self.sending[cand] > 0)
+            )
+            changed = cand[self.busy[cand] & ~busy]
+        sender_busy = (
+            self.sending[sender] > 0 or self.detected[sender] > 0 or self.power_mw[sender] >= self.energy_mw
+        )
+        if sender_busy != self.busy[sender]:
+            changed = np.concatenate((changed, [sender]))
         if not len(changed):
             return
         self.busy[changed] = sign > 0

@@ -55,26 +55,29 @@ def lock_at_start(channel, tx, on_air: list) -> None:
     if not on_air:  # nothing else on the air: no interference, no receiver locked or sending
         tx.locked = model.detected(tx.rx_dbm, tx.rx_dbm - channel.noise_dbm)
         tx.busy = np.zeros(len(cand), bool)
-    else:
-        rx_mw = np.power(10.0, tx.rx_dbm / 10.0)
-        snr_db = 10.0 * np.log10(rx_mw / (channel.noise_mw + interference_mw(cand, on_air)))
-        detected = model.detected(tx.rx_dbm, snr_db)
-        sending = np.isin(cand, [o.frame.device for o in on_air])
-        held = channel.locked_until_s[cand] > tx.t_start_s
-        released, competed = _release(channel, tx, held, on_air) if held.any() else (held, held)
-        tx.locked = detected & ~sending & (~held | released)
-        tx.busy = held & ~released & ~competed
-        freed = cand[released & ~tx.locked]
+    else:  # the work on the candidates that may detect it or hold a lock (the others are unaffected)
+        tx.locked, tx.busy = np.zeros(len(cand), bool), np.zeros(len(cand), bool)
+        holding = channel.locked_until_s[cand] > tx.t_start_s
+        at = np.flatnonzero((tx.rx_dbm >= model.detect_dbm) | holding)
+        rx_dbm, dev, held = tx.rx_dbm[at], cand[at], holding[at]
+        snr_db = rx_dbm - 10.0 * np.log10(channel.noise_mw + interference_mw(dev, on_air))
+        detected = model.detected(rx_dbm, snr_db)
+        sending = np.isin(dev, [o.frame.device for o in on_air])
+        released, competed = _release(channel, tx, at, held, on_air) if held.any() else (held, held)
+        tx.locked[at] = detected & ~sending & (~held | released)
+        tx.busy[at] = held & ~released & ~competed
+        freed = dev[released & ~tx.locked[at]]
         channel.locked_until_s[freed], channel.lock_tx[freed] = tx.t_start_s, -1
     taken = cand[tx.locked]
     channel.locked_until_s[taken], channel.lock_tx[taken] = tx.t_end_s, tx.tx_id
 
 
-def _release(channel, tx, held: np.ndarray, on_air: list) -> tuple[np.ndarray, np.ndarray]:
-    """Per candidate: whether its lock on an earlier frame ends now (module docstring: preamble detection
-    and capture; those frames lose the candidate, their `locked` is cleared), and whether this frame
-    competed with that frame's preamble (lost to it: a collision, not a busy receiver)."""
-    cand, released = tx.candidates, np.zeros(len(tx.candidates), bool)
+def _release(channel, tx, at: np.ndarray, held: np.ndarray, on_air: list) -> tuple[np.ndarray, np.ndarray]:
+    """Per candidate of `at` (indices into tx.candidates): whether its lock on an earlier frame ends now
+    (module docstring: preamble detection and capture; those frames lose the candidate, their `locked` is
+    cleared), and whether this frame competed with that frame's preamble (lost to it: a collision, not a
+    busy receiver)."""
+    cand, released = tx.candidates[at], np.zeros(len(at), bool)
     competed = np.zeros(len(cand), bool)
     margin_db = channel.reception.capture_margin_db
     lock_tx = channel.lock_tx[cand]
@@ -82,20 +85,20 @@ def _release(channel, tx, held: np.ndarray, on_air: list) -> tuple[np.ndarray, n
         age_s = tx.t_start_s - o.t_start_s
         if age_s > PREAMBLE_DETECTION_S and (margin_db is None or age_s > CAPTURE_WINDOW_S):
             continue
-        at = (held & (lock_tx == o.tx_id)).nonzero()[0]
-        if not len(at):
+        idx = (held & (lock_tx == o.tx_id)).nonzero()[0]
+        if not len(idx):
             continue
-        old_mw, new_mw = o.power_mw[cand[at]], tx.power_mw[cand[at]]
+        old_mw, new_mw = o.power_mw[cand[idx]], tx.power_mw[cand[idx]]
         if age_s <= PREAMBLE_DETECTION_S:
-            competed[at] = True
-            others_mw = channel.noise_mw + interference_mw(cand[at], [x for x in on_air if x is not o])
+            competed[idx] = True
+            others_mw = channel.noise_mw + interference_mw(cand[idx], [x for x in on_air if x is not o])
             old_snr_db = 10.0 * np.log10(old_mw / (others_mw + new_mw))
             gives_up = (new_mw > old_mw) | ~channel.reception.detected(10.0 * np.log10(old_mw), old_snr_db)
         else:
             gives_up = new_mw >= old_mw * 10.0 ** (margin_db / 10.0)
-        at = at[gives_up]
-        released[at] = True
-        o.locked[o.candidates.searchsorted(cand[at])] = False
+        idx = idx[gives_up]
+        released[idx] = True
+        o.locked[o.candidates.searchsorted(cand[idx])] = False
     return released, competed
 
 
