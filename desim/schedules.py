@@ -134,26 +134,20 @@ def standard_schedules(kernel: Kernel, world: World, config) -> Schedules:
     def connected(w: World) -> np.ndarray:
         return w.rows_with_role(Role.AV, Role.CONNECTED)
 
+    def sending(name: str, hz: float, members, phase: str) -> PeriodicSchedule:
+        return PeriodicSchedule(
+            kernel,
+            world,
+            name,
+            1.0 / hz,
+            Priority.SEND,
+            members,
+            phased=phase == "random",
+            phase_resolution_s=config.phase_resolution_s,
+        )
+
     return Schedules(
         sensing=PeriodicSchedule(kernel, world, "sensing", 1.0 / config.sensing_hz, Priority.SENSE, avs),
-        bsm=PeriodicSchedule(
-            kernel,
-            world,
-            "bsm",
-            1.0 / config.bsm_hz,
-            Priority.SEND,
-            connected,
-            phased=config.bsm_phase == "random",
-            phase_resolution_s=config.phase_resolution_s,
-        ),
-        superframe=PeriodicSchedule(
-            kernel,
-            world,
-            "superframe",
-            1.0 / config.superframe_hz,
-            Priority.SEND,
-            avs,
-            phased=config.superframe_phase == "random",
-            phase_resolution_s=config.phase_resolution_s,
-        ),
+        bsm=sending("bsm", config.bsm_hz, connected, config.bsm_phase),
+        superframe=sending("superframe", config.superframe_hz, avs, config.superframe_phase),
     )

@@ -138,7 +138,7 @@ def _received_counts(
         bits = SERVICE_BITS + 8 * model.reference_bytes + TAIL_BITS
         snr_db = rx_dbm - ch.noise_dbm
         ok = np.where(model.detected(rx_dbm, snr_db), model.frame_success(snr_db, bits, rate), 0.0)
-    else:  # medium._decide: the mean power with shadowing (below_sensitivity), the faded power (fading)
+    else:  # step_reception: the mean power with shadowing (below_sensitivity), the faded power (fading)
         ok = model.received(mean_dbm, mean_dbm - ch.noise_dbm, rate)
         ok &= model.received(rx_dbm, rx_dbm - ch.noise_dbm, rate)
     ok = np.where(np.isfinite(mean_dbm), ok, 0.0)  # out_of_range

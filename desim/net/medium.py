@@ -32,12 +32,11 @@ from desim.net.error_reception import decode_at_end, lock_at_start
 from desim.net.frames import (
     BELOW_SENSITIVITY,
     CHANNEL_INTERVAL,
-    COLLISION,
-    FADING,
     HALF_DUPLEX,
     OUT_OF_RANGE,
     Frame,
 )
+from desim.net.step_reception import decide_by_steps
 from radio_models import wave1609
 from radio_models.derived import constant
 from radio_models.error_rate import ErrorRateModel
@@ -50,7 +49,6 @@ DB_TO_NEPER = constant(np.log(10.0) / 10.0)
 TEN = constant(10.0)
 MIN_GAIN = constant(1e-30)
 """Fading gains are floored here before taking dB (-300 dB)."""
-_FADING, _COLLISION = np.int8(FADING), np.int8(COLLISION)
 
 
 @dataclass(slots=True)
@@ -317,22 +315,9 @@ class Medium:
         overlapping = [
             o for o in channel.recent if o is not tx and o.t_start_s < t_end_s and o.t_end_s > t_start_s
         ]
-        if overlapping:
-            interference_mw = np.full(len(cand), channel.noise_mw)
-            for o in overlapping:
-                if len(cand) and cand[-1] < len(o.power_mw):
-                    interference_mw += o.power_mw[cand]
-                else:  # devices added after o started: o had no power there
-                    inside = cand < len(o.power_mw)
-                    interference_mw[inside] += o.power_mw[cand[inside]]
-            sinr_db = tx.rx_dbm - 10.0 * np.log10(interference_mw)  # > 0: the noise is in
-        else:
-            sinr_db = tx.rx_dbm - channel.noise_dbm  # no other frame on the air: SINR = SNR
-        if channel.error_rate:
-            outcome, sinr_db, below = decode_at_end(channel, tx, overlapping)
-            outcome = self._receiver_state(tx, overlapping, outcome, below)
-        else:
-            outcome = self._decide(tx, overlapping, sinr_db)
+        decide = decode_at_end if channel.error_rate else decide_by_steps
+        outcome, sinr_db, below = decide(channel, tx, overlapping)
+        outcome = self._receiver_state(tx, overlapping, outcome, below)
         self.cca.on_end(tx, outcome)
         arrival_s = np.divide(tx.distance_m, SPEED_OF_LIGHT_MPS)
         arrival_s += t_end_s
@@ -351,33 +336,6 @@ class Medium:
                 sinr_db,
             )
         )
-
-    def _decide(self, tx: Transmission, overlapping: list[Transmission], sinr_db: np.ndarray) -> np.ndarray:
-        """Outcome code per candidate (see the module docstring for the order of causes)."""
-        channel, cand = tx.channel, tx.candidates
-        n = len(cand)
-        least_dbm = channel.min_power_dbm
-        if least_dbm is not None:  # without interference the reception model is one power threshold
-            fails_mean, fails_faded = tx.mean_rx_dbm < least_dbm, tx.rx_dbm < least_dbm
-            fails_sinr = None
-            if overlapping:
-                fails_sinr = ~channel.reception.received(tx.rx_dbm, sinr_db, channel.cfg.rate_mbps)
-        else:  # one call of the model for mean power alone, faded power alone, faded with interference
-            parts = (tx.mean_rx_dbm, tx.rx_dbm, tx.rx_dbm)[: 3 if overlapping else 2]
-            noise_dbm = channel.noise_dbm
-            ratios = (tx.mean_rx_dbm - noise_dbm, tx.rx_dbm - noise_dbm, sinr_db)[: len(parts)]
-            fails = ~channel.reception.received(
-                np.concatenate(parts), np.concatenate(ratios), channel.cfg.rate_mbps
-            )
-            fails_mean, fails_faded = fails[:n], fails[n : 2 * n]
-            fails_sinr = fails[2 * n :] if overlapping else None
-        # the causes from the lowest precedence up, each overriding the ones before (DELIVERED is 0)
-        if fails_sinr is None:
-            outcome = np.multiply(fails_faded.view(np.int8), _FADING)
-        else:
-            outcome = np.multiply(fails_sinr.view(np.int8), _COLLISION)
-            outcome[fails_faded] = FADING
-        return self._receiver_state(tx, overlapping, outcome, fails_mean)
 
     def _receiver_state(self, tx: Transmission, overlapping: list, outcome: np.ndarray, below: np.ndarray):
         """Causes over the link's: channel interval (an alternating receiver tuned away), half duplex (it
