@@ -2,11 +2,13 @@
 
 SUMO 1.28 from PyPI crashes the whole process (segmentation fault), both as libsumo and as
 the `sumo` binary, on a malformed or incomplete network file instead of reporting an error.
-So before libsumo starts, every input file named by the configuration is parsed as XML, and
-the `sumo` binary loads the scenario once in a subprocess (to t = 0): its error message, or
-its crash, becomes a one-line SumoError while the desim process survives.
+So before libsumo starts, every input file named by the configuration is parsed as XML (gzip
+compressed when its name ends in .gz, as SUMO reads it), and the `sumo` binary loads the scenario
+once in a subprocess (to t = 0): its error message, or its crash, becomes a one-line SumoError while
+the desim process survives.
 """
 
+import gzip
 import subprocess
 from pathlib import Path
 from xml.etree import ElementTree
@@ -39,9 +41,10 @@ def check_xml(files: list[Path]) -> None:
         if not path.is_file():
             raise SumoError(f"sumo: file not found: {path}")
         try:
-            for _ in ElementTree.iterparse(path):
-                pass
-        except ElementTree.ParseError as exc:
+            with gzip.open(path) if path.suffix == ".gz" else path.open("rb") as f:
+                for _ in ElementTree.iterparse(f):
+                    pass
+        except (ElementTree.ParseError, OSError, EOFError) as exc:
             raise SumoError(f"sumo: {path}: not well-formed XML ({exc})") from None
 
 

@@ -1,5 +1,6 @@
 """Bad input: exit status 2, one line naming the field or file, no traceback, no run folder left."""
 
+import gzip
 import shutil
 import subprocess
 from pathlib import Path
@@ -138,3 +139,18 @@ def test_validate_accepts_good_and_rejects_bad(cli):
     assert status == 0 and "ok: lane_change/setting2" in out
     status, _, err = cli("validate", "lane_change/setting2", "--set", "roles.assignment=lottery")
     assert status == 2 and "roles.assignment" in err and "'quota' or 'bernoulli'" in err
+
+
+def test_a_gzip_network_runs_and_a_broken_one_is_named(tmp_path, cli):
+    # SUMO reads .net.xml.gz; the preflight parses it the same way (eclipse-sumo's own scenarios ship so)
+    net = tmp_path / "intersection.net.xml.gz"
+    net.write_bytes(gzip.compress(INTERSECTION_NET.read_bytes()))
+    status, _, err = cli("run", sumocfg(tmp_path, net), "--duration", "2", "--out", tmp_path / "run")
+    assert status == 0, err
+    (tmp_path / "bad").mkdir()
+    broken = tmp_path / "bad" / "broken.net.xml.gz"
+    broken.write_bytes(gzip.compress(b"<net><edge id='x'><lane></net>"))
+    status, _, err = cli("run", sumocfg(tmp_path / "bad", broken), "--out", tmp_path / "run2")
+    assert (
+        status == 2 and "broken.net.xml.gz: not well-formed XML" in err and len(err.strip().splitlines()) == 1
+    )
