@@ -77,9 +77,10 @@ class StepData:
 
 def georeferenced(sumocfg: Path) -> bool:
     """Whether the configuration's network has a projection (its <location projParameter> is not "!")."""
-    for _, element in ElementTree.iterparse(net_file_of(sumocfg)):
-        if element.tag == "location":
-            return element.get("projParameter", NO_GEO_REFERENCE) != NO_GEO_REFERENCE
+    with preflight.open_input(net_file_of(sumocfg)) as f:
+        for _, element in ElementTree.iterparse(f):
+            if element.tag == "location":
+                return element.get("projParameter", NO_GEO_REFERENCE) != NO_GEO_REFERENCE
     return False
 
 

@@ -35,13 +35,18 @@ def input_files(sumocfg: Path, extra_route_files: list[Path] = ()) -> list[Path]
     return files + [Path(p) for p in extra_route_files]
 
 
+def open_input(path: Path):
+    """A SUMO input file opened for reading bytes: gunzipped when its name ends in .gz, as SUMO reads it."""
+    return gzip.open(path) if path.suffix == ".gz" else path.open("rb")
+
+
 def check_xml(files: list[Path]) -> None:
     """Every file exists and is well-formed XML, else SumoError naming the file."""
     for path in files:
         if not path.is_file():
             raise SumoError(f"sumo: file not found: {path}")
         try:
-            with gzip.open(path) if path.suffix == ".gz" else path.open("rb") as f:
+            with open_input(path) as f:
                 for _ in ElementTree.iterparse(f):
                     pass
         except (ElementTree.ParseError, OSError, EOFError) as exc:

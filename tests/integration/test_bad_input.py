@@ -1,6 +1,7 @@
 """Bad input: exit status 2, one line naming the field or file, no traceback, no run folder left."""
 
 import gzip
+import json
 import shutil
 import subprocess
 from pathlib import Path
@@ -142,11 +143,19 @@ def test_validate_accepts_good_and_rejects_bad(cli):
 
 
 def test_a_gzip_network_runs_and_a_broken_one_is_named(tmp_path, cli):
-    # SUMO reads .net.xml.gz; the preflight parses it the same way (eclipse-sumo's own scenarios ship so)
-    net = tmp_path / "intersection.net.xml.gz"
-    net.write_bytes(gzip.compress(INTERSECTION_NET.read_bytes()))
-    status, _, err = cli("run", sumocfg(tmp_path, net), "--duration", "2", "--out", tmp_path / "run")
+    # SUMO reads .net.xml.gz, so desim does too (eclipse-sumo's own scenarios ship so): lane-change setting 1
+    # with its network gzipped runs the whole pipeline (radio, geo-reference check) as with the plain one
+    shutil.copytree(ROOT / "scenarios/lane_change", tmp_path / "lane_change")
+    shutil.copy(ROOT / "scenarios/vtypes.add.xml", tmp_path / "vtypes.add.xml")
+    folder = tmp_path / "lane_change"
+    net = folder / "lane_change.net.xml"
+    (folder / "lane_change.net.xml.gz").write_bytes(gzip.compress(net.read_bytes()))
+    net.unlink()
+    cfg = folder / "lane_change.sumocfg"
+    cfg.write_text(cfg.read_text().replace("lane_change.net.xml", "lane_change.net.xml.gz"))
+    status, _, err = cli("run", folder / "setting1.toml", "--duration", "20", "--out", tmp_path / "run")
     assert status == 0, err
+    assert json.loads((tmp_path / "run" / "summary.json").read_text())["bsm_tx"] > 0
     (tmp_path / "bad").mkdir()
     broken = tmp_path / "bad" / "broken.net.xml.gz"
     broken.write_bytes(gzip.compress(b"<net><edge id='x'><lane></net>"))
