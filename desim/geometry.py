@@ -58,10 +58,19 @@ class Motion:
 
     def at(self, t_s: float) -> np.ndarray:
         """(k,) complex positions x + iy at t_s (not before t0)."""
+        return self._at(t_s, slice(None))
+
+    def at_rows(self, t_s: float, rows) -> np.ndarray:
+        """Positions at t_s of some of the k (an index array or an int): the same values as at(t_s)[rows]
+        for the work of those rows only."""
+        return self._at(t_s, rows)
+
+    def _at(self, t_s: float, rows) -> np.ndarray:
         dt_s = max(t_s - self.t0_s, 0.0)
+        v, z0 = self.v[rows], self.z0_m[rows]
         if self.half_a is None:  # constant speeds
-            return self.v * dt_s + self.z0_m
+            return v * dt_s + z0
         if dt_s <= self.first_stop_s:  # nobody has stopped yet: one scalar time for all
-            return (self.half_a * dt_s + self.v) * dt_s + self.z0_m
-        tau_s = np.minimum(dt_s, self.stop_s)
-        return (self.half_a * tau_s + self.v) * tau_s + self.z0_m
+            return (self.half_a[rows] * dt_s + v) * dt_s + z0
+        tau_s = np.minimum(dt_s, self.stop_s[rows])
+        return (self.half_a[rows] * tau_s + v) * tau_s + z0

@@ -65,7 +65,7 @@ class OwnBoxes:
     def remember(self, now_s: float, world, rows: np.ndarray) -> None:
         """The boxes of the AVs in `rows` now (extrapolated from the last SUMO step)."""
         w = world
-        z_m = w.motion().at(now_s)[rows]
+        z_m = w.motion().at_rows(now_s, rows)
         box = (
             np.column_stack((z_m.real, z_m.imag)),
             w.heading_rad[rows],

@@ -8,7 +8,7 @@ from desim.messages import ObjectType, Superframe, temporary_id
 def superframe_of(world, row: int, t_s: float, *, object_ids, xy_m, vel_mps, cov_m2, age_s) -> Superframe:
     """The superframe of the AV in World row `row` at t_s (every object a vehicle, thesis 4.1.2); its
     reference position is the AV's at t_s (extrapolated from the last SUMO step)."""
-    ref_m = world.motion().at(t_s)[row]
+    ref_m = world.motion().at_rows(t_s, row)
     return Superframe(
         sender_id=temporary_id(world.ids[row]),
         t_s=t_s,

@@ -39,6 +39,9 @@ class Visibility:
                 (t_s, seen) for t_s, seen in self._at_superframe.get(vid, []) if now_s - t_s <= self.keep_s
             ]
             self._at_superframe[vid] = [*kept, (now_s, self.visible(vid))]
+        if len(self._at_superframe) > 2 * len(self.world.index):  # AVs that left: fusion ignores them
+            index = self.world.index
+            self._at_superframe = {v: kept for v, kept in self._at_superframe.items() if v in index}
 
     def seen_by(self, vehicle_id: str, t_s: float) -> set[str]:
         """Vehicles the AV's LIDAR hit in the frame of its superframe of t_s (empty if not that one); t_s as

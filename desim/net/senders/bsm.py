@@ -30,7 +30,7 @@ class BsmSender:
             xy = np.column_stack((w.x_m, w.y_m))
             rows = rows[self.congestion.admit(now_s, devices, xy[rows], xy)]
         ids = [w.ids[r] for r in rows]
-        z_m = w.motion().at(now_s)[rows]  # positions at the generation instant, between SUMO steps
+        z_m = w.motion().at_rows(now_s, rows)  # positions at the generation instant, between SUMO steps
         fields = messages.bsm_fields(
             ids,
             x_m=z_m.real,
