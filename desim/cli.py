@@ -5,7 +5,9 @@ with status 2, without a traceback.
 """
 
 import argparse
+import os
 import sys
+import traceback
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -16,6 +18,8 @@ from rich.table import Table
 from desim.config import ScenarioConfig, load_scenario
 from desim.errors import ConfigError, DesimError
 
+TRACEBACK_ENV = "DESIM_TRACEBACK"
+"""Set to print the traceback of an internal error (a bug) before its one line."""
 SUMMARY_ROWS = (
     "scenario",
     "seed",
@@ -173,12 +177,32 @@ def _cmd_validate(args, console: Console) -> int:
 
 
 def _cmd_run(args, console: Console) -> int:
+    config = _load(args, console)
+    out = Path(args.out if args.out is not None else _default_out(config)).resolve()
+    if not args.guarded:
+        return _run(args, console, config, out)
+    from desim.experiment.guard import run_guarded
+    from desim.experiment.run import temporary_folder
+
+    return run_guarded(lambda: _guarded(args, console, config, out), lambda pid: temporary_folder(out, pid))
+
+
+def _guarded(args, console: Console, config: ScenarioConfig, out: Path) -> int:
+    """_run in the child process of run_guarded, with the one-line error handling of main."""
+    try:
+        return _run(args, console, config, out)
+    except BaseException as exc:  # noqa: BLE001 (the child reports every failure as main does)
+        return _report_failure(exc)
+
+
+def _run(args, console: Console, config: ScenarioConfig, out: Path) -> int:
     from desim.experiment.run import run_one
 
-    config = _load(args, console)
-    out = args.out if args.out is not None else _default_out(config)
+    def note(text: str) -> None:
+        console.print(f"note: {text}", highlight=False, soft_wrap=True)
+
     if args.quiet:
-        summary = run_one(config, out, overwrite=args.overwrite)
+        summary = run_one(config, out, overwrite=args.overwrite, notes=note)
     else:
         columns = (
             TextColumn("{task.description}"),
@@ -192,7 +216,7 @@ def _cmd_run(args, console: Console) -> int:
             def progress(t_s: float, n_vehicles: int) -> None:
                 bar.update(task, completed=t_s, status=f"t={t_s:.0f} s, {n_vehicles} vehicles")
 
-            summary = run_one(config, out, overwrite=args.overwrite, progress=progress)
+            summary = run_one(config, out, overwrite=args.overwrite, progress=progress, notes=note)
         table = Table(title=f"run folder: {Path(out).resolve()}", show_header=False)
         for key in SUMMARY_ROWS:
             table.add_row(key, str(summary.get(key)))
@@ -260,10 +284,38 @@ def _cmd_report(args, console: Console) -> int:
     return 0
 
 
+def _report_failure(exc: BaseException) -> int:
+    """Print the one line of a failure and return the exit status (DesimError 2, interrupt 130, else 1)."""
+    if isinstance(exc, DesimError):
+        print(f"desim: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    if isinstance(exc, KeyboardInterrupt):
+        print("desim: interrupted; no run folder was written", file=sys.stderr)
+        return 130
+    if isinstance(exc, SystemExit):
+        return exc.code if isinstance(exc.code, int) else 1
+    if isinstance(exc, MemoryError):
+        print("desim: error: out of memory (MemoryError); no run folder was written", file=sys.stderr)
+        return 1
+    if os.environ.get(TRACEBACK_ENV):
+        traceback.print_exception(exc)
+    where = traceback.extract_tb(exc.__traceback__)[-1] if exc.__traceback__ else None
+    at = f" at {Path(where.filename).name}:{where.lineno}" if where else ""
+    print(
+        f"desim: error: internal error{at}: {type(exc).__name__}: {exc} "
+        f"(set {TRACEBACK_ENV}=1 for the traceback)",
+        file=sys.stderr,
+    )
+    return 1
+
+
 def main(argv: list[str] | None = None) -> int:
+    """The console command. Called with no argv (the `desim` script), `run` happens in a child process
+    (desim.experiment.guard) so that a crash of SUMO is reported; with argv (tests), all in-process."""
     console = Console(stderr=False)
     try:
         args = _parser().parse_args(argv)
+        args.guarded = argv is None
         commands = {
             "run": _cmd_run,
             "validate": _cmd_validate,
@@ -273,12 +325,8 @@ def main(argv: list[str] | None = None) -> int:
             "report": _cmd_report,
         }
         return commands[args.command](args, console)
-    except DesimError as exc:
-        print(f"desim: error: {exc}", file=sys.stderr)
-        return exc.exit_code
-    except KeyboardInterrupt:
-        print("desim: interrupted; no run folder was written", file=sys.stderr)
-        return 130
+    except (Exception, KeyboardInterrupt) as exc:  # noqa: BLE001 (every failure is one line)
+        return _report_failure(exc)
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@ from desim.config.overrides import apply_override, parse_override
 from desim.config.scenario import DEFAULT_STEP_LENGTH_S, ScenarioConfig
 from desim.config.validation import format_validation_error
 from desim.errors import ConfigError
+from desim.sumo.sumocfg import configured_time_s
 
 SCENARIO_ROOT = Path(__file__).resolve().parents[2] / "scenarios"
 STUDIES = "studies"
@@ -92,7 +93,23 @@ def load_scenario(scenario: str, overrides: list[str] = ()) -> tuple[ScenarioCon
         raise ConfigError(f"scenario.sumo_config: file not found: {sumocfg}")
     config.scenario.sumo_config = sumocfg
     notes += _reconcile_step_length(config, data, path)
+    if path.suffix == ".sumocfg":
+        notes += _duration_from_sumocfg(config, data)
     return config, notes
+
+
+def _duration_from_sumocfg(config: ScenarioConfig, data: dict) -> list[str]:
+    """A bare .sumocfg with an <end> runs from its <begin> to its <end>, as `sumo -c` would, unless the
+    user chose simulation.duration_s."""
+    sumocfg = config.scenario.sumo_config
+    end_s = configured_time_s(sumocfg, "end")
+    if "duration_s" in data.get("simulation", {}) or end_s is None or end_s < 0:
+        return []
+    begin_s = configured_time_s(sumocfg, "begin") or 0.0
+    if end_s <= begin_s:
+        raise ConfigError(f"{sumocfg.name}: <end> ({end_s:g} s) must be after <begin> ({begin_s:g} s)")
+    config.simulation.duration_s = end_s - begin_s
+    return [f"duration: {end_s - begin_s:g} s from {sumocfg.name} (<begin> {begin_s:g} s, <end> {end_s:g} s)"]
 
 
 def _reconcile_step_length(config: ScenarioConfig, data: dict, path: Path) -> list[str]:

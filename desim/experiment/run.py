@@ -5,6 +5,7 @@ so a failed or interrupted run leaves no half-written folder (DESIGN: nothing is
 `overwrite`, an existing folder is replaced only once the new run has succeeded.
 """
 
+import math
 import os
 import shutil
 import time
@@ -18,8 +19,9 @@ from desim import __version__
 from desim.config import ScenarioConfig
 from desim.errors import ConfigError
 from desim.experiment.assemble import RunParts, assemble
-from desim.kernel.env import Kernel
+from desim.kernel.env import TIME_RESOLUTION_S, Kernel
 from desim.recorder import write_summary
+from desim.sumo import sumocfg
 from desim.sumo.bridge import SumoBridge, sumo_version
 from desim.sumo.demand import write_routes
 from desim.truth.ssm import ssm_args
@@ -41,16 +43,18 @@ def run_one(
     overwrite: bool = False,
     progress: Progress | None = None,
     components: tuple[Component, ...] = (),
+    notes: Callable[[str], None] | None = None,
 ) -> dict[str, object]:
-    """Run one scenario into `out_dir` with the given user components; returns the summary."""
+    """Run one scenario into `out_dir` with the given user components; returns the summary. `notes` is
+    told what desim changed in a foreign SUMO configuration (see desim.sumo.sumocfg), once per note."""
     out_dir = Path(out_dir).resolve()
     if out_dir.exists() and not overwrite:
         raise ConfigError(f"--out: {out_dir} already exists; choose another folder or pass --overwrite")
-    tmp = out_dir.parent / f".{out_dir.name}.incomplete-{os.getpid()}"
+    tmp = temporary_folder(out_dir, os.getpid())
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
     try:
-        summary = _simulate(config, tmp, progress, tuple(components))
+        summary = _simulate(config, tmp, progress, tuple(components), notes or _ignore)
         if out_dir.exists():
             shutil.rmtree(out_dir)
         tmp.rename(out_dir)
@@ -60,8 +64,27 @@ def run_one(
     return summary
 
 
+def temporary_folder(out_dir: Path, pid: int) -> Path:
+    """The hidden folder a run of process `pid` writes into before it is renamed to out_dir."""
+    return out_dir.parent / f".{out_dir.name}.incomplete-{pid}"
+
+
+def _ignore(_note: str) -> None:
+    pass
+
+
+def last_step_s(duration_s: float, step_length_s: float) -> float:
+    """Run time of the stepper's last step when no earlier end comes: the first k * step >= duration_s
+    (desim.sumo.stepper); SUMO's --end is begin + this, so that meandata intervals close with the run."""
+    return math.ceil((duration_s - TIME_RESOLUTION_S) / step_length_s) * step_length_s
+
+
 def _simulate(
-    config: ScenarioConfig, folder: Path, progress: Progress | None, components: tuple[Component, ...]
+    config: ScenarioConfig,
+    folder: Path,
+    progress: Progress | None,
+    components: tuple[Component, ...],
+    notes: Callable[[str], None],
 ) -> dict[str, object]:
     resolved = config.model_dump(mode="json", exclude_none=True)
     (folder / "config.resolved.toml").write_text(tomli_w.dumps(resolved))
@@ -72,16 +95,7 @@ def _simulate(
         planned_ids = write_routes(
             config.demand, config.scenario.sumo_config, kernel.rng.stream("demand"), route_files[0]
         )
-    bridge = SumoBridge(
-        config.scenario.sumo_config,
-        config.simulation.step_length_s,
-        seed=kernel.rng.integer("sumo"),
-        log_path=folder / "sumo.log",
-        route_files=route_files,
-        collision_action=config.sumo.collision_action,
-        check_junctions=config.sumo.check_junctions,
-        extra_args=ssm_args(config.truth, folder) + list(config.sumo.extra_args),
-    )
+    bridge = _bridge(config, kernel, folder, route_files, notes)
     parts = assemble(config, kernel=kernel, bridge=bridge, folder=folder, planned_ids=planned_ids)
     parts.extra.extend(build(parts) for build in components)
     if progress is not None:
@@ -115,6 +129,33 @@ def _simulate(
     parts.recorder.write(folder)
     write_summary(folder, summary)
     return summary
+
+
+def _bridge(
+    config: ScenarioConfig,
+    kernel: Kernel,
+    folder: Path,
+    route_files: list[Path],
+    notes: Callable[[str], None],
+) -> SumoBridge:
+    """The run's SUMO, started from the run's copy of the configuration (desim.sumo.sumocfg)."""
+    prepared = sumocfg.prepare(config.scenario.sumo_config, folder)
+    sumocfg.write_readme(prepared, folder / "sumo")
+    for text in prepared.notes():
+        notes(text)
+    step_s = config.simulation.step_length_s
+    return SumoBridge(
+        prepared.path,
+        step_s,
+        begin_s=prepared.begin_s,
+        end_s=prepared.begin_s + last_step_s(config.simulation.duration_s, step_s),
+        seed=kernel.rng.integer("sumo"),
+        log_path=folder / "sumo.log",
+        route_files=route_files,
+        collision_action=config.sumo.collision_action,
+        check_junctions=config.sumo.check_junctions,
+        extra_args=ssm_args(config.truth, folder) + list(config.sumo.extra_args),
+    )
 
 
 def merged_summaries(parts: list) -> dict[str, object]:

@@ -103,15 +103,20 @@ class SumoBridge:
         collision_action: str = "remove",
         check_junctions: bool = True,
         extra_args: list[str] = (),
+        begin_s: float = 0.0,
+        end_s: float | None = None,
     ):
+        """`begin_s`: SUMO's time at the run's t = 0 (step results are reported in run time, t - begin_s);
+        `end_s`: SUMO's --end (the SUMO time of the run's last step; None: no end, SUMO's -1)."""
         self.log_path = log_path
+        self.begin_s, self.end_s = begin_s, end_s
         self.step_length_s = step_length_s
         self.sumocfg, self.route_files = sumocfg, list(route_files)
         options = {
             "-c": str(sumocfg),
             "--step-length": f"{step_length_s:g}",
             "--seed": str(seed),
-            "--begin": "0",
+            "--begin": preflight.seconds_text(begin_s),
             "--no-step-log": "true",
             "--collision.action": collision_action,
             "--collision.check-junctions": "true" if check_junctions else "false",
@@ -129,10 +134,11 @@ class SumoBridge:
     def start(self) -> None:
         """Check the inputs (see preflight), then start SUMO; a refused input raises SumoError."""
         preflight.check_xml(preflight.input_files(self.sumocfg, self.route_files))
-        preflight.load_once(self.args)
+        preflight.load_once(self.args, end_s=self.begin_s + self.step_length_s)
         self._redirect_stderr()
+        end = "-1" if self.end_s is None else preflight.seconds_text(self.end_s)
         try:
-            libsumo.start(["sumo", *self.args, "--end", "-1"])
+            libsumo.start(["sumo", *self.args, "--end", end])
         except Exception as exc:  # libsumo raises SWIG exceptions with no useful text at start
             self._restore_stderr()
             raise SumoError(self._error_message(exc, "SUMO did not start")) from None
@@ -147,7 +153,7 @@ class SumoBridge:
             departed = list(sim[tc.VAR_DEPARTED_VEHICLES_IDS])
             for vid in departed:
                 libsumo.vehicle.subscribe(vid, list(VEHICLE_VARS))
-            t_s = sim[tc.VAR_TIME]
+            t_s = sim[tc.VAR_TIME] - self.begin_s if self.begin_s else sim[tc.VAR_TIME]
             self.expected_vehicles = sim[tc.VAR_MIN_EXPECTED_VEHICLES]
             collisions = [
                 Collision(t_s, c.collider, c.victim, c.type, c.lane, c.colliderSpeed, c.victimSpeed)

@@ -4,11 +4,12 @@ SUMO 1.28 from PyPI crashes the whole process (segmentation fault), both as libs
 the `sumo` binary, on a malformed or incomplete network file instead of reporting an error.
 So before libsumo starts, every input file named by the configuration is parsed as XML (gzip
 compressed when its name ends in .gz, as SUMO reads it), and the `sumo` binary loads the scenario
-once in a subprocess (to t = 0): its error message, or its crash, becomes a one-line SumoError while
+once in a subprocess (one step): its error message, or its crash, becomes a one-line SumoError while
 the desim process survives.
 """
 
 import gzip
+import signal
 import subprocess
 from pathlib import Path
 from xml.etree import ElementTree
@@ -53,10 +54,16 @@ def check_xml(files: list[Path]) -> None:
             raise SumoError(f"sumo: {path}: not well-formed XML ({exc})") from None
 
 
-def load_once(sumo_args: list[str], timeout_s: float = 300.0) -> None:
-    """Let the sumo binary load the scenario up to t = 0 in a subprocess; SumoError if it fails."""
+def load_once(sumo_args: list[str], end_s: float = 0.0, timeout_s: float = 300.0) -> None:
+    """Let the sumo binary load the scenario and run it to `end_s` in a subprocess; SumoError if it fails.
+
+    `end_s` is one step after the begin: an end at the begin is refused by SUMO when an additional file
+    defines meandata ("End before or at begin for meandata dump")."""
     proc = subprocess.run(
-        [str(SUMO_BINARY), *sumo_args, "--end", "0"], capture_output=True, text=True, timeout=timeout_s
+        [str(SUMO_BINARY), *sumo_args, "--end", seconds_text(end_s)],
+        capture_output=True,
+        text=True,
+        timeout=timeout_s,
     )
     if proc.returncode == 0:
         return
@@ -64,7 +71,25 @@ def load_once(sumo_args: list[str], timeout_s: float = 300.0) -> None:
     error = next((ln.removeprefix("Error: ").strip() for ln in lines if ln.startswith("Error:")), "")
     if error:
         raise SumoError(f"sumo: {error}")
+    if proc.returncode < 0:
+        raise SumoError(
+            f"sumo: SUMO crashed loading the scenario ({signal_name(-proc.returncode)}); "
+            "its network or an additional file is not valid SUMO input"
+        )
     raise SumoError(
         f"sumo: SUMO crashed loading the scenario (exit status {proc.returncode}); "
         "its network or an additional file is not valid SUMO input"
     )
+
+
+def seconds_text(t_s: float) -> str:
+    """A time as a SUMO option value: microsecond precision, no trailing zeros ('0', '3600.5')."""
+    return f"{t_s:.6f}".rstrip("0").rstrip(".")
+
+
+def signal_name(number: int) -> str:
+    """'signal 11, SIGSEGV' for a signal number."""
+    try:
+        return f"signal {number}, {signal.Signals(number).name}"
+    except ValueError:
+        return f"signal {number}"
