@@ -6,7 +6,9 @@ When SUMO fails, the first 'Error:' line of that log becomes the SumoError messa
 """
 
 import contextlib
+import ctypes
 import os
+import sys
 from dataclasses import dataclass
 from itertools import chain
 from pathlib import Path
@@ -46,6 +48,8 @@ AV_SPEED_MODE = 0b100000
 braking (bits 0-4 off), foes inside a junction disregarded (bit 5): the commanded speed is applied as it is
 [sumo.dlr.de/docs/TraCI/Change_Vehicle_State.html]. desim.control bounds the acceleration itself."""
 NO_GEO_REFERENCE = "!"
+LIBC = ctypes.CDLL(None)
+"""The C library of the process (fflush of SUMO's stdio buffers)."""
 AV_LANE_CHANGE_MODE = 0
 """TraCI lane change mode of a controlled AV: no change of SUMO's own (bits 0-7 off); changeLane
 requests are executed without regard to other vehicles (bits 8-9 = 0)
@@ -138,7 +142,8 @@ class SumoBridge:
         self._redirect_stderr()
         end = "-1" if self.end_s is None else preflight.seconds_text(self.end_s)
         try:
-            libsumo.start(["sumo", *self.args, "--end", end])
+            with self._stdout_to_log():
+                libsumo.start(["sumo", *self.args, "--end", end])
         except Exception as exc:  # libsumo raises SWIG exceptions with no useful text at start
             self._restore_stderr()
             raise SumoError(self._error_message(exc, "SUMO did not start")) from None
@@ -263,9 +268,26 @@ class SumoBridge:
         """Stop SUMO (safe to call twice)."""
         if self.running:
             self.running = False
-            with contextlib.suppress(Exception):  # a SUMO that already failed may refuse to close
+            with contextlib.suppress(Exception), self._stdout_to_log():  # a failed SUMO may refuse to close
                 libsumo.close()
         self._restore_stderr()
+
+    @contextlib.contextmanager
+    def _stdout_to_log(self):
+        """SUMO's own stdout (a configuration's <verbose>, statistics at the end) into sumo.log while it
+        loads and closes, so that desim's output stays its own; stepping prints nothing there
+        (--no-step-log), and desim's progress bar keeps the terminal."""
+        sys.stdout.flush()
+        saved = os.dup(1)
+        log_fd = os.open(self.log_path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+        os.dup2(log_fd, 1)
+        os.close(log_fd)
+        try:
+            yield
+        finally:
+            LIBC.fflush(None)  # SUMO writes through C stdio: flush its buffer into the log first
+            os.dup2(saved, 1)
+            os.close(saved)
 
     def _redirect_stderr(self) -> None:
         log_fd = os.open(self.log_path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
