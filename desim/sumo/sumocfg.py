@@ -38,7 +38,7 @@ OUTPUT_FILE_OPTIONS = frozenset(
     " queue-output vtk-output amitran-output summary-output person-summary-output tripinfo-output"
     " personinfo-output vehroute-output personroute-output link-output railsignal-block-output"
     " railsignal-vehicle-output bt-output lanechange-output stop-output collision-output"
-    " edgedata-output lanedata-output statistic-output deadlock-output save-state.files"
+    " edgedata-output lanedata-output statistic-output deadlock-output save-state.files save-state.prefix"
     " pedestrian.jupedsim.wkt pedestrian.jupedsim.py device.rerouting.output log message-log"
     " error-log device.taxi.dispatch-algorithm.output device.taxi.idle-algorithm.output"
     " device.ssm.file device.toc.file".split()

@@ -1,0 +1,121 @@
+"""The run's copy of a foreign .sumocfg (desim.sumo.sumocfg, outputs, additionals) and the crash guard."""
+
+import faulthandler
+import os
+import re
+import signal
+import subprocess
+from pathlib import Path
+from xml.etree import ElementTree
+
+import pytest
+
+from desim.errors import ConfigError
+from desim.experiment.guard import run_guarded
+from desim.sumo import sumocfg
+from desim.sumo.outputs import OutputPlacer
+from desim.sumo.preflight import SUMO_BINARY
+
+CFG = """<sumoConfiguration>
+    <input><net-file value="nets/a.net.xml"/><route-files value="r1.rou.xml, r2.rou.xml"/>
+        <additional-files value="det.add.xml,plain.add.xml"/></input>
+    <time><begin value="1:00:00"/></time>
+    <output><tripinfo-output value="out/trips.xml"/><summary-output value="stdout"/></output>
+    <report><log value="x.log"/></report>
+    <gui_only><gui-settings-file value="view.xml"/><quit-on-end value="true"/></gui_only>
+    <delay value="50"/>
+</sumoConfiguration>
+"""
+DETECTORS = """<additional>
+    <edgeData id="a" file="dump.xml"/><edgeData id="b" type="emissions" file="dump.xml"/>
+    <rerouter id="r" edges="e" file="rerouter.def.xml"/>
+    <timedEvent type="SaveTLSStates" source="j" dest="sub/dump.xml"/>
+</additional>
+"""
+
+
+@pytest.fixture
+def prepared(tmp_path) -> sumocfg.PreparedConfig:
+    scenario = tmp_path / "scenario"
+    scenario.mkdir()
+    (scenario / "c.sumocfg").write_text(CFG)
+    (scenario / "det.add.xml").write_text(DETECTORS)
+    (scenario / "plain.add.xml").write_text("<additional/>")
+    return sumocfg.prepare(scenario / "c.sumocfg", tmp_path / "run")
+
+
+def options(path: Path) -> dict[str, str]:
+    return {n.tag: n.get("value") for n in ElementTree.parse(path).iter() if n.get("value") is not None}
+
+
+def test_gui_only_options_are_dropped_and_said(prepared):
+    assert set(prepared.dropped) == {"gui-settings-file", "quit-on-end", "delay"}
+    assert not {"gui-settings-file", "quit-on-end", "delay"} & set(options(prepared.path))
+    assert "GUI-only options ignored" in prepared.notes()[0]
+
+
+def test_inputs_become_absolute_and_outputs_go_into_the_run(prepared, tmp_path):
+    got = options(prepared.path)
+    scenario, sumo_dir = tmp_path / "scenario", tmp_path / "run" / "sumo"
+    assert got["net-file"] == str(scenario / "nets/a.net.xml")
+    assert got["route-files"] == f"{scenario / 'r1.rou.xml'},{scenario / 'r2.rou.xml'}"
+    assert got["tripinfo-output"] == str(sumo_dir / "trips.xml")
+    assert got["log"] == str(sumo_dir / "x.log")
+    assert got["summary-output"] == "stdout", "a device is not a file"
+    assert prepared.begin_s == 3600.0
+
+
+def test_additional_file_with_outputs_is_copied_with_its_inputs_absolute(prepared, tmp_path):
+    scenario, sumo_dir = tmp_path / "scenario", tmp_path / "run" / "sumo"
+    additional = options(prepared.path)["additional-files"].split(",")
+    assert additional[1] == str(scenario / "plain.add.xml"), "no outputs: SUMO reads the original"
+    copy = ElementTree.parse(additional[0]).getroot()
+    files = [e.get("file") or e.get("dest") for e in copy]
+    assert files[0] == files[1] == str(sumo_dir / "dump.xml"), "one file shared stays shared"
+    assert files[2] == str(scenario / "rerouter.def.xml"), "an input stays an input"
+    assert files[3] == str(sumo_dir / "dump-2.xml"), "another file of the same name gets its own"
+
+
+def test_output_placer_keeps_devices_and_sockets():
+    placer = OutputPlacer(Path("/run/sumo"))
+    assert (
+        placer.place("NUL", Path("/s")) == "NUL"
+        and placer.place("localhost:8000", Path("/s")) == "localhost:8000"
+    )
+    assert placer.place("a.xml.gz", Path("/s")) == "/run/sumo/a.xml.gz"
+    assert placer.place("b/a.xml.gz", Path("/s")) == "/run/sumo/a-2.xml.gz"
+
+
+def test_sumo_time_values():
+    assert sumocfg.sumo_time_s("90.5", "x") == 90.5
+    assert sumocfg.sumo_time_s("1:02:03", "x") == 3723.0
+    with pytest.raises(ConfigError, match="x: not a time"):
+        sumocfg.sumo_time_s("noon", "x")
+
+
+def test_option_lists_match_the_installed_sumo(tmp_path):
+    """The GUI-only and file option lists are those of the SUMO in use (its template and schema)."""
+    subprocess.run([SUMO_BINARY, "--save-template", tmp_path / "t.xml"], capture_output=True, check=True)
+    subprocess.run([SUMO_BINARY, "--save-schema", tmp_path / "s.xsd"], capture_output=True, check=True)
+    gui = {n.tag for n in ElementTree.parse(tmp_path / "t.xml").getroot().find("gui_only")}
+    assert gui == sumocfg.GUI_ONLY_OPTIONS - {"osg-view"}
+    schema = (tmp_path / "s.xsd").read_text()
+    file_options = set(re.findall(r'name="([\w.\-]+)" type="fileOptionType"', schema))
+    known = sumocfg.INPUT_FILE_OPTIONS | sumocfg.OUTPUT_FILE_OPTIONS | sumocfg.GUI_ONLY_OPTIONS
+    assert file_options - known == set()
+
+
+def test_guard_reports_a_child_killed_by_a_signal(tmp_path, capfd):
+    def crash() -> int:
+        faulthandler.disable()  # pytest's traceback dump of the child is not what is tested
+        os.kill(os.getpid(), signal.SIGSEGV)
+        return 0
+
+    status = run_guarded(crash, lambda pid: tmp_path)
+    err = capfd.readouterr().err.strip()
+    assert status == 128 + signal.SIGSEGV
+    assert err.count("\n") == 0 and "SIGSEGV" in err and "crashed inside SUMO" in err and str(tmp_path) in err
+
+
+def test_guard_passes_the_exit_status_through():
+    assert run_guarded(lambda: 3, lambda pid: Path("/nonexistent")) == 3
