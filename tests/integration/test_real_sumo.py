@@ -164,3 +164,38 @@ def test_generated_random_city_with_persons_and_buses(random_city, tmp_path, cli
     assert not [i for i in ids if i.startswith("ped")], "a person became a V2X vehicle"
     assert [i for i in ids if i.startswith("bus")], "no bus departed"
     assert {"tripinfo.xml", "persons.xml"} <= sumo_outputs(out)
+
+
+def test_console_run_failing_mid_run_prints_one_line(tmp_path):
+    """Through the `desim` command (the run in a child process): one line, status 2, nothing left."""
+    net = Path(__file__).resolve().parents[2] / "scenarios/intersection/intersection.net.xml"
+    routes = tmp_path / "bad.rou.xml"
+    routes.write_text(
+        '<routes><vType id="t"/><trip id="bad" type="t" depart="5" from="we_out" to="we_in"/></routes>'
+    )
+    cfg = tmp_path / "bad.sumocfg"
+    cfg.write_text(
+        f'<configuration><input><net-file value="{net}"/><route-files value="{routes}"/></input>'
+        "</configuration>"
+    )
+    out = tmp_path / "run"
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "desim.cli",
+            "run",
+            str(cfg),
+            "--out",
+            str(out),
+            "--quiet",
+            "--duration",
+            "20",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert proc.returncode == 2 and len(lines) == 1 and "no valid route" in lines[0], proc.stderr
+    assert not out.exists() and not list(tmp_path.glob(".run.incomplete-*"))
