@@ -1,7 +1,15 @@
-"""Columnar buffers of a run -> Parquet tables, and the flat summary.json.
+"""Columnar buffers of a run -> Parquet tables streamed in row groups, and the flat summary.json.
 
 A table is declared with its schema, so an empty table is still written with typed columns.
-Rows are appended one at a time or as whole columns (arrays, one call per event).
+Rows are appended one at a time or as whole columns (arrays, one call per event). With a folder, a
+table whose buffer passes `flush_rows` rows is written out as one Parquet row group and its buffer
+emptied, so memory stays bounded whatever the simulated duration (DESIGN: bounded memory); `close()`
+writes what is left. A table that never reached `flush_rows` is written in one piece at close, as
+`pyarrow.parquet.write_table` would (same bytes as an in-memory write).
+
+Buffers keep what they are given, not one Python object per value: a numpy array stays one array
+(copied: the caller may reuse it), a scalar repeated down the rows is kept once with its count, and
+single rows go into one list per column. A column is turned into an Arrow array only at a flush.
 """
 
 import json
@@ -10,6 +18,10 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
+
+FLUSH_ROWS = 65_536
+"""Rows buffered per table before a row group is written (our choice: 64 Ki rows of the widest table,
+`messages`, take ~10 MB in buffers and make row groups big enough for fast reads)."""
 
 _SCALAR_TYPES = frozenset((str, bytes, int, float, bool, type(None), np.float64, np.int64, np.bool_))
 """Types that are always a value repeated down the rows (checked by identity: the common case)."""
@@ -31,61 +43,161 @@ def _is_column(value) -> bool:
     return np.ndim(value) > 0
 
 
-class Table:
-    """Buffered columns of one table, kept as Python lists until written."""
+class _Repeat:
+    """A scalar repeated down `n` rows (kept once in the buffer)."""
 
-    def __init__(self, name: str, schema: dict[str, pa.DataType]):
+    __slots__ = ("value", "n")
+
+    def __init__(self, value, n: int):
+        self.value, self.n = value, n
+
+    def tolist(self) -> list:
+        return [self.value] * self.n
+
+
+def column_array(chunks: list, type_: pa.DataType) -> pa.Array:
+    """One Arrow array of `type_` from a column's buffered chunks (numpy arrays, lists, _Repeat).
+
+    Only numpy chunks of a numeric or boolean dtype take the fast path (np.concatenate, then one
+    conversion); anything else goes through Python values, exactly as pa.array(list) of them.
+    """
+    if chunks and all(type(c) is np.ndarray and c.dtype.kind in "biuf" for c in chunks):
+        try:
+            return pa.array(np.concatenate(chunks), type=type_)
+        except (pa.ArrowInvalid, pa.ArrowTypeError, TypeError):
+            pass
+    values: list = []
+    for chunk in chunks:
+        values.extend(chunk if type(chunk) is list else chunk.tolist())
+    return pa.array(values, type=type_)
+
+
+class Table:
+    """Buffered columns of one table; with a `path`, flushed there in row groups of `flush_rows` rows."""
+
+    def __init__(
+        self,
+        name: str,
+        schema: dict[str, pa.DataType],
+        path: Path | None = None,
+        flush_rows: int = FLUSH_ROWS,
+    ):
         self.name, self.schema = name, pa.schema(list(schema.items()))
-        self._columns: dict[str, list] = {col: [] for col in schema}
+        self.path, self.flush_rows = path, flush_rows
+        self._chunks: dict[str, list] = {col: [] for col in schema}
+        self._rows_list: dict[str, list] | None = None
+        """The list chunk single rows go into (the last chunk of each column), None after another chunk."""
+        self._writer: pq.ParquetWriter | None = None
         self.rows = 0
+        """Rows added so far (flushed or not)."""
+        self.buffered = 0
+        """Rows in the buffer (not yet written)."""
 
     def append(self, **row: object) -> None:
         """Add one row given as column=value."""
-        if row.keys() != self._columns.keys():
+        if row.keys() != self._chunks.keys():
             self._refuse(row)
+        lists = self._rows_list
+        if lists is None:
+            lists = self._rows_list = {col: [] for col in self._chunks}
+            for col, chunks in self._chunks.items():
+                chunks.append(lists[col])
         for col, value in row.items():
-            self._columns[col].append(value)
-        self.rows += 1
+            lists[col].append(value)
+        self._added(1)
 
     def extend(self, **columns) -> None:
         """Add many rows given as column=array or list (same length; scalars are repeated)."""
-        if columns.keys() != self._columns.keys():
+        if columns.keys() != self._chunks.keys():
             self._refuse(columns)
         kinds = [(col, v, _is_column(v)) for col, v in columns.items()]
         n = next((len(v) for _, v, is_col in kinds if is_col), 1)
-        buffers = self._columns
+        self._rows_list = None
+        buffers = self._chunks
         for col, values, is_col in kinds:
             if not is_col:
-                buffers[col].extend([values] * n)
+                buffers[col].append(_Repeat(values, n))
+            elif type(values) is np.ndarray:
+                buffers[col].append(values.copy())
             else:
-                buffers[col].extend(values.tolist() if isinstance(values, np.ndarray) else values)
+                buffers[col].append(list(values))
+        self._added(n)
+
+    def _added(self, n: int) -> None:
         self.rows += n
+        self.buffered += n
+        if self.path is not None and self.buffered >= self.flush_rows:
+            self.flush()
 
     def _refuse(self, row: dict) -> None:
-        raise KeyError(f"table {self.name}: columns {sorted(row)} != {sorted(self._columns)}")
+        raise KeyError(f"table {self.name}: columns {sorted(row)} != {sorted(self._chunks)}")
 
     def to_arrow(self) -> pa.Table:
-        """All rows as one Arrow table with the declared schema."""
-        arrays = [pa.array(self._columns[f.name], type=f.type) for f in self.schema]
+        """The buffered rows (all rows if nothing was flushed yet) as one Arrow table with the schema."""
+        arrays = [column_array(self._chunks[f.name], f.type) for f in self.schema]
         return pa.Table.from_arrays(arrays, schema=self.schema)
+
+    def flush(self) -> None:
+        """Write the buffered rows as one row group of `path` and empty the buffer."""
+        if self._writer is None:
+            self._writer = pq.ParquetWriter(self.path, self.schema)
+        self._writer.write_table(self.to_arrow())
+        self._empty()
+
+    def close(self) -> None:
+        """Write what is left: in one piece if nothing was flushed (an empty table too), else the last
+        row group, then close the file."""
+        if self._writer is None:
+            pq.write_table(self.to_arrow(), self.path)
+        else:
+            if self.buffered:
+                self._writer.write_table(self.to_arrow())
+            self._writer.close()
+            self._writer = None
+        self._empty()
+
+    def abort(self) -> None:
+        """Close the file without writing the buffer (a failed run): the flushed row groups stay a
+        readable Parquet file."""
+        if self._writer is not None:
+            self._writer.close()
+            self._writer = None
+        self._empty()
+
+    def _empty(self) -> None:
+        self._chunks = {col: [] for col in self._chunks}
+        self._rows_list, self.buffered = None, 0
 
 
 class Recorder:
-    """All tables of one run, written together at the end."""
+    """All tables of one run: streamed into `folder` as `<name>.parquet`, or kept in memory (folder None,
+    for tests and in-process uses that read `Table.to_arrow()`)."""
 
-    def __init__(self):
+    def __init__(self, folder: Path | None = None, flush_rows: int = FLUSH_ROWS):
+        self.folder, self.flush_rows = folder, flush_rows
         self.tables: dict[str, Table] = {}
 
     def table(self, name: str, schema: dict[str, pa.DataType]) -> Table:
         """Declare (or get) a table."""
         if name not in self.tables:
-            self.tables[name] = Table(name, schema)
+            path = None if self.folder is None else Path(self.folder) / f"{name}.parquet"
+            self.tables[name] = Table(name, schema, path, self.flush_rows)
         return self.tables[name]
 
+    def close(self) -> None:
+        """Write the rest of every table and close the files."""
+        for table in self.tables.values():
+            table.close()
+
+    def abort(self) -> None:
+        """Close every file that was opened, keeping only what was flushed (a failed run)."""
+        for table in self.tables.values():
+            table.abort()
+
     def write(self, folder: Path) -> None:
-        """Write every table as `<name>.parquet`."""
+        """Write every table as `<folder>/<name>.parquet` in one piece (an in-memory recorder)."""
         for name, table in self.tables.items():
-            pq.write_table(table.to_arrow(), folder / f"{name}.parquet")
+            pq.write_table(table.to_arrow(), Path(folder) / f"{name}.parquet")
 
 
 def write_summary(folder: Path, summary: dict[str, object]) -> None:

@@ -2,7 +2,9 @@
 `empirical` model of its recorded delays, and the recorded per-interaction totals are kept beside it.
 
 latency.parquet is required (without it there is nothing to budget); messages.parquet only to select a
-message class (`cls`). Either, when present, must be a readable table with the columns listed here
+message class (`cls`). A hop the latency table lacks (per-receiver hops of a run recorded with
+output.receptions "none") comes from latency_histograms (analysis.latency.from_histograms); the
+recorded totals of its path are then omitted. Either, when present, must be a readable table with the columns listed here
 (analysis.run_files.read_table), else a one-line ConfigError names it.
 """
 
@@ -11,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.latency.budget import DEADLINE_S, Budget, Hop, make_budget
+from analysis.latency.from_histograms import missing_hop_rows
 from analysis.run_files import read_table
 from desim.config import ModelSpec
 from desim.errors import ConfigError
@@ -62,7 +65,8 @@ def budget_from_run(
         raise ConfigError(f"{run_dir}: no latency.parquet (not a run folder?)")
     if cls is not None:
         df = df[df["msg_id"].isin(_msg_ids_of_class(run_dir, cls))]
-    df = df[np.isfinite(df["latency_s"].to_numpy(dtype=float))].copy()
+    df = df[np.isfinite(df["latency_s"].to_numpy(dtype=float))]
+    df = pd.concat([df, missing_hop_rows(run_dir, cls, df)], ignore_index=True)
     df["latency_s"] = np.maximum(df["latency_s"].to_numpy(dtype=float), 0.0)
     df["receiver"] = df["receiver"].fillna("")
     hops: list[Hop] = []
@@ -81,7 +85,8 @@ def budget_from_run(
             spec = ModelSpec(type="empirical", samples_s=samples.tolist())
             hops.append(Hop(f"{path}_{hop}", src, dst, spec, "run", None))
         paths[path] = nodes
-        totals[path] = _recorded_totals(rows)
+        if not (rows["msg_id"] < 0).any():  # totals only where every hop is a recorded row
+            totals[path] = _recorded_totals(rows)
     if not hops:
         raise ConfigError(f"{file}: no recorded hop latencies" + (f" for cls {cls!r}" if cls else ""))
     return make_budget(

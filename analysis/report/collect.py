@@ -6,10 +6,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from analysis.report import aggregate
+from analysis.report import aggregate, radio_aggregates
 from analysis.report.readers import read_detections, read_hops, read_receptions, read_transmissions
+from analysis.run_files import config_value, read_run_config
+from desim.net.reception_stats import DISTANCE_BIN_M
 
-PDR_BIN_M = 50.0
+PDR_BIN_M = DISTANCE_BIN_M
 MAX_SAMPLES_PER_RUN = 5_000
 """Latency samples kept per run and curve for the CDFs (an even stride through the delivered ones)."""
 RUN_COLUMNS = ["run_id", "folder", "source", "variant", "experiment", "setting", "point_label", "sharing"]
@@ -41,14 +43,45 @@ def collect(runs: pd.DataFrame, radio_variant: pd.Series) -> Collected:
         if detections is not None:
             out.runs_with["detections"] += 1
             out.detections.append(detections.assign(run=run["run_id"], **tags))
-        rx = read_receptions(folder)
         variant = radio_variant.loc[i]
-        if rx is not None:
+        if _all_receptions(folder):
+            rx = read_receptions(folder)
+            if rx is not None:
+                out.runs_with["messages"] += 1
+                if variant is not None:
+                    _radio(out, rx, variant, run["run_id"])
+        elif _radio_from_aggregates(out, folder, variant, run["run_id"]):
             out.runs_with["messages"] += 1
-            if variant is not None:
-                _radio(out, rx, variant, run["run_id"])
         _hops(out, folder, variant is not None)
     return out
+
+
+def _all_receptions(folder: Path) -> bool:
+    """Whether the run recorded every reception (output.receptions "all", the default), or has no
+    aggregates to read instead (a run of an earlier desim)."""
+    config, path = read_run_config(folder)
+    level = config_value(config, "output.receptions", path)
+    return level == "all" or not (folder / "reception_counts.parquet").exists()
+
+
+def _radio_from_aggregates(out: Collected, folder: Path, variant: str | None, run_id: str) -> bool:
+    """The radio frames of a run from its online aggregates; False if it has none."""
+    counts = radio_aggregates.read_reception_counts(folder)
+    histograms = radio_aggregates.read_latency_histograms(folder)
+    if counts is None or histograms is None:
+        return False
+    if variant is None:
+        return True
+    out.pdr.append(radio_aggregates.pdr_by_distance(counts, PDR_BIN_M).assign(variant=variant, run=run_id))
+    quantiles = radio_aggregates.latency_quantiles(histograms)
+    out.latency.append(quantiles.assign(variant=variant, run=run_id))
+    for (cls, path, channel), g in radio_aggregates.end_to_end(histograms).groupby(
+        ["cls", "path", "channel"]
+    ):
+        label = f"{cls} {path}" + (f" ch {channel}" if path == "dsrc" else "")
+        samples = radio_aggregates.histogram_samples(g, MAX_SAMPLES_PER_RUN)
+        out.end_to_end.setdefault(label, []).append(samples)
+    return True
 
 
 def _radio(out: Collected, rx: pd.DataFrame, variant: str, run_id: str) -> None:

@@ -104,6 +104,13 @@ class OutputSection(Section):
     """Record every kernel event in a `trace` table."""
     positions: bool = True
     """Record every vehicle's pose once per second, at the fusion evaluation instants (`positions`)."""
+    receptions: Literal["all", "sample", "none"] = "all"
+    """Per-receiver rows of `messages` (event "rx") and `latency` (hops with a receiver): "all" of them,
+    those of a "sample" of transmissions (1 in receptions_sample_one_in, chosen by a hash of msg_id:
+    desim.net.record_level), or "none". Transmission rows, the online aggregates (reception_counts,
+    latency_histograms) and summary.json are the same at every level."""
+    receptions_sample_one_in: int = Field(10, ge=1, le=1_000_000)
+    """With receptions = "sample": keep the receptions of 1 transmission in this many (our choice: 10)."""
 
 
 class ScenarioConfig(Section):

@@ -21,6 +21,7 @@ from desim.fleet import VEHICLES_SCHEMA, Fleet
 from desim.fusion.loop import CooperativeFusion
 from desim.kernel.env import Kernel
 from desim.net.radio import Radio
+from desim.net.record_level import RecordLevel
 from desim.perception.ekf import process_noise_q_m2ps3
 from desim.perception.oracle import OracleObjects
 from desim.perception.pipeline import Perception
@@ -79,7 +80,7 @@ class RunParts(Core):
 
     def finishing(self) -> list:
         """The parts whose finish() runs after the simulation (tables written from what they kept)."""
-        return [self.fleet, self.conflicts, *(p for p in self.extra if hasattr(p, "finish"))]
+        return [self.fleet, self.conflicts, self.radio, *(p for p in self.extra if hasattr(p, "finish"))]
 
 
 def assemble(
@@ -87,7 +88,7 @@ def assemble(
 ) -> RunParts:
     """Build and wire every part of a run (SUMO not started yet). `planned_ids`: the generated demand's
     vehicle ids (role quotas), None when the SUMO files bring their own vehicles."""
-    world, recorder = World(), Recorder()
+    world, recorder = World(), Recorder(folder)
     fleet = _fleet(config, kernel, bridge, recorder, planned_ids)
     stepper = SumoStepper(kernel, bridge, world, config.simulation.duration_s, fleet)
     schedules = standard_schedules(kernel, world, config.schedules)
@@ -163,11 +164,13 @@ def _radio(core: Core, perception: Perception) -> Radio:
         sigma_m=sensing.oracle_sigma_m,
         bad_variance_factor=sensing.bad_variance_factor,
     )
+    out = core.config.output
     radio = assemble_radio(
         cfg,
         kernel=kernel,
         world=core.world,
         recorder=core.recorder,
+        level=RecordLevel(level=out.receptions, sample_one_in=out.receptions_sample_one_in),
         geo_origin_deg=core.bridge.geo_origin_deg,
         objects=perception if perception.enabled else oracle,
         tracks=perception if perception.enabled and cfg.simulated_bsms else None,

@@ -16,6 +16,7 @@ from desim.net.dsrc import DsrcPath
 from desim.net.dsrc_reception import DsrcReception
 from desim.net.medium import Channel
 from desim.net.radio import MODES, Radio
+from desim.net.record_level import RecordLevel
 from desim.net.router import Router
 from desim.net.rsu import RsuRelay
 from desim.net.senders.bsm import BsmSender
@@ -29,12 +30,13 @@ from desim.roles import Role
 
 
 def assemble_radio(
-    cfg: RadioSection, *, kernel, world, recorder, geo_origin_deg, objects, tracks=None
+    cfg: RadioSection, *, kernel, world, recorder, level: RecordLevel, geo_origin_deg, objects, tracks=None
 ) -> Radio:
-    """The run's radio. `geo_origin_deg`: SumoBridge.geo_origin_deg; `objects`: what superframes carry
-    (Perception or the oracle); `tracks`: the Perception simulated BSMs come from (None: none sent)."""
+    """The run's radio. `level`: which per-receiver rows are recorded; `geo_origin_deg`:
+    SumoBridge.geo_origin_deg; `objects`: what superframes carry (Perception or the oracle); `tracks`:
+    the Perception simulated BSMs come from (None: none sent)."""
     devices, subscriptions = DeviceTable(world), Subscriptions(kernel)
-    tap = RecordingTap(recorder, cfg.pdr_range_m)
+    tap = RecordingTap(recorder, cfg.pdr_range_m, level)
     if not cfg.enabled:
         return Radio(kernel=kernel, cfg=cfg, devices=devices, subscriptions=subscriptions, tap=tap)
     rng = kernel.rng

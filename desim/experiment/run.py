@@ -83,6 +83,20 @@ def _simulate(
         extra_args=ssm_args(config.truth, folder) + list(config.sumo.extra_args),
     )
     parts = assemble(config, kernel=kernel, bridge=bridge, folder=folder, planned_ids=planned_ids)
+    try:
+        summary = _run_parts(config, parts, components, progress)
+    except BaseException:
+        parts.recorder.abort()  # the flushed row groups stay readable; run_one then drops the folder
+        raise
+    write_summary(folder, summary)
+    return summary
+
+
+def _run_parts(
+    config: ScenarioConfig, parts: RunParts, components: tuple[Component, ...], progress: Progress | None
+) -> dict[str, object]:
+    """Simulate with the assembled parts; the tables are closed (written) when it returns."""
+    kernel, bridge = parts.kernel, parts.bridge
     parts.extra.extend(build(parts) for build in components)
     if progress is not None:
         _report_progress(parts, progress)
@@ -112,8 +126,7 @@ def _simulate(
         "desim_version": __version__,
         "sumo_version": sumo_version(),
     }
-    parts.recorder.write(folder)
-    write_summary(folder, summary)
+    parts.recorder.close()
     return summary
 
 

@@ -120,3 +120,7 @@ class Hops(NamedTuple):
     path: str
     receiver: str | list[str]
     hops: dict[str, object]
+    channel: int = 0
+    """DSRC channel number, 0 for cellular (keys the latency histograms)."""
+    relay: str = ""
+    """The RSU that rebroadcast it, else ""."""

@@ -55,11 +55,18 @@ class DsrcReception:
         )
         airtime_s = aired.t_end_s - aired.t_start_s
         self.tap.put(
-            Hops(message, "dsrc", "", {"access": aired.t_start_s - frame.t_enqueue_s, "airtime": airtime_s})
+            Hops(
+                message,
+                "dsrc",
+                "",
+                {"access": aired.t_start_s - frame.t_enqueue_s, "airtime": airtime_s},
+                aired.channel,
+                relay,
+            )
         )
         if len(delivered):
             hops = {"propagation": propagation_s, "host": np.asarray(host_s, dtype=float)}
-            self.tap.put(Hops(message, "dsrc", [receivers[i] for i in delivered], hops))
+            self.tap.put(Hops(message, "dsrc", [receivers[i] for i in delivered], hops, aired.channel, relay))
         if self.delivery.wanted(message.cls):
             for i in delivered:
                 self.delivery.put(

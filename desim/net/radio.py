@@ -44,6 +44,10 @@ class Radio:
     def on_arrival(self, vehicle_id: str, t_s: float) -> None:
         self.devices.remove(vehicle_id, t_s)
 
+    def finish(self) -> None:
+        """After the run: the tap writes its online aggregates."""
+        self.tap.finish()
+
     def summary(self) -> dict[str, object]:
         cbr = self.dsrc.cbr_cch_mean() if self.enabled else None
         links = self.dsrc.medium.links_evaluated if self.enabled else 0

@@ -14,6 +14,13 @@ messages.simulated marks simulated BSMs (thesis 6.2.2: cls "bsm", sent by an AV 
 Summary: bsm_tx, bsm_rx, pdr_cch and latency_cch_* count real BSMs only, cellular_tx / cellular_rx real
 messages only; simulated_bsm_tx / simulated_bsm_rx count the simulated BSMs sent / delivered on DSRC.
 The rx_<outcome> counts are over every candidate reception of every message, simulated ones included.
+
+Record level (output.receptions, desim.net.record_level): the per-receiver rows (messages event "rx",
+latency rows with a receiver) are written for every message, a hash-chosen sample of them, or none.
+The counters, the summary keys and the online aggregates (desim.net.reception_stats: tables
+reception_counts and latency_histograms, written by finish()) see every reception at every level.
+The summary's latency quantiles are exact while a class has at most EXACT_LATENCIES delivered
+receptions, then read from its latency histogram (bounded memory; error within one bin, 4.7 %).
 """
 
 import operator
@@ -23,6 +30,14 @@ import pyarrow as pa
 
 from desim.net.batches import Hops, Receptions, Transmitted
 from desim.net.frames import DELIVERED, OUTCOMES, QUEUE_DROP
+from desim.net.reception_stats import (
+    END_TO_END,
+    LATENCY_HISTOGRAMS_SCHEMA,
+    RECEPTION_COUNTS_SCHEMA,
+    LatencyHistograms,
+    ReceptionCounts,
+)
+from desim.net.record_level import RecordLevel
 
 MESSAGES_SCHEMA = {
     "msg_id": pa.int64(),
@@ -59,6 +74,9 @@ RECORD_COLUMNS = ("path", "channel", "t_start_s", "payload_bytes", "frame_bytes"
 MESSAGE_COLUMNS = ("msg_id", "cls", "resolution", "t_gen_s", "simulated")
 """`messages` columns taken as they are from the Message."""
 _record_values, _message_values = operator.attrgetter(*RECORD_COLUMNS), operator.attrgetter(*MESSAGE_COLUMNS)
+ALL = RecordLevel(level="all")
+EXACT_LATENCIES = 2_000_000
+"""Delivered latencies kept per counting class for exact summary quantiles (16 MB; our choice)."""
 
 
 def kind_of(message) -> str:
@@ -69,17 +87,20 @@ def kind_of(message) -> str:
 class RecordingTap:
     """put(record): writes the rows of a Transmitted, Receptions or Hops and keeps the summary's counters."""
 
-    def __init__(self, recorder, pdr_range_m: float):
-        self.pdr_range_m = pdr_range_m
+    def __init__(self, recorder, pdr_range_m: float, level: RecordLevel = ALL):
+        self.pdr_range_m, self.level, self.recorder = pdr_range_m, level, recorder
         self.messages = recorder.table("messages", MESSAGES_SCHEMA)
         self.latency = recorder.table("latency", LATENCY_SCHEMA)
+        self.reception_counts, self.histograms = ReceptionCounts(), LatencyHistograms()
         self.tx = {
             (cls, path): 0 for cls in ("bsm", "superframe", "simulated_bsm") for path in ("dsrc", "cellular")
         }
         self.rx_delivered = dict.fromkeys(self.tx, 0)
         self.rx_candidates = dict.fromkeys(self.tx, 0)
         self.pdr_counts = {k: [0, 0] for k in self.tx}  # [delivered, candidates] within pdr_range_m
-        self.latencies_s: dict[tuple[str, str], list[np.ndarray]] = {k: [] for k in self.tx}
+        self.latencies_s: dict[tuple[str, str], list[np.ndarray] | None] = {k: [] for k in self.tx}
+        """Delivered latencies per counting class while at most EXACT_LATENCIES, then None."""
+        self._n_latencies = dict.fromkeys(self.tx, 0)
         self.outcome_counts = np.zeros(len(OUTCOMES), dtype=np.int64)
         self._writers = {Transmitted: self._transmission, Receptions: self._receptions, Hops: self._hops}
 
@@ -117,15 +138,20 @@ class RecordingTap:
         delivered = outcome == DELIVERED
         latency_s = np.where(delivered, r.arrival_s - message.t_gen_s, np.nan)
         self.outcome_counts += np.bincount(outcome, minlength=len(OUTCOMES))
+        stream = (message.cls, message.simulated, r.path, r.channel, r.relay)
+        self.reception_counts.add(stream, r.distance_m, outcome)
+        self.histograms.add(stream, END_TO_END, latency_s[delivered])
         if not r.relay:
             key = (kind_of(message), r.path)
             self.rx_candidates[key] += n
             self.rx_delivered[key] += int(np.count_nonzero(delivered))
-            self.latencies_s[key].append(latency_s[delivered])
+            self._keep_latencies(key, latency_s[delivered])
             if r.distance_m is not None:
                 in_range = r.distance_m <= self.pdr_range_m
                 self.pdr_counts[key][0] += int(np.count_nonzero(delivered & in_range))
                 self.pdr_counts[key][1] += int(np.count_nonzero(in_range))
+        if not self.level.keeps(message.msg_id):
+            return
         powers = (r.distance_m, r.rx_power_dbm, r.sinr_db)
         nan = np.full(n, np.nan) if any(p is None for p in powers) else None
         self._write(
@@ -149,9 +175,25 @@ class RecordingTap:
         columns.update(zip(MESSAGE_COLUMNS, _message_values(message), strict=True))
         write(sender=message.sender_id, **columns)
 
+    def _keep_latencies(self, key: tuple[str, str], latency_s: np.ndarray) -> None:
+        kept = self.latencies_s[key]
+        if kept is None:
+            return
+        self._n_latencies[key] += latency_s.size
+        if self._n_latencies[key] > EXACT_LATENCIES:
+            self.latencies_s[key] = None  # from now on the summary reads the histogram
+        else:
+            kept.append(latency_s)
+
     def _hops(self, h: Hops) -> None:
-        """Latency hops: per receiver (arrays aligned with a receiver list), or one value each."""
+        """Latency hops: per receiver (arrays aligned with a receiver list), or one value each; every hop
+        goes into the histograms, the rows with a receiver only if the record level keeps the message."""
         message = h.message
+        stream = (message.cls, message.simulated, h.path, h.channel, h.relay)
+        for hop, latency_s in h.hops.items():
+            self.histograms.add(stream, hop, latency_s)
+        if h.receiver != "" and not self.level.keeps(message.msg_id):
+            return
         if isinstance(h.receiver, list):
             for hop, latency_s in h.hops.items():
                 self.latency.extend(
@@ -169,6 +211,9 @@ class RecordingTap:
             return round(delivered / n, 6) if n else None
 
         def quantile_ms(keys, q):
+            if any(self.latencies_s[k] is None for k in keys):
+                value_s = self.histograms.quantile_s(self._direct_streams(keys), q)
+                return None if value_s is None else round(value_s * 1e3, 3)
             values = np.concatenate([v for k in keys for v in self.latencies_s[k]] or [np.empty(0)])
             return round(float(np.quantile(values, q)) * 1e3, 3) if values.size else None
 
@@ -190,3 +235,19 @@ class RecordingTap:
             "simulated_bsm_rx": self.rx_delivered[("simulated_bsm", "dsrc")],
             **{f"rx_{name}": int(count) for name, count in zip(OUTCOMES, self.outcome_counts, strict=True)},
         }
+
+    def _direct_streams(self, keys: list[tuple[str, str]]) -> list:
+        """The end-to-end histogram keys of direct receptions of counting classes `keys`."""
+        kinds = set(keys)
+        return [
+            (stream, hop)
+            for stream, hop in self.histograms.counts
+            if hop == END_TO_END
+            and not stream[4]
+            and ("simulated_bsm" if stream[1] else stream[0], stream[2]) in kinds
+        ]
+
+    def finish(self) -> None:
+        """Write the online aggregates (tables reception_counts and latency_histograms)."""
+        self.reception_counts.write(self.recorder.table("reception_counts", RECEPTION_COUNTS_SCHEMA))
+        self.histograms.write(self.recorder.table("latency_histograms", LATENCY_HISTOGRAMS_SCHEMA))

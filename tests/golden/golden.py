@@ -71,10 +71,21 @@ def run_case(name: str, folder: Path) -> Path:
     return out
 
 
+def defined(column: pa.Array) -> pa.Array:
+    """The column with zeros under its nulls: the bytes a Parquet reader leaves under a null of a
+    fixed-width column are undefined (they changed with the row groups of the same values)."""
+    if column.null_count == 0 or not (pa.types.is_floating(column.type) or pa.types.is_integer(column.type)):
+        return column
+    values = column.fill_null(0).buffers()[1]
+    return pa.Array.from_buffers(column.type, len(column), [column.buffers()[0], values], column.null_count)
+
+
 def content_digest(table: pa.Table) -> str:
-    """SHA-256 of a table's schema and of every column's values (independent of row groups)."""
+    """SHA-256 of a table's schema and of every column's values (independent of row groups; the bytes
+    under nulls are zeroed, see defined())."""
     h = hashlib.sha256(table.schema.to_string().encode())
-    for column in table.combine_chunks().columns:
+    for chunked in table.combine_chunks().columns:
+        column = defined(chunked.combine_chunks())
         sink = pa.BufferOutputStream()
         with pa.ipc.new_stream(sink, pa.schema([("c", column.type)])) as writer:
             writer.write_table(pa.table({"c": column}))

@@ -1,0 +1,40 @@
+<?xml version="1.0" encoding="UTF-8"?>
+
+<!-- generated on 2026-12-17T05:17:44.531573+00:00 by Eclipse SUMO netconvert 1.28.0
+<netconvertConfiguration xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://sumo.dlr.de/xsd/netconvertConfiguration.xsd">
+
+    <input>
+        <node-files value="dense_road.nod.xml"/>
+        <edge-files value="dense_road.edg.xml"/>
+    </input>
+
+    <output>
+        <write-license value="false"/>
+        <output-file value="dense_road.net.xml"/>
+    </output>
+
+    <junctions>
+        <no-turnarounds value="true"/>
+    </junctions>
+
+    <report>
+        <no-warnings value="true"/>
+    </report>
+
+</netconvertConfiguration>
+-->
+
+<net version="1.20" junctionCornerDetail="5" limitTurnSpeed="5.50" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://sumo.dlr.de/xsd/net_file.xsd">
+
+    <location netOffset="0.00,0.00" convBoundary="0.00,0.00,2000.00,0.00" origBoundary="0.00,0.00,2000.00,0.00" projParameter="!"/>
+
+    <edge id="road" from="in" to="out" priority="3">
+        <lane id="road_0" index="0" speed="20.00" length="2000.00" shape="0.00,-8.00 2000.00,-8.00"/>
+        <lane id="road_1" index="1" speed="20.00" length="2000.00" shape="0.00,-4.80 2000.00,-4.80"/>
+        <lane id="road_2" index="2" speed="20.00" length="2000.00" shape="0.00,-1.60 2000.00,-1.60"/>
+    </edge>
+
+    <junction id="in" type="dead_end" x="0.00" y="0.00" incLanes="" intLanes="" shape="0.00,0.00 0.00,-9.60"/>
+    <junction id="out" type="dead_end" x="2000.00" y="0.00" incLanes="road_0 road_1 road_2" intLanes="" shape="2000.00,-9.60 2000.00,0.00"/>
+
+</net>
