@@ -4,8 +4,8 @@
 latency.parquet is required (without it there is nothing to budget); messages.parquet only to select a
 message class (`cls`). A hop the latency table lacks (per-receiver hops of a run recorded with
 output.receptions "none") comes from latency_histograms (analysis.latency.from_histograms); the
-recorded totals of its path are then omitted. Either, when present, must be a readable table with the columns listed here
-(analysis.run_files.read_table), else a one-line ConfigError names it.
+recorded totals of its path are then omitted. Either, when present, must be a readable table with the
+columns listed here (analysis.run_files.read_table), else a one-line ConfigError names it.
 """
 
 from pathlib import Path

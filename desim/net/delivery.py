@@ -15,14 +15,59 @@ from desim.net.frames import DECODE_ERROR, DELIVERED, STALE, Message
 RESOLUTION_CODE = {"low": 1, "full": 2}
 
 
+FORGET_AFTER_S = 10.0
+"""A device that left is forgotten this long after (its matrix slot reused): longer than any copy of
+its messages takes to arrive on any path (our choice; cellular hops are tens of ms, thesis Table 5)."""
+
+
 class StaleFilter:
     """Last accepted generation time and resolution per (sender, receiver) device pair, per class;
-    simulated BSMs per (receiver, tracked vehicle they report), as an AV sends several at once."""
+    simulated BSMs per (receiver, tracked vehicle they report), as an AV sends several at once.
+
+    The matrices are indexed by slots, not device indices (those are never reused): a device takes a
+    slot at its first message and gives it back FORGET_AFTER_S after it left (forget()), so memory is
+    bounded by the devices present at once, not by every device of the run."""
 
     def __init__(self):
-        self._t_gen: dict[str, np.ndarray] = {}  # class -> [sender, receiver]
+        self._t_gen: dict[str, np.ndarray] = {}  # class -> [sender slot, receiver slot]
         self._res: dict[str, np.ndarray] = {}
         self._keyed: dict[str, dict[int, tuple[float, int]]] = {}
+        self._slot_of = np.full(0, -1, dtype=np.int64)  # device index -> slot, -1: none yet
+        self._free: list[int] = []
+        self._n_slots = 0
+        self._leaving: list[tuple[float, int]] = []  # (left at s, device) not yet forgotten
+
+    def _slots(self, devices: np.ndarray) -> np.ndarray:
+        """Slots of device indices, given to the devices that have none yet."""
+        if len(devices) and devices.max() >= len(self._slot_of):
+            grown = np.full(max(int(devices.max()) + 1, 2 * len(self._slot_of)), -1, dtype=np.int64)
+            grown[: len(self._slot_of)] = self._slot_of
+            self._slot_of = grown
+        slots = self._slot_of[devices]
+        for i in np.flatnonzero(slots < 0).tolist():
+            device = int(devices[i])
+            if self._slot_of[device] < 0:
+                self._slot_of[device] = self._free.pop() if self._free else self._new_slot()
+            slots[i] = self._slot_of[device]
+        return slots
+
+    def _new_slot(self) -> int:
+        self._n_slots += 1
+        return self._n_slots - 1
+
+    def forget(self, device: int, t_s: float) -> None:
+        """`device` left at t_s; devices that left FORGET_AFTER_S before it give their slot back."""
+        self._leaving.append((t_s, device))
+        while self._leaving and self._leaving[0][0] <= t_s - FORGET_AFTER_S:
+            _, gone = self._leaving.pop(0)
+            if gone < len(self._slot_of) and self._slot_of[gone] >= 0:
+                slot = int(self._slot_of[gone])
+                for cls, t in self._t_gen.items():
+                    if slot < len(t):
+                        t[slot, :], t[:, slot] = -np.inf, -np.inf
+                        self._res[cls][slot, :], self._res[cls][:, slot] = 0, 0
+                self._slot_of[gone] = -1
+                self._free.append(slot)
 
     def _grow(self, cls: str, n: int) -> None:
         t, r = self._t_gen.get(cls), self._res.get(cls)
@@ -36,7 +81,9 @@ class StaleFilter:
     def accept(
         self, cls: str, sender: int, receivers: np.ndarray, t_gen_s: float, resolution: str
     ) -> np.ndarray:
-        """Boolean per receiver: accepted (and remembered) or stale."""
+        """Boolean per receiver (device indices): accepted (and remembered) or stale."""
+        sender = int(self._slots(np.array([sender]))[0])
+        receivers = self._slots(np.asarray(receivers, dtype=np.int64))
         self._grow(cls, max(sender, int(receivers.max(initial=0))) + 1)
         sender_t, sender_r = self._t_gen[cls][sender], self._res[cls][sender]  # views of the sender's row
         last_t, last_r = sender_t[receivers], sender_r[receivers]

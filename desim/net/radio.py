@@ -20,10 +20,13 @@ MODES = {"continuous": CONTINUOUS, "alternating": ALTERNATING}
 class Radio:
     """Device registration (departure / arrival hooks), subscriptions and the summary of the radio."""
 
-    def __init__(self, *, kernel, cfg, devices: DeviceTable, subscriptions, tap, dsrc=None, senders=()):
+    def __init__(
+        self, *, kernel, cfg, devices: DeviceTable, subscriptions, tap, dsrc=None, senders=(), forget=None
+    ):
         """`dsrc` and `senders` (BSM, superframe: their `on_schedule` are wired to the schedules) are
-        None and () when the radio is off."""
-        self.kernel, self.cfg, self.devices = kernel, cfg, devices
+        None and () when the radio is off; `forget(device, t_s)` is told of every device that left
+        (the stale filter, which frees its state)."""
+        self.kernel, self.cfg, self.devices, self.forget = kernel, cfg, devices, forget
         self.subscriptions, self.tap, self.dsrc = subscriptions, tap, dsrc
         self.bsm_sender, self.superframe_sender = senders if senders else (None, None)
 
@@ -43,6 +46,9 @@ class Radio:
 
     def on_arrival(self, vehicle_id: str, t_s: float) -> None:
         self.devices.remove(vehicle_id, t_s)
+        device = self.devices.index.get(vehicle_id)
+        if self.forget is not None and device is not None:
+            self.forget(device, t_s)
 
     def finish(self) -> None:
         """After the run: the tap writes its online aggregates."""

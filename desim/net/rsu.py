@@ -4,6 +4,10 @@ and/or forwards over its wired backhaul to the cloud, which sends it down to the
 from desim.kernel.env import Priority
 from desim.net.batches import CellularSend, Delivered, DsrcSend
 
+KEEP_RELAYED_S = 10.0
+"""A relayed message is remembered this long after its generation: a later copy of it is stale anyway
+(the stale filter keeps the newest generation) and no path delays a copy that long (our choice)."""
+
 
 class RsuRelay:
     """put(Delivered) of a message received by an RSU: relay it once per (RSU, message, resolution)."""
@@ -12,7 +16,9 @@ class RsuRelay:
         """`rsus`: device index -> (its RsuSection, relay latency model, backhaul latency model)."""
         self.kernel, self.rsus, self.rng = kernel, rsus, rng
         self.dsrc = self.cellular = None
-        self._relayed: set[tuple[int, int, str]] = set()
+        self._relayed: dict[tuple[int, int, str], float] = {}
+        """(device, msg_id, resolution) -> generation time, s, of what was relayed; pruned (prune())."""
+        self._pruned_at_s = 0.0
 
     @property
     def has_rsus(self) -> bool:
@@ -27,7 +33,8 @@ class RsuRelay:
         key = (device, message.msg_id, message.resolution)
         if key in self._relayed:
             return
-        self._relayed.add(key)
+        self._relayed[key] = message.t_gen_s
+        self._prune(item.t_s)
         rsu, relay_latency, backhaul = self.rsus[device]
         if rsu.rebroadcast:
             delay_s = float(relay_latency.sample_s(1, self.rng)[0])
@@ -36,3 +43,11 @@ class RsuRelay:
             )
         if rsu.to_cloud:
             self.cellular.put(CellularSend(message, (rsu.x_m, rsu.y_m), False, uplink=backhaul))
+
+    def _prune(self, now_s: float) -> None:
+        """Forget relayed messages generated more than KEEP_RELAYED_S ago (at most once per second)."""
+        if now_s - self._pruned_at_s < 1.0:
+            return
+        self._pruned_at_s = now_s
+        old = now_s - KEEP_RELAYED_S
+        self._relayed = {k: t for k, t in self._relayed.items() if t >= old}

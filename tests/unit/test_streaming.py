@@ -1,0 +1,97 @@
+"""Streaming recorder (row groups), the record level, the bounded stale filter and the config key."""
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+from desim.config import load_scenario
+from desim.errors import ConfigError
+from desim.net.delivery import FORGET_AFTER_S, StaleFilter
+from desim.net.reception_stats import LatencyHistograms, histogram_quantile_s
+from desim.net.record_level import RecordLevel
+from desim.recorder import Recorder
+from tests.golden.golden import content_digest
+
+SCHEMA = {"i": pa.int64(), "x": pa.float64(), "s": pa.string(), "k": pa.int16(), "b": pa.bool_()}
+
+
+def _fill(recorder: Recorder) -> None:
+    t = recorder.table("t", SCHEMA)
+    rng = np.random.default_rng(3)
+    for j in range(40):
+        t.append(i=j, x=None if j % 3 else float("nan"), s=f"tx{j}", k=j % 7, b=True)
+        n = int(rng.integers(0, 9))
+        x = rng.normal(size=n)
+        x[::2] = np.nan
+        t.extend(i=np.arange(n) + 1000 * j, x=x, s=[f"r{v}" for v in range(n)], k=np.int16(2), b=x > 0)
+
+
+def test_row_groups_read_back_identical_to_an_in_memory_write(tmp_path):
+    streamed, memory = Recorder(tmp_path / "s", flush_rows=25), Recorder()
+    (tmp_path / "s").mkdir()
+    _fill(streamed)
+    _fill(memory)
+    streamed.close()
+    (tmp_path / "m").mkdir()
+    memory.write(tmp_path / "m")
+    file = pq.ParquetFile(tmp_path / "s" / "t.parquet")
+    assert file.num_row_groups > 5
+    got, want = pq.read_table(tmp_path / "s" / "t.parquet"), pq.read_table(tmp_path / "m" / "t.parquet")
+    assert got.schema == want.schema and got.num_rows == want.num_rows
+    assert content_digest(got) == content_digest(want)
+
+
+def test_an_empty_table_is_written_with_typed_columns(tmp_path):
+    rec = Recorder(tmp_path)
+    rec.table("empty", SCHEMA)
+    rec.close()
+    table = pq.read_table(tmp_path / "empty.parquet")
+    assert table.num_rows == 0 and table.schema == pa.schema(list(SCHEMA.items()))
+
+
+def test_a_failed_run_keeps_the_flushed_row_groups_readable(tmp_path):
+    rec = Recorder(tmp_path, flush_rows=10)
+    t = rec.table("t", {"a": pa.int64()})
+    for start in (0, 5, 10):  # the first two make a row group of 10, the third stays in the buffer
+        t.extend(a=np.arange(start, start + 5))
+    rec.abort()
+    assert pq.read_table(tmp_path / "t.parquet")["a"].to_pylist() == list(range(10))
+
+
+def test_the_sample_keeps_about_one_in_n_messages_deterministically():
+    level = RecordLevel(level="sample", sample_one_in=10)
+    kept = [level.keeps(m) for m in range(100_000)]
+    assert kept == [level.keeps(m) for m in range(100_000)]
+    assert abs(sum(kept) - 10_000) < 4 * np.sqrt(100_000 * 0.1 * 0.9)
+    assert all(RecordLevel(level="all").keeps(m) for m in range(100))
+    assert not any(RecordLevel(level="none").keeps(m) for m in range(100))
+
+
+def test_a_bad_record_level_is_a_one_line_error_naming_the_field_and_the_allowed_values():
+    with pytest.raises(ConfigError) as exc:
+        load_scenario("lane_change/setting1", ["output.receptions='some'"])
+    message = str(exc.value)
+    assert "\n" not in message and "output.receptions" in message
+    assert "'all', 'sample' or 'none'" in message
+
+
+def test_histogram_quantiles_are_within_one_bin_of_the_exact_ones():
+    values = np.random.default_rng(1).lognormal(np.log(2e-3), 0.5, 50_000)
+    h = LatencyHistograms()
+    key = ("bsm", False, "dsrc", 178, "")
+    h.add(key, "end_to_end", values)
+    for q in (0.5, 0.95, 0.99):
+        assert histogram_quantile_s([h.counts[(key, "end_to_end")]], q) == pytest.approx(
+            np.quantile(values, q), rel=0.047
+        )
+
+
+def test_the_stale_filter_reuses_the_slots_of_devices_that_left():
+    stale = StaleFilter()
+    for device in range(2_000):  # one device at a time on the road with device 0... never more than 3
+        t_s = float(device)
+        assert stale.accept("bsm", device, np.array([0, device + 1]), t_s, "full").all()
+        assert not stale.accept("bsm", device, np.array([0]), t_s, "full").any()  # same generation: stale
+        stale.forget(device, t_s)
+    assert stale._n_slots <= FORGET_AFTER_S + 4
