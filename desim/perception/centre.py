@@ -1,69 +1,242 @@
 """From a tracked LIDAR centroid to an estimate of the vehicle's centre, with the covariance that covers it.
 
 A cluster's centroid lies on the faces the sensor sees; the centre lies behind them along the line of
-sight, by half the unseen extent of the vehicle. Fusion combines one car's views from several AVs, whose
-centroids lie on different faces (up to a bus length apart), and grading, control and the superframe
-receivers all read the estimate as the vehicle (desim.truth.consistency), so a track is sent and fused
-as an estimate of the centre: the centroid moved back along the line of sight by the expected offset,
-its covariance plus the offset's spread (along and across the line of sight). The offset is a bias of
-the aspect, the same frame after frame, which filtering cannot average out: it is added to the track's
-covariance at the output (the "consider" treatment of a nuisance parameter, Bar-Shalom, Li &
-Kirubarajan 2001), not to the measurement noise, which would shrink it with every update.
+sight. Fusion combines one car's views from several AVs, whose centroids lie on different faces (up to a
+bus length apart), and grading, control and the superframe receivers all read the estimate as the
+vehicle (desim.truth.consistency), so a track is sent and fused as an estimate of the centre: the
+centroid moved back along the line of sight by the expected offset, its covariance plus the offset's
+spread. The offset is a bias of the aspect, the same frame after frame, which filtering cannot average
+out: it is added to the track's covariance at the output (the "consider" treatment of a nuisance
+parameter, Bar-Shalom, Li & Kirubarajan 2001), not to the measurement noise.
 
-The offset follows the cluster's span across the line of sight (first to last point, one beam added).
-Design choice from the vehicle types (scenarios/vtypes.add.xml, 1.8-2.5 m wide, 5-12 m long): a span
-up to END_SPAN_M is an end face (rear or front, partly occluded ones too): the centre is half a length
-behind, 2.5 m (car) to 6 m (bus); the setting-1 mix (0.6 / 0.2 / 0.15 / 0.05) gives 2.98 +- 0.82 m,
-but a Gaussian of that sigma leaves every bus outside its ellipse (they were 14 % of the lane-change
-samples: 84 % coverage), so the sigma is widened to hold 6 m at 2.2 sigma.
-A span from SIDE_SPAN_M is a side or a corner: the centre is half a width behind the side, or nearer
-the corner (0.9-1.8 m). Between the two, mean and sigma are interpolated. Checked on the setting-1 runs
-(intersection and lane change, seed 1: offset of the centre from the centroid of each tracked vehicle's
-points): spans below 2.5 m 2.5-3.1 m mean, 0.4-0.9 m sd; 4-6 m spans 1.0-1.2 m mean, 0.4-0.8 m sd;
-across the line of sight 0.1-0.4 m rms (partly occluded ends up to 0.8 m, corners 1.1 m, bus sides 1.6 m).
-With these values setting 1 covers 97.2 % (intersection) and 91.1 % (lane change; bus ends still fall out).
+Geometry: beams are evenly spaced in angle, so each visible face of a box L x W gets points in
+proportion to the angle it subtends, denser where it is near; the centroid is their mean. Seen end-on and
+far away (orthographic) it lies L W / (2 s) in front of the centre, s the span; `_shown` computes it in
+perspective, with the part of a grazing face the segmentation splits off left out (its gates), for every
+hypothesis (vehicle class, aspect) at once, and places the centre so that the box's centroid lands on
+the measured one: along and across the line of sight.
+
+The hypotheses: the vehicle's size is its BSM's where the track is labelled (J2735 VehicleSize,
+`perception.bsm_labels`), else one of the vehicle classes (SUMO's vClass default sizes); the aspect is
+Gaussian about the heading read from the tracked velocity (kept while the vehicle slows down) or any
+aspect when none is known. Each is weighed by how well its span explains the measured one (the span's
+error: beam quantisation at that range; a partly occluded view: any shorter span). The offset's mean and
+sigma are the moments over the hypotheses. Near and end-on the width picks the class and the sigma is a
+few decimetres; a bus and a truck (2.5 and 2.4 m wide) seen end-on cannot be told apart at any range,
+so the sigma holds both (about 1.2 m).
+Checked against the ray caster (tests/unit/perception/test_centre.py) and on the setting-1 runs
+(tests/integration/test_consistency_run.py): 95 % ellipse coverage 93.0 % (lane change) and 96.7 %
+(intersection), seed 1, 2026-12-17.
 """
+
+from typing import NamedTuple
 
 import numpy as np
 
-END_SPAN_M = 2.5
-"""Spans up to the widest vehicle type's width (a bus, 2.5 m) are end faces (see the module)."""
-SIDE_SPAN_M = 4.0
-"""Spans from here on are sides or corners: below the shortest length (5 m) seen at 53 deg (see module)."""
-END_OFFSET_M, END_SIGMA_M = 3.2, 1.3
-"""Half-length behind an end face: 2.5 m (car) to 6 m (bus) within 2.2 sigma (see the module)."""
-SIDE_OFFSET_M, SIDE_SIGMA_M = 1.2, 0.6
-"""Behind a side or corner: half-widths 0.9-1.25 m, corners to ~1.8 m (design choice, see module)."""
-ACROSS_SIGMA_PER_SPAN = 0.25
-"""Design choice: the centre off the centroid across the line of sight, sigma per metre of span: within
-the span (uniform: 0.29 / m) for a whole face, beyond it for a partly occluded one (see the module)."""
-ACROSS_SIGMA_MIN_M, ACROSS_SIGMA_MAX_M = 0.35, 1.2
-"""Design choice: the across sigma of short spans (setting-1 runs, end faces: 0.1-0.4 m rms) and of long
-ones (bus sides: 1.6 m rms; capped so that a sigma stays within grading's 2 m of "seen")."""
+from desim.perception import segmentation
 
 
-def offset_along_m(span_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(mean, sigma) of how far the centre lies behind a cluster's centroid along the line of sight, per
-    span (k,); a NaN span (a point target) gives 0, 0."""
-    span_m = np.asarray(span_m, dtype=float)
-    spans = (END_SPAN_M, SIDE_SPAN_M)
-    mean_m = np.interp(span_m, spans, (END_OFFSET_M, SIDE_OFFSET_M))
-    sigma_m = np.interp(span_m, spans, (END_SIGMA_M, SIDE_SIGMA_M))
-    point = np.isnan(span_m)
-    return np.where(point, 0.0, mean_m), np.where(point, 0.0, sigma_m)
+class VehicleClass(NamedTuple):
+    """A vehicle class a detector tells apart by size: length and width (m) and its prior share."""
+
+    length_m: float
+    width_m: float
+    share: float
+
+
+CLASSES = (
+    VehicleClass(5.00, 1.80, 0.25),  # passenger
+    VehicleClass(6.50, 2.16, 0.25),  # delivery
+    VehicleClass(7.10, 2.40, 0.25),  # truck
+    VehicleClass(12.00, 2.50, 0.25),  # bus
+)
+"""Sizes: SUMO's vClass defaults (sumo.dlr.de/docs/Vehicle_Type_Parameter_Defaults.html, as in
+scenarios/vtypes.add.xml). Shares: equal, a design choice: a detector does not know a scenario's mix, and
+the share of views is not the share of vehicles (buses, 5 % of the setting-1 vehicles, were 14 % of the
+lane-change track samples: slow, long and seen for long)."""
+END_OFFSET_M = float(sum(c.share * c.length_m / 2 for c in CLASSES) / sum(c.share for c in CLASSES))
+"""The classes' mean half-length (3.8 m): how far a centre lies behind an end face of an unknown class."""
+SPAN_FLOOR_M = 0.1
+"""Design choice: the span's error besides beam quantisation (range noise at the edges, segmentation)."""
+OFFSET_FLOOR_M = 0.15
+"""Design choice: the offset's error along the line of sight besides the hypotheses' spread (a face's
+points are not a continuum, the centring iterations' residual)."""
+ASPECT_MIN_SPEED_MPS = 2.0
+"""Design choice: below this tracked speed the velocity does not tell the vehicle's heading."""
+ASPECT_SIGMA_MIN_RAD = np.radians(1.0)
+"""Design choice: the least error of a heading read from a tracked velocity (yaw off the path)."""
+CENTROID_ITERATIONS = 3
+"""Placing the centre so that its box's centroid lands on the measured one: after three the median error is
+under 2 mm, at most 0.35 m at corner-on aspects where a face appears (measured, 6-50 m)."""
+ASPECTS = 21
+"""Aspects per track the offset is averaged over (9 deg apart when the heading is unknown)."""
+OCCLUDED_SHARE = 0.1
+"""Design choice: the share of views partly occluded, whose span is any shorter than the class's."""
+ACROSS_FLOOR_M = 0.35
+"""The across offset's error besides the hypotheses' spread, from the lane-change setting-1 run: car tracks
+at 20-130 m were 0.47 m rms across against 0.35 m predicted with a 0.15 m floor (0.31 m missing)."""
+
+
+class Views(NamedTuple):
+    """What a track knows about how its vehicle was seen, per track (k,): the last cluster's span (NaN: a
+    point target) and range, the line of sight (world bearing), the vehicle's heading and its sigma (NaN:
+    unknown; see heading_from_velocity), and its size (k, 2) length, width from its BSM (NaN: unknown)."""
+
+    span_m: np.ndarray
+    range_m: np.ndarray
+    los_rad: np.ndarray
+    heading_rad: np.ndarray
+    heading_sigma_rad: np.ndarray
+    size_m: np.ndarray
+
+
+def _class_sizes(views: Views) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Length, width and prior weight (k, c) per track and class: the BSM's size where known (one class)."""
+    k = len(views.span_m)
+    length = np.broadcast_to([c.length_m for c in CLASSES], (k, len(CLASSES))).copy()
+    width = np.broadcast_to([c.width_m for c in CLASSES], (k, len(CLASSES))).copy()
+    prior = np.broadcast_to([c.share for c in CLASSES], (k, len(CLASSES))).copy()
+    known = np.isfinite(views.size_m).all(axis=1)
+    length[known], width[known] = views.size_m[known, :1], views.size_m[known, 1:]
+    prior[known] = np.eye(1, len(CLASSES))
+    return length, width, prior
+
+
+def heading_from_velocity(vel_mps: np.ndarray, vel_cov_m2ps2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(k,) heading of each vehicle read from its tracked velocity (k, 2) and that heading's sigma (from the
+    velocity covariance across the motion, at least ASPECT_SIGMA_MIN_RAD); NaN where the speed is below
+    ASPECT_MIN_SPEED_MPS or the direction is too uncertain to tell."""
+    speed = np.hypot(*vel_mps.T)
+    normal = np.column_stack((-vel_mps[:, 1], vel_mps[:, 0])) / np.maximum(speed, 1e-9)[:, None]
+    across_var = np.einsum("ki,kij,kj->k", normal, vel_cov_m2ps2, normal)
+    sigma = np.maximum(np.sqrt(np.maximum(across_var, 0.0)) / np.maximum(speed, 1e-9), ASPECT_SIGMA_MIN_RAD)
+    known = (speed >= ASPECT_MIN_SPEED_MPS) & (3 * sigma < np.pi / 2)
+    heading = np.arctan2(vel_mps[:, 1], vel_mps[:, 0])
+    return np.where(known, heading, np.nan), np.where(known, sigma, np.nan)
+
+
+def _aspects(views: Views) -> tuple[np.ndarray, np.ndarray]:
+    """(k, ASPECTS) aspects the vehicle may be seen at and their prior weights: Gaussian about its heading
+    (within +-3 sigma), or every aspect alike where the heading is unknown (NaN)."""
+    known = np.isfinite(views.heading_rad)[:, None]
+    z = np.linspace(-3.0, 3.0, ASPECTS)
+    aspect = np.where(known[:, 0], views.heading_rad - views.los_rad, 0.0)
+    sigma = np.where(known[:, 0], views.heading_sigma_rad, 0.0)
+    theta = np.where(known, aspect[:, None] + sigma[:, None] * z, np.linspace(-np.pi / 2, np.pi / 2, ASPECTS))
+    weight = np.where(known, np.exp(-0.5 * z**2), 1.0)
+    return theta, weight / weight.sum(axis=1, keepdims=True)
+
+
+def _face_points(
+    foot_x, foot_y, c_m, p1, p2, beam_step_rad: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Angle that the part of a face p1-p2 ((x, y) pairs) the segmentation keeps subtends from the sensor
+    (origin), and the mean point of beams spread evenly in angle over it. The face's line is c_m away, its
+    foot in the unit direction (foot_x, foot_y); a beam at psi off the foot hits c / cos psi away, whose
+    mean over psi integrates in closed form (ln cos psi). Consecutive hits are c step / cos^2 psi apart, so
+    the segmentation (its gates) keeps the part with psi up to the incidence limit or the minimum break
+    distance; the rest splits off."""
+    (p1x, p1y), (p2x, p2y) = p1, p2
+    psi1 = np.arctan2(foot_x * p1y - foot_y * p1x, foot_x * p1x + foot_y * p1y)
+    psi2 = np.arctan2(foot_x * p2y - foot_y * p2x, foot_x * p2x + foot_y * p2y)
+    gates = segmentation.GATES
+    kept = np.maximum(
+        np.arccos(1.0 / gates.gap_factor),
+        np.arccos(np.sqrt(np.minimum(c_m * beam_step_rad / gates.gap_m, 1.0))),
+    )
+    psi1, psi2 = np.clip(psi1, -kept, kept), np.clip(psi2, -kept, kept)
+    dpsi = psi2 - psi1
+    safe = np.where(np.abs(dpsi) < 1e-12, 1e-12, dpsi)
+    dlog = np.log(np.maximum(np.cos(psi2), 1e-12)) - np.log(np.maximum(np.cos(psi1), 1e-12))
+    mx = c_m / safe * (foot_x * dpsi + foot_y * dlog)
+    my = c_m / safe * (foot_y * dpsi - foot_x * dlog)
+    return np.abs(dpsi), mx, my
+
+
+def _shown(length, width, theta, range_m, beam_step_rad: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(k, c, a) span a box L x W (k, c, 1) at aspect theta (k, 1, a) shows to a sensor whose cluster
+    centroid is range_m (k,) away on the line of sight, and where its centre lies from the centroid, along
+    and across that line. In perspective: each visible face gets points in proportion to the angle it
+    subtends (the beams are evenly spaced in angle), denser where it is near. Of each axis's two faces the
+    one nearer the sensor is seen when the sensor is outside that axis's slab. The centre starts at the
+    orthographic offset L W / (2 s) behind the centroid and is moved until the centroid lands on it."""
+    c, si = np.cos(theta), np.sin(theta)
+    r_c = range_m[:, None, None]
+    d = r_c + length * width / (2 * (width * np.abs(c) + length * np.abs(si)))  # first guess
+    e = np.zeros_like(d)
+    shape = (2, *d.shape)
+    ux = np.broadcast_to(np.stack((c, -si)), shape)  # axis 0 along the vehicle, axis 1 across
+    uy = np.broadcast_to(np.stack((si, c)), shape)
+    h = np.broadcast_to(np.stack((length / 2, width / 2)), shape)
+    vx, vy = ux[::-1] * h[::-1], uy[::-1] * h[::-1]  # the other axis's half vector spans each face
+    for _ in range(CENTROID_ITERATIONS):
+        along_axis = ux * d + uy * e  # the centre's coordinate on each axis
+        side = -np.sign(along_axis)  # the face nearer the sensor
+        mx, my = d + side * h * ux, e + side * h * uy
+        angle, px, py = _face_points(
+            -side * ux,
+            -side * uy,
+            np.maximum(np.abs(along_axis) - h, 1e-6),
+            (mx - vx, my - vy),
+            (mx + vx, my + vy),
+            beam_step_rad,
+        )
+        angle = np.where(np.abs(along_axis) > h, angle, 0.0)
+        total = np.maximum(angle.sum(axis=0), 1e-12)
+        cx, cy = (angle * px).sum(axis=0) / total, (angle * py).sum(axis=0) / total
+        d, e = d + (r_c - cx), e - cy
+    return r_c * total, d - r_c, e
+
+
+def _likelihood(span_m: np.ndarray, shown_m: np.ndarray, span_sigma_m: np.ndarray):
+    """(k, c, a) density of the measured spans (k,) given the spans shown (k, c, a) -- the shown one blurred
+    by the measurement and by the aspect grid's spacing, or (OCCLUDED_SHARE) any shorter one -- and the
+    share of it that is the occluded branch."""
+    s = span_m[:, None, None]
+    grid_m = np.abs(np.gradient(shown_m, axis=2)) / np.sqrt(12.0)
+    sig = np.hypot(span_sigma_m[:, None, None], grid_m)
+    full = (1 - OCCLUDED_SHARE) * np.exp(-0.5 * ((s - shown_m) / sig) ** 2) / (np.sqrt(2 * np.pi) * sig)
+    occluded = OCCLUDED_SHARE * np.where(s < shown_m, 1.0 / np.maximum(shown_m, 1e-9), 0.0)
+    total = full + occluded
+    return total, occluded / np.maximum(total, 1e-300)
+
+
+def centre_offsets(views: Views, beam_step_rad: float) -> np.ndarray:
+    """(k, 4) where the centre lies from each cluster's centroid: along the line of sight (away from the
+    sensor), its sigma, across it (90 deg counter-clockwise), its sigma. The moments over the (class,
+    aspect) pairs that explain the span (see the module); where a pair reads the span as partly occluded,
+    the centroid may lie anywhere on the hidden part's width, along and across. A point target (NaN span)
+    gives zeros."""
+    k = len(views.span_m)
+    span_m = np.where(np.isnan(views.span_m), 1.0, views.span_m)
+    span_sigma_m = np.hypot(views.range_m * beam_step_rad / np.sqrt(6.0), SPAN_FLOOR_M)
+    length, width, prior = (a[:, :, None] for a in _class_sizes(views))
+    theta, aspect_weight = _aspects(views)
+    shown_m, along, across = _shown(length, width, theta[:, None, :], views.range_m, beam_step_rad)
+    likelihood, occluded = _likelihood(span_m, shown_m, span_sigma_m)
+    hidden_var = occluded * np.maximum(shown_m - span_m[:, None, None], 0.0) ** 2 / 12.0
+    weight = (prior * aspect_weight[:, None, :] * likelihood).reshape(k, len(CLASSES) * ASPECTS)
+    weight /= np.maximum(weight.sum(axis=1, keepdims=True), 1e-300)
+    out = np.zeros((k, 4))
+    for col, value, floor_m in ((0, along, OFFSET_FLOOR_M), (2, across, ACROSS_FLOOR_M)):
+        value = value.reshape(k, len(CLASSES) * ASPECTS)
+        mean = (weight * value).sum(axis=1)
+        var = (weight * ((value - mean[:, None]) ** 2 + hidden_var.reshape(k, len(CLASSES) * ASPECTS))).sum(
+            axis=1
+        )
+        out[:, col], out[:, col + 1] = mean, np.sqrt(var + floor_m**2)
+    out[np.isnan(views.span_m)] = 0.0
+    return out
 
 
 def centre_estimates(
-    xy_m: np.ndarray, cov_m2: np.ndarray, los_rad: np.ndarray, span_m: np.ndarray
+    xy_m: np.ndarray, cov_m2: np.ndarray, los_rad: np.ndarray, offsets: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Centre estimates (k, 2) and covariances (k, 2, 2) of centroid estimates xy_m, cov_m2 seen along
-    the world-frame bearing los_rad (k,) with cluster span span_m (k,)."""
-    mean_m, sigma_m = offset_along_m(span_m)
-    across_m = np.where(
-        np.isnan(span_m), 0.0, np.clip(ACROSS_SIGMA_PER_SPAN * span_m, ACROSS_SIGMA_MIN_M, ACROSS_SIGMA_MAX_M)
-    )
+    """Centre estimates (k, 2) and covariances (k, 2, 2) of centroid estimates xy_m, cov_m2 seen along the
+    world bearings los_rad (k,), the centre placed by `offsets` (k, 4) (centre_offsets)."""
+    along, along_sigma, across, across_sigma = offsets.T
     u = np.column_stack((np.cos(los_rad), np.sin(los_rad)))
-    n = u[:, ::-1] * (-1.0, 1.0)  # u turned 90 deg
-    offset_cov = sigma_m[:, None, None] ** 2 * (u[:, :, None] * u[:, None, :])
-    offset_cov += across_m[:, None, None] ** 2 * (n[:, :, None] * n[:, None, :])
-    return xy_m + mean_m[:, None] * u, cov_m2 + offset_cov
+    n = u[:, ::-1] * (-1.0, 1.0)  # u turned 90 deg counter-clockwise
+    offset_cov = along_sigma[:, None, None] ** 2 * (u[:, :, None] * u[:, None, :])
+    offset_cov += across_sigma[:, None, None] ** 2 * (n[:, :, None] * n[:, None, :])
+    return xy_m + along[:, None] * u + across[:, None] * n, cov_m2 + offset_cov

@@ -64,7 +64,7 @@ class Perception:
         self.noise = noise.LidarNoise.of(cfg)
         self.episodes = MissEpisodes(MissChain.of(cfg.bad_miss_mean_s, cfg.bad_miss_share, period_s))
         """Which vehicles each bad sensor has lost, carried across frames."""
-        self.tracks = TrackTable(q_m2ps3)
+        self.tracks = TrackTable(q_m2ps3, beam_step_rad=2 * np.pi / cfg.beams)
         self.owner: dict[str, int] = {}
         """AV id -> its index in the track table."""
         self.heard = HeardBsms(lambda receiver: receiver in self.owner, simulated=True)
@@ -149,7 +149,7 @@ class Perception:
         t, m = greedy_assign(t, m, d[t, m])
         if len(t):
             R_v = np.broadcast_to(np.eye(2) * self.bsm_vel_sigma_mps**2, (len(t), 2, 2))
-            self.tracks.correct_velocity(rows[t], ids[m], vel[m], R_v)
+            self.tracks.correct_velocity(rows[t], ids[m], vel[m], R_v, b[m, 5:7])
         return len(t)
 
     def superframe(self, row: int, t_s: float) -> Superframe:

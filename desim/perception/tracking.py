@@ -21,6 +21,7 @@ NO_BIRTH_CHI2 = 18.42  # design choice: chi-square 2 dof, 99.99 % (-2 ln 1e-4) a
 CONFIRM_HITS = 3  # design choice (thesis silent): birth plus two associated measurements
 DELETE_MISSES = 5  # design choice (thesis silent): 0.5 s unseen at the 10 Hz sensor rate (thesis 4.1)
 MAX_POS_TRACE_M2 = 2 * 5.0**2  # design choice: position std beyond ~5 m per axis (a car length) is lost
+DEFAULT_BEAM_STEP_RAD = 2 * np.pi / 720  # thesis 4.1: 360 deg at 0.5 deg (the configured default)
 V_MAX_MPS = 35.76  # scenarios/vtypes.add.xml: maxSpeed of every vehicle type (80 mph)
 SIGMA_V_BIRTH_MPS = V_MAX_MPS / 2  # design choice: a newborn's velocity is 0 with the top speed at 2 sigma
 
@@ -95,6 +96,11 @@ _COLUMNS = (
     "age_s",
     "label",
     "span_m",
+    "range_m",
+    "size_m",
+    "offsets",
+    "heading_rad",
+    "heading_sigma_rad",
     "los_rad",
 )  # TrackTable's per-track arrays
 
@@ -102,9 +108,10 @@ _COLUMNS = (
 class TrackTable:
     """Every track of every AV as arrays, advanced by one vectorised step per sensor scan."""
 
-    def __init__(self, q_m2ps3: float):
-        """`q_m2ps3`: process noise (ekf.process_noise_q_m2ps3 of the sensing period)."""
-        self.q_m2ps3 = q_m2ps3
+    def __init__(self, q_m2ps3: float, beam_step_rad: float = DEFAULT_BEAM_STEP_RAD):
+        """`q_m2ps3`: process noise (ekf.process_noise_q_m2ps3 of the sensing period); `beam_step_rad`: the
+        LIDAR's angle between beams (how well a cluster's span is known, desim.perception.centre)."""
+        self.q_m2ps3, self.beam_step_rad = q_m2ps3, beam_step_rad
         self.t_s: float | None = None  # instant all tracks are predicted to
         self.owner = np.zeros(0, int)  # AV index
         self.track_id = np.zeros(0, int)
@@ -116,6 +123,13 @@ class TrackTable:
         self.label = np.zeros(0, np.int64)  # BSM TemporaryID of the connected vehicle tracked, -1 unknown
         self.span_m = np.zeros(0)  # span of the last measurement's cluster (NaN: a point target)
         self.los_rad = np.zeros(0)  # world-frame bearing of the last measurement (line of sight)
+        self.range_m = np.zeros(0)  # range of the last measurement
+        self.size_m = np.zeros((0, 2))  # length, width of the vehicle from its BSM once labelled, NaN unknown
+        self.offsets = np.zeros((0, 4))  # where the last cluster puts the centre (centre.centre_offsets)
+        self.heading_rad = np.zeros(
+            0
+        )  # the vehicle's heading, last read from a speed that shows it (NaN: not yet)
+        self.heading_sigma_rad = np.zeros(0)
         self._next_id = 0
 
     @property
@@ -154,7 +168,8 @@ class TrackTable:
             self.x[track], self.P[track] = ekf.update(
                 self.x[track], self.P[track], z[meas], m.R[meas], m.sensor_xy_m[meas]
             )
-            self.span_m[track], self.los_rad[track] = span_m[meas], z[meas, 1]
+            self.span_m[track], self.range_m[track], self.los_rad[track] = span_m[meas], *z[meas].T
+            self._place_centres(track[self.hits[track] + 1 >= CONFIRM_HITS])  # only confirmed ones are read
         hit = np.zeros(len(self.x), bool)
         hit[track] = True
         self.hits += hit
@@ -174,19 +189,41 @@ class TrackTable:
         if dt_s > 0:
             x, P = ekf.predict(x, P, dt_s, self.q_m2ps3)
             age_s = age_s + dt_s
-        xy_m, cov_m2 = centre.centre_estimates(x[:, :2], P[:, :2, :2], self.los_rad[sel], self.span_m[sel])
+        xy_m, cov_m2 = self.centres(sel, x, P)
         return Gaussians(xy_m, cov_m2, x[:, 2:], self.track_id[sel], age_s)
+
+    def centres(self, sel, x: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Centre estimates (k, 2) and covariances of the tracks `sel` (a mask or rows) whose state is x, P
+        (the table's, or predicted), placed where the last measurement put each centre."""
+        return centre.centre_estimates(x[:, :2], P[:, :2, :2], self.los_rad[sel], self.offsets[sel])
+
+    def _place_centres(self, rows: np.ndarray) -> None:
+        """Place the centres of the tracks `rows` from their last measurement (desim.perception.centre:
+        span, range, heading from the velocity once it shows one, size from a BSM)."""
+        heading, sigma = centre.heading_from_velocity(self.x[rows, 2:4], self.P[rows, 2:4, 2:4])
+        moving = np.isfinite(heading)  # a vehicle that slows down keeps the heading it had
+        self.heading_rad[rows[moving]], self.heading_sigma_rad[rows[moving]] = heading[moving], sigma[moving]
+        views = centre.Views(
+            self.span_m[rows],
+            self.range_m[rows],
+            self.los_rad[rows],
+            self.heading_rad[rows],
+            self.heading_sigma_rad[rows],
+            self.size_m[rows],
+        )
+        self.offsets[rows] = centre.centre_offsets(views, self.beam_step_rad)
 
     def confirmed_rows(self, owner: int) -> np.ndarray:
         """Table rows of the confirmed tracks of AV `owner`, in the order `confirmed(owner)` gives them."""
         return np.flatnonzero((self.owner == owner) & self.is_confirmed)
 
     def correct_velocity(
-        self, rows: np.ndarray, label: np.ndarray, v_mps: np.ndarray, R_v: np.ndarray
+        self, rows: np.ndarray, label: np.ndarray, v_mps: np.ndarray, R_v: np.ndarray, size_m: np.ndarray
     ) -> None:
-        """Label tracks with the connected vehicle they follow and update them with its BSM velocity."""
+        """Label tracks with the connected vehicle they follow, update them with its BSM velocity and keep
+        its size (k, 2) length, width (NaN where the BSM has none)."""
         self.x[rows], self.P[rows] = ekf.update_velocity(self.x[rows], self.P[rows], v_mps, R_v)
-        self.label[rows] = label
+        self.label[rows], self.size_m[rows] = label, size_m
 
     def _keep(self, keep: np.ndarray) -> None:
         """Drop the tracks where keep is False."""
@@ -210,6 +247,14 @@ class TrackTable:
         ids = self._next_id + np.arange(n)
         self._next_id += n
         new = (owner, ids, x, P, np.ones(n, int), np.zeros(n, int), np.zeros(n), np.full(n, -1, np.int64))
-        new += (span_m, z[:, 1])
+        new += (
+            span_m,
+            z[:, 0],
+            np.full((n, 2), np.nan),
+            np.zeros((n, 4)),
+            np.full(n, np.nan),
+            np.full(n, np.nan),
+        )
+        new += (z[:, 1],)
         for name, value in zip(_COLUMNS, new, strict=True):
             setattr(self, name, np.concatenate((getattr(self, name), value)))

@@ -24,7 +24,6 @@ from scipy.optimize import linear_sum_assignment
 from scipy.spatial import cKDTree
 
 from desim.geometry import box_distance_pairs_m
-from desim.perception.centre import centre_estimates
 from desim.truth.fn_events import percent
 from desim.truth.grading import TOLERANCE_M
 
@@ -134,9 +133,7 @@ class TrackConsistency:
         if not len(sel) or w.n < 2:
             return
         av = owner_row[tracks.owner[sel]]
-        xy, cov = centre_estimates(
-            tracks.x[sel, :2], tracks.P[sel, :2, :2], tracks.los_rad[sel], tracks.span_m[sel]
-        )
+        xy, cov = tracks.centres(sel, tracks.x[sel], tracks.P[sel])
         centres = np.column_stack((w.x_m, w.y_m))
         t, v = self._near(xy, av, centres)
         err = xy[t] - centres[v]

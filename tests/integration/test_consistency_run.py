@@ -10,10 +10,8 @@ from desim.experiment.run import run_one
 @pytest.mark.parametrize(
     ("scenario", "most_pct"),
     [
-        ("lane_change/setting1", 98.0),
-        # 98.2 % measured (2026-12-17): the end-face sigma that holds a bus's 6 m offset is wide for the
-        # cars that dominate end-on views at the intersection (desim.perception.centre): conservative
-        pytest.param("intersection/setting1", 99.0, marks=pytest.mark.slow),
+        ("lane_change/setting1", 98.0),  # measured 93.0 % (seed 1, 2026-12-17)
+        pytest.param("intersection/setting1", 98.0, marks=pytest.mark.slow),  # measured 96.7 %
     ],
 )
 def test_setting1_track_covariances_are_honest(tmp_path, scenario, most_pct):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.stats import chi2
 
-from desim.perception import centre, ekf
+from desim.perception import ekf
 from desim.perception.tracking import CONFIRM_HITS, TrackTable
 from desim.truth.consistency import CHI2_2DOF_95, ConsistencyAccumulator, TrackConsistency, nees, one_to_one
 
@@ -59,6 +59,8 @@ def _perception(track_xy_m, pos_var_m2):
     t.P = np.broadcast_to(np.diag([pos_var_m2, pos_var_m2, 1.0, 1.0]), (k, 4, 4)).copy()
     t.hits, t.misses, t.age_s = np.full(k, CONFIRM_HITS), np.zeros(k, int), np.zeros(k)
     t.label, t.span_m, t.los_rad = np.full(k, -1), np.full(k, np.nan), np.zeros(k)
+    t.range_m, t.size_m = np.full(k, 10.0), np.full((k, 2), np.nan)
+    t.offsets = np.zeros((k, 4))
     return SimpleNamespace(tracks=t, owner={"v0": 0})
 
 
@@ -73,18 +75,6 @@ def test_grading_counts_gated_tracks_only():
     assert s["track_nees_mean"] == pytest.approx(1.0)
     assert s["track_ellipse95_pct"] == 100.0
     assert s["track_bad_sensor_consistency_samples"] == 1
-
-
-def test_centre_estimate_moves_back_along_the_line_of_sight():
-    xy, cov = centre.centre_estimates(
-        np.array([[10.0, 0.0], [0.0, 10.0]]),
-        np.zeros((2, 2, 2)),
-        np.array([0.0, np.pi / 2]),
-        np.array([1.0, np.nan]),
-    )
-    np.testing.assert_allclose(xy, [[10.0 + centre.END_OFFSET_M, 0.0], [0.0, 10.0]], atol=1e-12)
-    np.testing.assert_allclose(cov[0], np.diag([centre.END_SIGMA_M**2, centre.ACROSS_SIGMA_MIN_M**2]))
-    np.testing.assert_allclose(cov[1], 0.0)  # a point target: the centroid is the centre
 
 
 def test_ekf_is_consistent_on_constant_velocity_targets():

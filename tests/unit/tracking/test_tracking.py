@@ -216,5 +216,9 @@ def test_correct_velocity_labels_the_rows():
         np.full(2, np.nan),
     )
     assert table.label.tolist() == [-1, -1]
-    table.correct_velocity(np.array([1]), np.array([77]), np.array([[5.0, 0.0]]), np.eye(2)[None])
+    table.correct_velocity(
+        np.array([1]), np.array([77]), np.array([[5.0, 0.0]]), np.eye(2)[None], np.array([[6.5, 2.16]])
+    )
     assert table.label.tolist() == [-1, 77] and table.x[1, 2] > 0 and table.x[0, 2] == 0
+    np.testing.assert_array_equal(table.size_m[1], [6.5, 2.16])  # the BSM's size, kept for the centre
+    assert np.isnan(table.size_m[0]).all()

@@ -1,0 +1,98 @@
+"""The centre estimate of a LIDAR cluster (desim.perception.centre) against the ray caster: seeded Monte
+Carlo on boxes of every vehicle class at random ranges, bearings and headings, scanned and segmented as
+a run does, the estimate's error compared with its own covariance."""
+
+import numpy as np
+import pytest
+
+from desim.perception import centre, lidar, segmentation
+
+BEAMS = 720
+STEP_RAD = 2 * np.pi / BEAMS
+SIGMA_V_MPS = 0.5  # a tracked velocity's error
+
+
+def _views(cl, row: int, vel_mps, size_m=(np.nan, np.nan)) -> centre.Views:
+    s = slice(row, row + 1)
+    heading, sigma = centre.heading_from_velocity(np.atleast_2d(vel_mps), np.eye(2)[None] * SIGMA_V_MPS**2)
+    return centre.Views(
+        cl.span_m[s], cl.range_m[s], cl.bearing_rad[s], heading, sigma, np.atleast_2d(size_m).astype(float)
+    )
+
+
+def _scene(rng, n: int, *, moving: bool, known_size: bool = False):
+    """n scanned boxes: along-sight error, its sigma, 95 % ellipse hit, range (one row per scene)."""
+    cls = np.array([(c.length_m, c.width_m) for c in centre.CLASSES])
+    share = np.array([c.share for c in centre.CLASSES])
+    out = []
+    while len(out) < n:
+        length_m, width_m = cls[rng.choice(len(cls), p=share)]
+        r_m, bearing, heading = rng.uniform(5, 110), rng.uniform(-np.pi, np.pi), rng.uniform(-np.pi, np.pi)
+        c = np.array([[0.0, 0.0], [r_m * np.cos(bearing), r_m * np.sin(bearing)]])
+        ranges = lidar.scan(
+            c[:1], np.zeros(1), c, np.array([0.0, heading]), np.array([4.5, length_m]),
+            np.array([1.8, width_m]), beams=BEAMS, max_range_m=120.0, self_index=np.array([0]),
+        )  # fmt: skip
+        cl = segmentation.segment(ranges + rng.normal(0.0, 0.02, ranges.shape))
+        if not len(cl.range_m):
+            continue
+        row = int(np.argmax(cl.n_points))
+        speed = 15.0 if moving else 0.0
+        vel = speed * np.array([np.cos(heading), np.sin(heading)]) + rng.normal(0, SIGMA_V_MPS, 2)
+        views = _views(cl, row, vel, (length_m, width_m) if known_size else (np.nan, np.nan))
+        u = np.array([np.cos(cl.bearing_rad[row]), np.sin(cl.bearing_rad[row])])
+        xy, cov = centre.centre_estimates(
+            cl.range_m[row] * u[None],
+            np.eye(2)[None] * 1e-4,
+            views.los_rad,
+            centre.centre_offsets(views, STEP_RAD),
+        )
+        err = xy[0] - c[1]
+        out.append((err @ u, np.sqrt(u @ cov[0] @ u), err @ np.linalg.solve(cov[0], err) <= 5.991, r_m))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("moving", [True, False])
+def test_ellipses_hold_the_true_centre_about_95_percent(moving):
+    # 1,500 scenes each; 95 % +- 0.6 % binomial sd for an honest covariance. Measured 96.2 % (moving,
+    # the aspect from the velocity) and 97.5 % (stopped: any aspect); error / sigma rms 1.11 and 0.99.
+    err, sigma, inside, _ = _scene(np.random.default_rng(3 + moving), 1500, moving=moving).T
+    assert 0.92 <= inside.mean() <= 0.99
+    assert np.sqrt(np.mean((err / sigma) ** 2)) < 1.5
+
+
+def test_the_bsm_size_leaves_only_the_span_error():
+    err, sigma, inside, _ = _scene(np.random.default_rng(5), 800, moving=True, known_size=True).T
+    assert np.sqrt(np.mean(err**2)) < 0.3  # measured 0.22 m rms; the class unknown: 0.28 m
+    assert 0.90 <= inside.mean() <= 0.995
+
+
+def test_near_sigmas_are_a_few_decimetres():
+    # what lets the thesis's 5 %-of-range MDT tolerance hold honest readings (README)
+    err, sigma, _, r_m = _scene(np.random.default_rng(7), 1000, moving=True).T
+    assert np.median(sigma[r_m < 30]) < 0.3  # measured 0.15 m, as at every range
+    assert np.median(sigma) < 0.3
+
+
+def test_a_point_target_is_its_own_centre():
+    views = centre.Views(np.array([np.nan]), np.array([10.0]), *np.zeros((3, 1)), np.full((1, 2), np.nan))
+    xy, cov = centre.centre_estimates(
+        np.array([[10.0, 0.0]]), np.zeros((1, 2, 2)), views.los_rad, centre.centre_offsets(views, STEP_RAD)
+    )
+    np.testing.assert_allclose(xy, [[10.0, 0.0]])
+    np.testing.assert_allclose(cov, 0.0)
+
+
+def test_an_end_face_of_a_known_car_puts_the_centre_half_a_length_behind():
+    # a car 5 m x 1.8 m seen end-on 20 m ahead, driving away: the centroid is on its rear face
+    views = centre.Views(*np.array([[1.8], [20.0], [0.0], [0.0], [0.02]]), np.array([[5.0, 1.8]]))
+    mean, sigma, across, _ = centre.centre_offsets(views, STEP_RAD)[0]
+    assert mean == pytest.approx(2.5, abs=0.05) and across == pytest.approx(0.0, abs=0.05)
+    assert sigma < 0.25
+
+
+def test_no_tracks_give_no_estimates():
+    empty = centre.Views(*np.zeros((5, 0)), np.zeros((0, 2)))
+    offsets = centre.centre_offsets(empty, STEP_RAD)
+    xy, cov = centre.centre_estimates(np.zeros((0, 2)), np.zeros((0, 2, 2)), empty.los_rad, offsets)
+    assert xy.shape == (0, 2) and cov.shape == (0, 2, 2)
