@@ -91,12 +91,12 @@ class Views(NamedTuple):
 
 
 def _class_sizes(views: Views) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Length, width and prior weight (k, c) per track and class: the BSM's size where known (one class)."""
+    """Length, width and prior weight (k, c) per track and class: the BSM's size where it has one."""
     k = len(views.span_m)
     length = np.broadcast_to([c.length_m for c in CLASSES], (k, len(CLASSES))).copy()
     width = np.broadcast_to([c.width_m for c in CLASSES], (k, len(CLASSES))).copy()
     prior = np.broadcast_to([c.share for c in CLASSES], (k, len(CLASSES))).copy()
-    known = np.isfinite(views.size_m).all(axis=1)
+    known = (np.isfinite(views.size_m) & (views.size_m > 0)).all(axis=1)  # J2735: 0 is "unavailable"
     length[known], width[known] = views.size_m[known, :1], views.size_m[known, 1:]
     prior[known] = np.eye(1, len(CLASSES))
     return length, width, prior
