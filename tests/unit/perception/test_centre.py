@@ -96,3 +96,12 @@ def test_no_tracks_give_no_estimates():
     offsets = centre.centre_offsets(empty, STEP_RAD)
     xy, cov = centre.centre_estimates(np.zeros((0, 2)), np.zeros((0, 2, 2)), empty.los_rad, offsets)
     assert xy.shape == (0, 2) and cov.shape == (0, 2, 2)
+
+
+def test_a_bsm_size_of_zero_is_unknown():
+    # desim encodes an unknown size (a simulated BSM's) as J2735's 0
+    spans = (*np.array([[2.3], [30.0], [0.0], [0.0], [0.02]]),)
+    unknown = centre.centre_offsets(centre.Views(*spans, np.full((1, 2), np.nan)), STEP_RAD)
+    zero = centre.centre_offsets(centre.Views(*spans, np.zeros((1, 2))), STEP_RAD)
+    np.testing.assert_array_equal(zero, unknown)
+    assert np.isfinite(zero).all()
