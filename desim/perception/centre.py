@@ -20,12 +20,14 @@ The hypotheses: the vehicle's size is its BSM's where the track is labelled (J27
 `perception.bsm_labels`), else one of the vehicle classes (SUMO's vClass default sizes); the aspect is
 Gaussian about the heading read from the tracked velocity (kept while the vehicle slows down) or any
 aspect when none is known. Each is weighed by how well its span explains the measured one (the span's
-error: beam quantisation at that range; a partly occluded view: any shorter span). The offset's mean and
+error: beam quantisation at that range), as a full view or as a partial one (partly occluded, or a
+fragment of a grazing side the segmentation split off: any shorter span, its points anywhere on the
+visible outline). The offset's mean and
 sigma are the moments over the hypotheses. Near and end-on the width picks the class and the sigma is a
 few decimetres; a bus and a truck (2.5 and 2.4 m wide) seen end-on cannot be told apart at any range,
 so the sigma holds both (about 1.2 m).
 Checked against the ray caster (tests/unit/perception/test_centre.py) and on the setting-1 runs
-(tests/integration/test_consistency_run.py): 95 % ellipse coverage 93.0 % (lane change) and 96.7 %
+(tests/integration/test_consistency_run.py): 95 % ellipse coverage 92.9 % (lane change) and 96.6 %
 (intersection), seed 1, 2026-12-17.
 """
 
@@ -189,41 +191,68 @@ def _shown(length, width, theta, range_m, beam_step_rad: float) -> tuple[np.ndar
 
 
 def _likelihood(span_m: np.ndarray, shown_m: np.ndarray, span_sigma_m: np.ndarray):
-    """(k, c, a) density of the measured spans (k,) given the spans shown (k, c, a) -- the shown one blurred
-    by the measurement and by the aspect grid's spacing, or (OCCLUDED_SHARE) any shorter one -- and the
-    share of it that is the occluded branch."""
+    """(k, c, a) densities of the measured spans (k,) given the spans shown (k, c, a): the shown one blurred
+    by the measurement and by the aspect grid's spacing (a full view), and (OCCLUDED_SHARE) any shorter one
+    (a partly occluded view, or a fragment the segmentation split off)."""
     s = span_m[:, None, None]
     grid_m = np.abs(np.gradient(shown_m, axis=2)) / np.sqrt(12.0)
     sig = np.hypot(span_sigma_m[:, None, None], grid_m)
     full = (1 - OCCLUDED_SHARE) * np.exp(-0.5 * ((s - shown_m) / sig) ** 2) / (np.sqrt(2 * np.pi) * sig)
-    occluded = OCCLUDED_SHARE * np.where(s < shown_m, 1.0 / np.maximum(shown_m, 1e-9), 0.0)
-    total = full + occluded
-    return total, occluded / np.maximum(total, 1e-300)
+    return full, OCCLUDED_SHARE * np.where(s < shown_m, 1.0 / np.maximum(shown_m, 1e-9), 0.0)
+
+
+def _partial_views(length, width, theta, span_m, shown_m, full):
+    """(k, c, a) along and across offsets, with their variances, of a view that shows only span_m of the
+    shown_m a hypothesis would: the points lie somewhere on the visible outline, which along the line of
+    sight reaches from the nearest corner, (L/2)|cos| + (W/2)|sin| in front of the centre, to the far end
+    of the visible side, |(L/2)|cos| - (W/2)|sin|| behind it. The hidden share (1 - f) of the outline sets
+    how far from the full view's offsets (`full`: along, across) the points' centroid may be."""
+    a, b = length / 2 * np.abs(np.cos(theta)), width / 2 * np.abs(np.sin(theta))
+    near, far = a + b, -np.abs(a - b)
+    hidden = 1.0 - np.clip(span_m[:, None, None] / np.maximum(shown_m, 1e-9), 0.0, 1.0)
+    along = (1 - hidden) * full[0] + hidden * (near + far) / 2
+    along_var = (hidden * (near - far)) ** 2 / 12
+    across_var = (hidden * shown_m) ** 2 / 12
+    return along, along_var, full[1], across_var
 
 
 def centre_offsets(views: Views, beam_step_rad: float) -> np.ndarray:
     """(k, 4) where the centre lies from each cluster's centroid: along the line of sight (away from the
     sensor), its sigma, across it (90 deg counter-clockwise), its sigma. The moments over the (class,
-    aspect) pairs that explain the span (see the module); where a pair reads the span as partly occluded,
-    the centroid may lie anywhere on the hidden part's width, along and across. A point target (NaN span)
-    gives zeros."""
+    aspect) hypotheses and, for each, a full or a partial view of it (see the module and _partial_views).
+    A point target (NaN span) gives zeros."""
     k = len(views.span_m)
     span_m = np.where(np.isnan(views.span_m), 1.0, views.span_m)
     span_sigma_m = np.hypot(views.range_m * beam_step_rad / np.sqrt(6.0), SPAN_FLOOR_M)
     length, width, prior = (a[:, :, None] for a in _class_sizes(views))
     theta, aspect_weight = _aspects(views)
     shown_m, along, across = _shown(length, width, theta[:, None, :], views.range_m, beam_step_rad)
-    likelihood, occluded = _likelihood(span_m, shown_m, span_sigma_m)
-    hidden_var = occluded * np.maximum(shown_m - span_m[:, None, None], 0.0) ** 2 / 12.0
-    weight = (prior * aspect_weight[:, None, :] * likelihood).reshape(k, len(CLASSES) * ASPECTS)
+    full, partial = _likelihood(span_m, shown_m, span_sigma_m)
+    p_along, p_along_var, _, p_across_var = _partial_views(
+        length, width, theta[:, None, :], span_m, shown_m, (along, across)
+    )
+    hypothesis = prior * aspect_weight[:, None, :]
+    weight = np.concatenate(
+        (
+            (hypothesis * full).reshape(k, len(CLASSES) * ASPECTS),
+            (hypothesis * partial).reshape(k, len(CLASSES) * ASPECTS),
+        ),
+        axis=1,
+    )
     weight /= np.maximum(weight.sum(axis=1, keepdims=True), 1e-300)
+    zero = np.zeros_like(along)
     out = np.zeros((k, 4))
-    for col, value, floor_m in ((0, along, OFFSET_FLOOR_M), (2, across, ACROSS_FLOOR_M)):
-        value = value.reshape(k, len(CLASSES) * ASPECTS)
-        mean = (weight * value).sum(axis=1)
-        var = (weight * ((value - mean[:, None]) ** 2 + hidden_var.reshape(k, len(CLASSES) * ASPECTS))).sum(
-            axis=1
+    branches = ((0, (along, p_along), (zero, p_along_var), OFFSET_FLOOR_M),
+                (2, (across, across), (zero, p_across_var), ACROSS_FLOOR_M))  # fmt: skip
+    for col, (m_full, m_part), (v_full, v_part), floor_m in branches:
+        value = np.concatenate(
+            (m_full.reshape(k, len(CLASSES) * ASPECTS), m_part.reshape(k, len(CLASSES) * ASPECTS)), axis=1
         )
+        spread = np.concatenate(
+            (v_full.reshape(k, len(CLASSES) * ASPECTS), v_part.reshape(k, len(CLASSES) * ASPECTS)), axis=1
+        )
+        mean = (weight * value).sum(axis=1)
+        var = (weight * ((value - mean[:, None]) ** 2 + spread)).sum(axis=1)
         out[:, col], out[:, col + 1] = mean, np.sqrt(var + floor_m**2)
     out[np.isnan(views.span_m)] = 0.0
     return out

@@ -193,10 +193,10 @@ def test_simulated_bsms_are_sent_by_avs_for_the_non_connected_vehicles_they_trac
     assert len(got) == summary["simulated_bsm_rx"] and probes[0].real == summary["bsm_rx"]
     gap_m = np.array([g for _, g, _, _ in got])
     # the estimate lies on (or next to) a real vehicle, and that vehicle is a non-connected one; tracks
-    # estimate the vehicle's centre behind the visible face (desim.perception.centre, sigma up to ~1.3 m
-    # along the line of sight): 94 % lie within 3 m of a box (95 % for the face centroids before), and the
-    # nearest box is a non-connected vehicle's for 84 % (>= 90 % before; a Mahalanobis gate against the
-    # heard BSMs did not change it: cause open, issue 12 notes)
+    # estimate the vehicle's centre behind the visible face (desim.perception.centre): all 488 deliveries
+    # lie within 3 m of a box (measured 2026-12-17; a side fragment the segmentation split off was placed
+    # 3-4 m beyond its car before partial views were modelled), and the nearest box is a non-connected
+    # vehicle's for >= 84 % (cause of the rest open, issue 12 notes)
     assert np.median(gap_m) <= 1.0 and np.mean(gap_m <= 3.0) >= 0.9
     assert np.mean([role == Role.LEGACY for _, _, role, _ in got]) >= 0.8
     d = got[0][3]

@@ -71,7 +71,7 @@ def test_errors_name_what_is_allowed():
 
 CASE_C_SEEN = Path(__file__).parent / "data" / "case_c_seen.csv"
 """Fused range and both sigmas of every case-c test of two setting-1 runs (its header says which): range
-q10/q50/q90 10.5 / 43.1 / 106 m, sigma local 0.35 / 0.66 / 1.31 m, fused 0.51 / 0.71 / 1.19 m (tracks
+q10/q50/q90 10.5 / 42.5 / 107 m, sigma local 0.30 / 0.62 / 1.31 m, fused 0.43 / 0.70 / 1.18 m (tracks
 estimate the vehicle centre; the sigma is mostly where the centre lies behind the visible face,
 desim.perception.centre)."""
 
@@ -89,13 +89,13 @@ def _seen_pairs(n: int, seed: int):
 
 def test_unbiased_readings_converge_where_the_tolerance_exceeds_their_spread():
     # 4,000 unbiased pairs at the ranges and sigmas real case-c tests see. Where 5 % of the range is at
-    # least 2 combined sigmas (52 % of them) >= 90 % converge (measured 98.6 %). At shorter ranges 5 % of
+    # least 2 combined sigmas (55 % of them) >= 90 % converge (measured 97.2 %). At shorter ranges 5 % of
     # the distance is below the readings' own spread and the thesis's test cannot tell them apart
-    # (34 %): overall 68 % (README, "The Maximum Deviation Test").
+    # (31 %): overall 67 % (README, "The Maximum Deviation Test").
     _, m_l, s_l, m_f, s_f = _seen_pairs(4000, seed=1)
     converged = max_deviation_test(m_l, s_l, m_f, s_f)[1]
     wide = 0.05 * m_f >= 2 * np.hypot(s_l, s_f)
-    assert wide.sum() >= 1800
+    assert wide.sum() >= 2000
     assert converged[wide].mean() >= 0.90
     assert converged[~wide].mean() < converged[wide].mean()
 
