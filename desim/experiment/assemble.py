@@ -141,7 +141,10 @@ def _truth_logs(core: Core, folder: Path) -> tuple:
     collisions = CollisionLog(recorder.table("collisions", COLLISIONS_SCHEMA))
     stepper.step_hooks.append(collisions.on_step)
     conflicts = ConflictLog(
-        enabled=config.truth.ssm, folder=folder, table=recorder.table("conflicts", CONFLICTS_SCHEMA)
+        enabled=config.truth.ssm,
+        folder=folder,
+        table=recorder.table("conflicts", CONFLICTS_SCHEMA),
+        begin_s=core.bridge.begin_s,
     )
     positions = PositionLog(
         world=core.world,

@@ -48,9 +48,10 @@ def ssm_args(truth: TruthSection, folder: Path) -> list[str]:
 class ConflictLog:
     """Turns the SSM log into the `conflicts` table and the min_ttc_s / conflicts summary keys."""
 
-    def __init__(self, *, enabled: bool, folder, table):
-        """`folder`: the run folder SUMO writes its SSM log into; `table`: the `conflicts` table."""
-        self.enabled = enabled
+    def __init__(self, *, enabled: bool, folder, table, begin_s: float = 0.0):
+        """`folder`: the run folder SUMO writes its SSM log into; `table`: the `conflicts` table; `begin_s`:
+        SUMO's time at the run's t = 0 (the log is on SUMO's clock, the table on the run's)."""
+        self.enabled, self.begin_s = enabled, begin_s
         self.path = folder / SSM_FILE
         self.table = table
         self.min_ttc_s: float | None = None
@@ -69,10 +70,10 @@ class ConflictLog:
                 (
                     conflict.get("ego"),
                     conflict.get("foe"),
-                    float(conflict.get("begin")),
-                    float(conflict.get("end")),
+                    float(conflict.get("begin")) - self.begin_s,
+                    float(conflict.get("end")) - self.begin_s,
                     float(ttc.get("value")),
-                    float(ttc.get("time")),
+                    float(ttc.get("time")) - self.begin_s,
                     x,
                     y,
                 )
