@@ -80,7 +80,8 @@ def assemble_radio(
         SuperframeSender(kit, objects=objects),
     )
     parts = {"kernel": kernel, "cfg": cfg, "devices": devices, "subscriptions": subscriptions, "tap": tap}
-    return Radio(**parts, dsrc=dsrc, senders=senders, forget=delivery.stale.forget)
+    elements = {"dsrc": dsrc, "senders": senders, "kit": kit, "cellular": cellular}
+    return Radio(**parts, **elements, forget=delivery.stale.forget)
 
 
 def _simulated_bsms(cfg: RadioSection, kit: SenderKit, subscriptions: Subscriptions, tracks):

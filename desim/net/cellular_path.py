@@ -36,13 +36,18 @@ class CellularPath:
     ):
         self.cfg, self.kernel, self.world, self.devices = cfg, kernel, world, devices
         self.hops, self.holes, self.delivery, self.tap = hops, holes, delivery, tap
+        self.receiver_roles = dict(RECEIVER_ROLES)
+
+    def add_class(self, cls: str, roles: tuple[Role, ...]) -> None:
+        """Geocast an application's message class to the vehicles of `roles` (desim.apps)."""
+        self.receiver_roles[cls] = roles
 
     def put(self, item: CellularSend) -> None:
         message, w = item.message, self.world
         near = (
             np.hypot(w.x_m - item.origin_xy_m[0], w.y_m - item.origin_xy_m[1]) <= self.cfg.relevance_radius_m
         )
-        rows = np.flatnonzero(w.rows_with_role(*RECEIVER_ROLES[message.cls]) & near)
+        rows = np.flatnonzero(w.rows_with_role(*self.receiver_roles[message.cls]) & near)
         receivers = [w.ids[r] for r in rows if w.ids[r] != message.sender_id]
         n_bytes, now = len(message.payload), self.kernel.now
         outcome = "dead_zone" if item.sender_in_hole else "sent"

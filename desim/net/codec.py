@@ -17,6 +17,12 @@ class Codec:
         self._origin = geo_origin_deg
         """SumoBridge.geo_origin_deg: (lat, lon) of the network origin, or None."""
         self._geo: messages.GeoReference | None = None
+        self._decoders: dict[str, Callable[[bytes], object]] = {}
+        """Applications' message classes -> their payload decoder (desim.apps)."""
+
+    def add_class(self, cls: str, decode: Callable[[bytes], object]) -> None:
+        """Decode an application's message class with `decode` (bytes -> value; ValueError if malformed)."""
+        self._decoders[cls] = decode
 
     @property
     def geo(self) -> messages.GeoReference:
@@ -30,6 +36,8 @@ class Codec:
 
     def decoder(self, cls: str, now_s: float) -> Callable[[bytes], object]:
         """Decoder of a class; secMark becomes an absolute time before now_s (J2735: ms in the minute)."""
+        if cls in self._decoders:
+            return self._decoders[cls]
         geo = self.geo
         if cls == "bsm":
             return lambda data: messages.decode_bsm(data, geo, now_s)

@@ -28,6 +28,7 @@ class DsrcPath:
         tap (queue drops); `out`: the element that takes each ended frame (put(Aired))."""
         self.cfg, self.kernel, self.devices, self.channels = cfg, kernel, devices, channels
         self.ac = {"bsm": cfg.bsm_ac, "superframe": cfg.superframe_ac}
+        self.class_channel, self.psid = dict(CLASS_CHANNEL), dict(PSID)
         self._mpdu_bytes: dict[tuple[str, int], int] = {}
         """(class, payload bytes) -> MPDU bytes: a run has few sizes."""
         edca = any(ch.cfg.mac == "edca" for ch in channels.values())
@@ -54,6 +55,11 @@ class DsrcPath:
         sense.listener = mac
         return mac
 
+    def add_class(self, cls: str, *, channel: str, psid: int, ac: str) -> None:
+        """Carry an application's message class on `channel` ("cch", "sch") with its PSID and access
+        category (desim.apps)."""
+        self.class_channel[cls], self.psid[cls], self.ac[cls] = channel, psid, ac
+
     def put(self, item: DsrcSend) -> None:
         message = item.message
         n_bytes = self._mpdu_bytes.get((message.cls, len(message.payload)))
@@ -63,10 +69,10 @@ class DsrcPath:
                     len(message.payload),
                     security=self.cfg.security,
                     certificate_bytes=self.cfg.certificate_bytes,
-                    psid=PSID[message.cls],
+                    psid=self.psid[message.cls],
                 )
             )
-        kind = CLASS_CHANNEL[message.cls]
+        kind = self.class_channel[message.cls]
         self.macs[kind].enqueue(
             Frame(message, item.device, kind, self.ac[message.cls], n_bytes, self.kernel.now)
         )

@@ -21,12 +21,25 @@ class Radio:
     """Device registration (departure / arrival hooks), subscriptions and the summary of the radio."""
 
     def __init__(
-        self, *, kernel, cfg, devices: DeviceTable, subscriptions, tap, dsrc=None, senders=(), forget=None
+        self,
+        *,
+        kernel,
+        cfg,
+        devices: DeviceTable,
+        subscriptions,
+        tap,
+        dsrc=None,
+        senders=(),
+        forget=None,
+        kit=None,
+        cellular=None,
     ):
         """`dsrc` and `senders` (BSM, superframe: their `on_schedule` are wired to the schedules) are
         None and () when the radio is off; `forget(device, t_s)` is told of every device that left
-        (the stale filter, which frees its state)."""
+        (the stale filter, which frees its state). `kit` (the senders' SenderKit) and `cellular` (the
+        cellular path) are what applications' senders use (desim.apps), None when the radio is off."""
         self.kernel, self.cfg, self.devices, self.forget = kernel, cfg, devices, forget
+        self.kit, self.cellular = kit, cellular
         self.subscriptions, self.tap, self.dsrc = subscriptions, tap, dsrc
         self.bsm_sender, self.superframe_sender = senders if senders else (None, None)
 

@@ -39,6 +39,10 @@ class Router:
         self.holes, self.dead_zones = holes, dead_zones
         self.policy = {"bsm": cfg.bsm, "superframe": cfg.superframe}
 
+    def add_class(self, cls: str, policy: str) -> None:
+        """Route an application's message class by `policy` ("dsrc", "cellular", "both"; desim.apps)."""
+        self.policy[cls] = policy
+
     def put(self, item: Outgoing) -> None:
         message, row = item.message, item.row
         policy = self.policy[message.cls]

@@ -19,6 +19,10 @@ class Subscriptions:
         self.kernel = kernel
         self.handlers: dict[str, list[Handler]] = {"bsm": [], "superframe": []}
 
+    def add_class(self, cls: str) -> None:
+        """Accept subscriptions to an application's message class (desim.apps)."""
+        self.handlers.setdefault(cls, [])
+
     def subscribe(self, cls: str, handler: Handler) -> None:
         """handler(receiver_id, message, t_s) for every accepted delivery of class `cls`."""
         if cls not in self.handlers:

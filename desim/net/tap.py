@@ -104,6 +104,17 @@ class RecordingTap:
         self.outcome_counts = np.zeros(len(OUTCOMES), dtype=np.int64)
         self._writers = {Transmitted: self._transmission, Receptions: self._receptions, Hops: self._hops}
 
+    def add_class(self, cls: str) -> None:
+        """Count an application's message class (its rows are written like any other; desim.apps)."""
+        for path in ("dsrc", "cellular"):
+            key = (cls, path)
+            self.tx.setdefault(key, 0)
+            self.rx_delivered.setdefault(key, 0)
+            self.rx_candidates.setdefault(key, 0)
+            self.pdr_counts.setdefault(key, [0, 0])
+            self.latencies_s.setdefault(key, [])
+            self._n_latencies.setdefault(key, 0)
+
     def put(self, record: Transmitted | Receptions | Hops) -> None:
         self._writers[type(record)](record)
 
