@@ -13,3 +13,7 @@ class ConfigError(DesimError):
 
 class SumoError(DesimError):
     """SUMO refused an input file or failed during the run."""
+
+
+class ApplicationError(DesimError):
+    """A user application (desim.apps) raised in one of its hooks; the message names it and the hook."""

@@ -5,6 +5,7 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
+from desim.config.apps import ApplicationSpec
 from desim.config.av import ControlSection, FusionSection, PerceptionSection
 from desim.config.radio import RadioSection
 from desim.config.section import Section
@@ -109,6 +110,10 @@ class OutputSection(Section):
     those of a "sample" of transmissions (1 in receptions_sample_one_in, chosen by a hash of msg_id:
     desim.net.record_level), or "none". Transmission rows, the online aggregates (reception_counts,
     latency_histograms) and summary.json are the same at every level."""
+    positions_hz: float = Field(1.0, gt=0.0, le=100.0)
+    """Rate of the `positions` rows, Hz: 1 (our choice) gives the FN snapshot's instants; 10 (every step at
+    the default step) gives `desim view` a smooth replay. Rows are at k / positions_hz +
+    fusion.evaluation_delay_s, so every rate includes the 1 Hz instants when it is a whole number."""
     receptions_sample_one_in: int = Field(10, ge=1, le=1_000_000)
     """With receptions = "sample": keep the receptions of 1 transmission in this many (our choice: 10)."""
 
@@ -127,6 +132,8 @@ class ScenarioConfig(Section):
     truth: TruthSection = TruthSection()
     control: ControlSection = ControlSection()
     output: OutputSection = OutputSection()
+    applications: list[ApplicationSpec] = []
+    """User applications (desim.apps), hosted in this order."""
 
     @model_validator(mode="after")
     def _miss_episodes_fit_the_sensing_rate(self):

@@ -9,13 +9,15 @@ import math
 import os
 import shutil
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import pyarrow as pa
 import tomli_w
 
 from desim import __version__
+from desim.apps.base import Application
+from desim.apps.host import ApplicationHost
 from desim.config import ScenarioConfig
 from desim.errors import ConfigError
 from desim.experiment.assemble import RunParts, assemble
@@ -44,9 +46,11 @@ def run_one(
     progress: Progress | None = None,
     components: tuple[Component, ...] = (),
     notes: Callable[[str], None] | None = None,
+    applications: Sequence[Application] = (),
 ) -> dict[str, object]:
     """Run one scenario into `out_dir` with the given user components; returns the summary. `notes` is
-    told what desim changed in a foreign SUMO configuration (see desim.sumo.sumocfg), once per note."""
+    told what desim changed in a foreign SUMO configuration (see desim.sumo.sumocfg), once per note.
+    `applications` (desim.apps) are hosted after the scenario's own `[[applications]]` (new instances)."""
     out_dir = Path(out_dir).resolve()
     if out_dir.exists() and not overwrite:
         raise ConfigError(f"--out: {out_dir} already exists; choose another folder or pass --overwrite")
@@ -54,6 +58,9 @@ def run_one(
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
     try:
+        hosted = [spec.build() for spec in config.applications] + list(applications)
+        if hosted:
+            components = (*components, lambda parts: ApplicationHost(parts, hosted))
         summary = _simulate(config, tmp, progress, tuple(components), notes or _ignore)
         if out_dir.exists():
             shutil.rmtree(out_dir)

@@ -111,6 +111,8 @@ def run_id(config: ScenarioConfig, repetition: int, scenario: Path) -> str:
     The SUMO configuration path enters relative to the scenario file, so ids survive moving the tree.
     """
     data = config.model_dump(exclude=set(ID_IGNORED_SECTIONS))
+    if not data["applications"]:
+        del data["applications"]  # ids of runs without applications stay as they were before them
     sumocfg = Path(data["scenario"]["sumo_config"])
     data["scenario"]["sumo_config"] = Path(os.path.relpath(sumocfg, Path(scenario).parent)).as_posix()
     text = json.dumps({"config": data, "repetition": repetition}, sort_keys=True, default=str)

@@ -231,6 +231,15 @@ class SumoBridge:
         for vid, speed in zip(vehicle_ids, speeds_mps.tolist(), strict=True):
             set_speed(vid, speed)
 
+    def slow_down(self, vehicle_id: str, speed_mps: float, duration_s: float) -> None:
+        """Change speed linearly to speed_mps over duration_s (SUMO vehicle.slowDown); SUMO's car following
+        takes over again afterwards (and may brake harder meanwhile, for safety)."""
+        libsumo.vehicle.slowDown(vehicle_id, speed_mps, duration_s)
+
+    def release_speed(self, vehicle_id: str) -> None:
+        """Hand a vehicle's speed back to SUMO's car following (undo set_speeds)."""
+        libsumo.vehicle.setSpeed(vehicle_id, -1.0)
+
     def change_lane(self, vehicle_id: str, lane_index: int, duration_s: float) -> None:
         """Request a change to lane `lane_index` of the current edge, kept for duration_s."""
         libsumo.vehicle.changeLane(vehicle_id, int(lane_index), duration_s)
