@@ -1,4 +1,5 @@
-"""Command line: `desim run SCENARIO ...`, `desim validate SCENARIO ...`, `desim radio SCENARIO ...`.
+"""Command line: `desim run SCENARIO ...`, `desim validate SCENARIO ...`, `desim radio SCENARIO ...`,
+`desim view RUN_DIR` and the rest (`desim --help`).
 
 Every input error prints one line ("desim: error: <field or file>: <what is allowed>") and exits
 with status 2, without a traceback.
@@ -76,6 +77,13 @@ def _parser() -> argparse.ArgumentParser:
     )
     report.add_argument("folder", type=Path, help="a run folder, a sweep folder, or a folder of them")
     report.add_argument("--out", type=Path, help="output folder (default: FOLDER itself)")
+    view = sub.add_parser(
+        "view",
+        help="a self-contained HTML replay of a run folder (open it in a browser; no network needed)",
+        description="road network, vehicles by role over time, messages and FN events, in one HTML file",
+    )
+    view.add_argument("run_dir", type=Path, help="a run folder")
+    view.add_argument("--out", type=Path, help="HTML file (default: RUN_DIR/view.html)")
     return parser
 
 
@@ -284,6 +292,14 @@ def _cmd_report(args, console: Console) -> int:
     return 0
 
 
+def _cmd_view(args, console: Console) -> int:
+    from analysis.replay import write_view
+
+    path = write_view(args.run_dir, args.out)
+    console.print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)", highlight=False, soft_wrap=True)
+    return 0
+
+
 def _report_failure(exc: BaseException) -> int:
     """Print the one line of a failure and return the exit status (DesimError 2, interrupt 130, else 1)."""
     if isinstance(exc, DesimError):
@@ -323,6 +339,7 @@ def main(argv: list[str] | None = None) -> int:
             "latency": _cmd_latency,
             "sweep": _cmd_sweep,
             "report": _cmd_report,
+            "view": _cmd_view,
         }
         return commands[args.command](args, console)
     except (Exception, KeyboardInterrupt) as exc:  # noqa: BLE001 (every failure is one line)

@@ -32,6 +32,11 @@ def write_report(folder: str | Path, out: str | Path | None = None) -> dict[str,
     data = collect(runs, runs["radio_variant"])
     doc = Document(f"desim report: {folder.resolve().name}")
     sections.overview(doc, runs, folder, data)
+    if (folder / "summary.json").is_file():  # one run: its replay beside the report
+        from analysis.replay import write_view
+
+        view = write_view(folder, out / "view.html")
+        doc.link(view.name, "Replay of this run in the browser (view.html, written by desim view)")
     sections.thesis_tables(doc, runs)
     sections.interaction_sensitivity(doc, runs, data, out)
     sections.case_c(doc, runs)

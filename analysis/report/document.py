@@ -30,6 +30,10 @@ class Document:
         """The standard line of a section without data."""
         self.blocks.append(("na", f"{what}: not available in this run" + (f" ({why})" if why else "") + "."))
 
+    def link(self, href: str, text: str) -> None:
+        """A paragraph that links to a file beside the report (e.g. the replay, view.html)."""
+        self.blocks.append(("a", href, text))
+
     def table(self, columns: list[str], rows: list[list]) -> None:
         self.blocks.append(("table", list(columns), [[str(c) for c in row] for row in rows]))
 
@@ -50,6 +54,8 @@ class Document:
                 lines.append("|" + "---|" * len(columns))
                 lines += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in rows]
                 lines.append("")
+            elif kind == "a":
+                lines += [f"[{block[2]}]({block[1]})", ""]
             elif kind == "figure":
                 lines += [f"![{block[2]}]({block[1].name})", "", f"*{block[2]}*", ""]
         return "\n".join(lines)
@@ -70,6 +76,8 @@ class Document:
                 parts.append(f"<p>{e(block[1])}</p>")
             elif kind == "na":
                 parts.append(f'<p class="na">{e(block[1])}</p>')
+            elif kind == "a":
+                parts.append(f'<p><a href="{e(block[1])}">{e(block[2])}</a></p>')
             elif kind == "table":
                 _, columns, rows = block
                 head = "".join(f"<th>{e(c)}</th>" for c in columns)
