@@ -3,7 +3,7 @@ PY ?= python3
 VENV := .venv
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-fast lint bench scenarios clean
+.PHONY: demo test test-fast lint bench scenarios clean chromium
 
 $(STAMP): pyproject.toml
 	test -x $(VENV)/bin/python || $(PY) -m venv $(VENV)
@@ -14,9 +14,13 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(VENV)/bin/desim run scenarios/lane_change/setting1.toml --out runs/demo --overwrite
 
-test: $(STAMP)
+test: $(STAMP) chromium
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/python -m pytest -q -n 2 --dist worksteal
+
+# the browser test of `desim view` needs a headless Chromium: Debian's package, installed when absent
+chromium:
+	command -v chromium >/dev/null || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium)
 
 test-fast: $(STAMP)
 	$(VENV)/bin/python -m pytest -q -n 2 --dist worksteal -m "not slow"

@@ -17,8 +17,9 @@ _API = ("Run", "load", "run", "sweep")
 
 def __getattr__(name: str):
     """desim.run / sweep / load / Run, from desim.api when first asked for."""
-    if name in _API:
-        from desim import api
+    if name in _API or name == "api":
+        import importlib
 
-        return getattr(api, name)
+        api = importlib.import_module("desim.api")
+        return api if name == "api" else getattr(api, name)
     raise AttributeError(f"module 'desim' has no attribute {name!r}")
