@@ -1,6 +1,6 @@
 """Layers: no desim module imports one of a layer above it (DESIGN: the data flow of a run, bottom up:
 geometry / kernel / messages -> world, sumo -> perception -> radio -> fusion -> truth, control ->
-experiment, cli)."""
+apps -> experiment, cli)."""
 
 import ast
 from pathlib import Path
@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 DESIM = Path(__file__).resolve().parents[2] / "desim"
-TOP = ("perception", "net", "fusion", "truth", "control", "experiment", "cli")
+TOP = ("perception", "net", "fusion", "truth", "control", "apps", "experiment", "cli")
 FORBIDDEN = {
     "geometry": {"*"},
     "kernel": {"*"},
@@ -19,7 +19,8 @@ FORBIDDEN = {
     "net": set(TOP) - {"net"},
     "fusion": set(TOP) - {"fusion", "perception"},
     "truth": {"net", "control", "experiment", "cli"},
-    "control": {"net", "truth", "experiment", "cli"},
+    "control": {"net", "truth", "apps", "experiment", "cli"},
+    "apps": {"experiment", "cli"},
 }
 """Layer -> the desim top-level names its modules must not import; with "*": every name but the
 others listed (and itself)."""
