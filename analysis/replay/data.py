@@ -7,6 +7,7 @@ each candidate receiver, delivered or lost) and `detections` (FN events with the
 are sampled to stay under the size budget; each sampling is said in `notes`, which the page shows.
 """
 
+import tomllib
 from pathlib import Path
 from xml.etree import ElementTree
 
@@ -16,8 +17,9 @@ import pyarrow.parquet as pq
 
 from desim.errors import ConfigError
 
-MAX_POSE_ROWS = 600_000
-"""Poses embedded at most (about 12 MB of JSON); more rows keep every k-th instant (our choice)."""
+MAX_POSE_ROWS = 500_000
+"""Poses embedded at most (about 22 bytes of JSON each: 11 MB); more rows keep every k-th instant (our
+choice: with MAX_MESSAGES links, at most about 15 MB, under the 20 MB budget)."""
 MAX_MESSAGES = 6_000
 """Messages drawn as links at most (receivers of each included); more are sampled evenly by msg_id."""
 MAX_LINKS_PER_MESSAGE = 60
@@ -25,13 +27,18 @@ MAX_LINKS_PER_MESSAGE = 60
 
 
 def net_file(folder: Path) -> Path:
-    """The SUMO network of the run (the net-file of the run's copy of its configuration)."""
-    for cfg in sorted((folder / "sumo" / "input").glob("*.sumocfg")):
-        node = ElementTree.parse(cfg).getroot().find(".//net-file")
+    """The SUMO network of the run: the net-file of the run's copy of its configuration (sumo/input/),
+    else of the configuration config.resolved.toml names (run folders of older desim versions)."""
+    configs = sorted((folder / "sumo" / "input").glob("*.sumocfg"))
+    resolved = folder / "config.resolved.toml"
+    if not configs and resolved.is_file():
+        configs = [Path(tomllib.loads(resolved.read_text())["scenario"]["sumo_config"])]
+    for cfg in configs:
+        node = ElementTree.parse(cfg).getroot().find(".//net-file") if cfg.is_file() else None
         if node is not None:
             path = Path(node.get("value").split(",")[0])
             return path if path.is_absolute() else (cfg.parent / path).resolve()
-    raise ConfigError(f"view: {folder} has no SUMO configuration copy under sumo/input (is it a run folder?)")
+    raise ConfigError(f"view: {folder}: no SUMO network found (sumo/input/*.sumocfg, config.resolved.toml)")
 
 
 def lanes(folder: Path) -> list[list[float]]:

@@ -42,8 +42,8 @@ def test_the_replay_renders_and_the_slider_changes_the_drawing(view_page):
     assert view_page.stat().st_size < MAX_VIEW_BYTES
     with Chromium() as browser:
         browser.open(view_page)
-        browser.evaluate("window.desimReplay.zoom(6)")  # vehicles large enough to move whole pixels
         _moved(browser, 20.0)
+        browser.evaluate("document.getElementById('fitv').click()")  # vehicles big enough to move pixels
         first = browser.screenshot()
         _moved(browser, 45.0)
         second = browser.screenshot()
