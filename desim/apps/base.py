@@ -29,7 +29,9 @@ class MessageClass:
     path: Literal["dsrc", "cellular", "both"] = "dsrc"
     """DSRC, the cellular/cloud path (geocast within radio.cellular.relevance_radius_m), or both."""
     channel: Literal["cch", "sch"] = "cch"
-    """DSRC channel: control (178) or service (172) channel."""
+    """DSRC channel: control (178) or service (172) channel; only AVs have a service-channel radio (a
+    vehicle without one cannot send on it). Senders that all send at the same instant start in the same
+    EDCA slot and collide (half duplex): spread sends over time as BSM phases do."""
     access_category: AccessCategory = "AC_VO"
     """EDCA access category (IEEE 802.11-2016 10.22.2); safety warnings use AC_VO."""
     psid: int = 0x20

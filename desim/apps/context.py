@@ -4,6 +4,8 @@ Reading: the clock, its own random stream ("app.<name>", desim.kernel.rng), the 
 vehicle's state, and what an AV perceives (its confirmed tracks plus the fused objects it accepted).
 Acting: sending a message of its own class through the run's radio, commanding a vehicle through SUMO
 (desim.sumo.bridge: speed, slow down, lane change, stop, release), and writing rows to its own tables.
+An AV under desim's control loop (control.enabled) gets its speed from that loop at every sensing frame,
+which overrides an application's speed commands: command AVs only with control off.
 """
 
 from collections.abc import Callable
@@ -119,7 +121,8 @@ class AppContext:
 
     def send(self, cls: str, sender_id: str, payload: bytes, size_bytes: int | None = None) -> bool:
         """Send a message of the application's class `cls` from sender_id now (padded to size_bytes);
-        False if not sent (radio off, sender not connected or gone, over the class's max_rate_hz)."""
+        False if not sent (radio off, sender not connected or gone, no SCH radio for an SCH class, over
+        the class's max_rate_hz)."""
         return self._radio.send(cls, sender_id, payload, self.now_s, size_bytes)
 
     def set_speed(self, vehicle_id: str, speed_mps: float) -> None:

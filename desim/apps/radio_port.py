@@ -61,13 +61,16 @@ class AppRadio:
         return True
 
     def _may_send(self, spec: MessageClass, sender_id: str, now_s: float) -> bool:
-        """The radio is on, the sender has a DSRC device and is in the network, and max_rate_hz allows."""
+        """The radio is on, the sender has a DSRC device (with an SCH radio for an SCH class) and is in the
+        network, and max_rate_hz allows."""
         if not self.enabled:
             return False
         kit = self.radio.kit
         device = kit.devices.index.get(sender_id)
         if device is None or not kit.devices.present[device] or sender_id not in kit.world.index:
             return False
+        if spec.channel == "sch" and spec.path != "cellular" and not kit.devices.has_sch[device]:
+            return False  # only AVs have a service-channel radio (desim.net.radio.Radio.on_departure)
         last_s = self._last_sent_s.get((spec.name, sender_id))
         return spec.max_rate_hz is None or last_s is None or now_s - last_s >= 1.0 / spec.max_rate_hz - 1e-9
 

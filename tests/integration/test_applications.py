@@ -17,9 +17,9 @@ SHORT = {
 
 
 class Ping(Application):
-    """Every connected vehicle sends one ping per second on DSRC and one over cellular; counts deliveries."""
+    """Every connected vehicle sends one ping per second on DSRC (AVs: service channel) and one over
+    cellular, at its own tenth of the second (all at once they would collide); counts deliveries."""
 
-    period_s = 1.0
     message_classes = (
         MessageClass("ping", path="dsrc", channel="sch", access_category="AC_BE"),
         MessageClass("ping_cell", path="cellular"),
@@ -33,9 +33,11 @@ class Ping(Application):
         self.log = ctx.table("log", {"t_s": pa.float64(), "receiver": pa.string(), "cls": pa.string()})
 
     def on_step(self, ctx, t_s: float) -> None:
-        for vid in ctx.vehicles(Role.AV, Role.CONNECTED):
-            self.sent += ctx.send("ping", vid, b"hello", size_bytes=self.size_bytes)
-            ctx.send("ping_cell", vid, b"hello")
+        step = round(t_s * 10)
+        for i, vid in enumerate(ctx.vehicles(Role.AV, Role.CONNECTED)):
+            if (step + i) % 10 == 0:
+                self.sent += ctx.send("ping", vid, b"hello", size_bytes=self.size_bytes)
+                ctx.send("ping_cell", vid, b"hello")
 
     def on_message(self, ctx, message) -> None:
         assert message.value[:5] == b"hello" and message.t_s >= message.t_gen_s
@@ -47,14 +49,15 @@ class Ping(Application):
 
 
 class Stopper(Application):
-    """At 12 s the first vehicle in the network is stopped through SUMO."""
+    """At 12 s the first vehicle that is not an AV (desim's control loop drives those) is stopped."""
 
     def __init__(self):
         self.vehicle = ""
 
     def on_step(self, ctx, t_s: float) -> None:
-        if not self.vehicle and t_s >= 12.0 and ctx.vehicles():
-            self.vehicle = ctx.vehicles()[0]
+        humans = ctx.vehicles(Role.CONNECTED, Role.LEGACY)
+        if not self.vehicle and t_s >= 12.0 and humans:
+            self.vehicle = humans[0]
             ctx.stop(self.vehicle, duration_s=2.0)
 
     def finished(self, ctx) -> dict[str, object]:
@@ -74,7 +77,7 @@ def test_an_application_sends_and_receives_its_own_messages_over_dsrc_and_cellul
         "lane_change/setting1", seed=2, set=SHORT, out=tmp_path / "run", applications=[Ping(), Stopper()]
     )
     s = run.summary
-    assert s["ping_sent"] > 20 and s["ping_dsrc_rx"] > 0 and s["ping_cellular_rx"] > 0
+    assert s["ping_sent"] > 10 and s["ping_dsrc_rx"] > 0 and s["ping_cellular_rx"] > 0
     assert s["stopper_speed_mps"] is not None and s["stopper_speed_mps"] < 0.5
     messages = run.table("messages", columns=["cls", "path", "event", "channel", "payload_bytes", "outcome"])
     tx = messages[(messages.event == "tx") & messages.cls.isin(["ping", "ping_cell"])]
