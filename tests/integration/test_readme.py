@@ -1,7 +1,9 @@
 """The README's Python code blocks run as written (from the project root, as the README says)."""
 
 import re
+import shutil
 
+import desim
 from tests.conftest import ROOT
 
 BLOCK = re.compile(r"^```python\n(.*?)^```", re.S | re.M)
@@ -12,5 +14,8 @@ def test_the_readme_python_blocks_run_as_written(monkeypatch, capsys):
     assert blocks, "README.md has no python code block"
     monkeypatch.chdir(ROOT)
     for code in blocks:
-        exec(compile(code, "README.md", "exec"), {"__name__": "readme"})
+        names = {"__name__": "readme"}
+        exec(compile(code, "README.md", "exec"), names)
+        if isinstance(names.get("run"), desim.Run):  # the example's temporary folder
+            shutil.rmtree(names["run"].path.parent)
     assert "bsm" in capsys.readouterr().out
