@@ -28,12 +28,17 @@ class Ping(Application):
 
     def __init__(self, size_bytes: int = 100):
         self.size_bytes, self.sent, self.got = size_bytes, 0, {"ping": 0, "ping_cell": 0}
+        self.perceived_max = 0
 
     def started(self, ctx) -> None:
         self.log = ctx.table("log", {"t_s": pa.float64(), "receiver": pa.string(), "cls": pa.string()})
 
     def on_step(self, ctx, t_s: float) -> None:
         step = round(t_s * 10)
+        for av in ctx.vehicles(Role.AV):
+            seen = ctx.perceived(av)
+            assert seen.xy_m.shape == seen.vel_mps.shape == (len(seen.from_fusion), 2)
+            self.perceived_max = max(self.perceived_max, len(seen.from_fusion))
         for i, vid in enumerate(ctx.vehicles(Role.AV, Role.CONNECTED)):
             if (step + i) % 10 == 0:
                 self.sent += ctx.send("ping", vid, b"hello", size_bytes=self.size_bytes)
@@ -45,7 +50,8 @@ class Ping(Application):
         self.log.append(t_s=message.t_s, receiver=message.receiver_id, cls=message.cls)
 
     def finished(self, ctx) -> dict[str, object]:
-        return {"sent": self.sent, "dsrc_rx": self.got["ping"], "cellular_rx": self.got["ping_cell"]}
+        got = {"dsrc_rx": self.got["ping"], "cellular_rx": self.got["ping_cell"]}
+        return {"sent": self.sent, **got, "perceived_max": self.perceived_max}
 
 
 class Stopper(Application):
@@ -78,6 +84,7 @@ def test_an_application_sends_and_receives_its_own_messages_over_dsrc_and_cellul
     )
     s = run.summary
     assert s["ping_sent"] > 10 and s["ping_dsrc_rx"] > 0 and s["ping_cellular_rx"] > 0
+    assert s["ping_perceived_max"] >= 1  # AVs perceive other vehicles
     assert s["stopper_speed_mps"] is not None and s["stopper_speed_mps"] < 0.5
     messages = run.table("messages", columns=["cls", "path", "event", "channel", "payload_bytes", "outcome"])
     tx = messages[(messages.event == "tx") & messages.cls.isin(["ping", "ping_cell"])]
