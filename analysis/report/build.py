@@ -32,11 +32,6 @@ def write_report(folder: str | Path, out: str | Path | None = None) -> dict[str,
     data = collect(runs, runs["radio_variant"])
     doc = Document(f"desim report: {folder.resolve().name}")
     sections.overview(doc, runs, folder, data)
-    if (folder / "summary.json").is_file():  # one run: its replay beside the report
-        from analysis.replay import write_view
-
-        view = write_view(folder, out / "view.html")
-        doc.link(view.name, "Replay of this run in the browser (view.html, written by desim view)")
     sections.thesis_tables(doc, runs)
     sections.interaction_sensitivity(doc, runs, data, out)
     sections.case_c(doc, runs)
@@ -45,6 +40,20 @@ def write_report(folder: str | Path, out: str | Path | None = None) -> dict[str,
     sections.latency_cdfs(doc, data, out)
     sections.success_over_time(doc, data, out)
     sections.top_view(doc, data, out)
+    if (folder / "summary.json").is_file():
+        _replay(doc, folder, out)
     paths = doc.write(out)
     paths.update({b[1].stem: out / b[1].name for b in doc.blocks if b[0] == "figure"})
     return paths
+
+
+def _replay(doc: Document, folder: Path, out: Path) -> None:
+    """One run: its replay (desim view) beside the report, linked; written last, once every table read."""
+    doc.heading("Replay")
+    if not (folder / "positions.parquet").is_file():
+        doc.missing("Replay", "no positions table")
+        return
+    from analysis.replay import write_view
+
+    view = write_view(folder, out / "view.html")
+    doc.link(view.name, "Replay of this run in the browser (view.html, as desim view writes it)")

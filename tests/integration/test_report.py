@@ -155,6 +155,7 @@ def test_report_of_a_single_run(sweeps, cli, tmp_path):
     assert "Baseline comparison: not available in this run" in md
     assert "FN success against a swept parameter: not available in this run" in md
     assert "Top view of one FN event" in md  # the run's positions table places every vehicle
+    assert "](view.html)" in md and (tmp_path / "view.html").is_file()  # the replay, linked
     check_figures(tmp_path, FIGURES)
     check_html(tmp_path, len(FIGURES))
 
