@@ -1,12 +1,14 @@
 """A custom application: a speed advisory. Every 2 s each connected vehicle broadcasts its speed on the
-service channel; a receiver that hears a vehicle ahead (within 200 m, same direction) going more than
-5 m/s slower eases off to that speed over 4 s. Run it with desim.run(applications=[...]):
+control channel, at its own phase of the 2 s (vehicles sending at the same instant would start in the
+same EDCA slot and collide); a receiver that hears a vehicle ahead (within 200 m, same direction)
+going more than 5 m/s slower eases off to that speed over 4 s. Run it with desim.run(applications=[...]):
 
     python examples/custom_app.py        # from the project root
 """
 
 import math
 import struct
+import zlib
 
 import pyarrow as pa
 
@@ -19,8 +21,8 @@ ADVISORY = struct.Struct("<4f")  # x_m, y_m, heading_rad, speed_mps
 
 class SpeedAdvisory(Application):
     name = "advisory"
-    period_s = 2.0
-    message_classes = (MessageClass("advisory", channel="sch", access_category="AC_BE"),)
+    period_steps = 20  # every 2 s at the 0.1 s SUMO step
+    message_classes = (MessageClass("advisory", channel="cch", access_category="AC_BE"),)
     subscribes = ("advisory",)
 
     def __init__(self, range_m: float = 200.0, slower_mps: float = 5.0):
@@ -30,7 +32,10 @@ class SpeedAdvisory(Application):
         self.log = ctx.table("eased", {"t_s": pa.float64(), "vehicle": pa.string(), "to_mps": pa.float64()})
 
     def on_step(self, ctx, t_s: float) -> None:
+        step = round(t_s / 0.1)
         for vid in ctx.vehicles(Role.AV, Role.CONNECTED):
+            if (step + zlib.crc32(vid.encode())) % self.period_steps:
+                continue  # not this vehicle's phase
             s = ctx.state(vid)
             ctx.send("advisory", vid, ADVISORY.pack(s.x_m, s.y_m, s.heading_rad, s.speed_mps))
 
