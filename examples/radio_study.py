@@ -2,7 +2,8 @@
 
     python examples/radio_study.py            # from the project root; writes runs/radio_study/pdr.png
 
-Each power is one 60 s run with the same seed (same traffic); PDR per 50 m bin comes from the run's
+Each power is one 60 s run with the same seed (same traffic), 75 % of the vehicles connected (the
+built-in setting has AVs only as senders: too few in its first minute); PDR per 50 m bin comes from the run's
 online aggregate `reception_counts` (every candidate BSM reception on the control channel).
 """
 
@@ -38,7 +39,7 @@ def main() -> None:
             "lane_change/setting1",
             seed=1,
             duration_s=60,
-            set={"radio.cch.tx_power_dbm": power},
+            set={"radio.cch.tx_power_dbm": power, "roles.connected_share": 0.75},  # most vehicles send BSMs
             out=OUT / f"power{power}",
             overwrite=True,
         )
