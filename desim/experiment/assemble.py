@@ -16,7 +16,6 @@ from pathlib import Path
 
 from desim.config import ScenarioConfig
 from desim.control.loop import CONTROL_SCHEMA, AutonomousControl
-from desim.experiment.positions_rate import PositionsAtRate
 from desim.experiment.radio_assembly import assemble_radio
 from desim.fleet import VEHICLES_SCHEMA, Fleet
 from desim.fusion.loop import CooperativeFusion
@@ -147,12 +146,13 @@ def _truth_logs(core: Core, folder: Path) -> tuple:
         table=recorder.table("conflicts", CONFLICTS_SCHEMA),
         begin_s=core.bridge.begin_s,
     )
-    timing = {"offset_s": config.fusion.evaluation_delay_s, "step_length_s": config.simulation.step_length_s}
-    table, hz = recorder.table("positions", POSITIONS_SCHEMA), config.output.positions_hz
-    if hz == 1.0:
-        positions = PositionLog(world=core.world, **timing, table=table)
-    else:
-        positions = PositionsAtRate(world=core.world, **timing, hz=hz, table=table)
+    positions = PositionLog(
+        world=core.world,
+        offset_s=config.fusion.evaluation_delay_s,
+        step_length_s=config.simulation.step_length_s,
+        table=recorder.table("positions", POSITIONS_SCHEMA),
+        hz=config.output.positions_hz,
+    )
     if config.output.positions:
         stepper.step_hooks.append(positions.on_step)
     return collisions, conflicts, positions

@@ -42,6 +42,7 @@ run and its `summary()` adds keys to summary.json (a key another part already gi
 def run_one(
     config: ScenarioConfig,
     out_dir: Path,
+    *,
     overwrite: bool = False,
     progress: Progress | None = None,
     components: tuple[Component, ...] = (),
