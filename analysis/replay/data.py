@@ -3,7 +3,8 @@
 Everything comes from the run folder: the SUMO network named by the run's copy of the configuration
 (sumo/input/*.sumocfg, read with sumolib), `vehicles` (roles), `positions` (poses; output.positions_hz
 sets their rate: the page interpolates between rows), `messages` (tx and rx rows: links from sender to
-each candidate receiver, delivered or lost) and `detections` (FN events with their verdict). Large runs
+each candidate receiver, delivered or lost), `detections` (FN events with their verdict) and `ghosts`
+(accepted objects no vehicle takes, where they were put). Large runs
 are sampled to stay under the size budget; each sampling is said in `notes`, which the page shows.
 """
 
@@ -129,6 +130,21 @@ def fn_events(folder: Path, index: dict[str, int]) -> list[list]:
     ]
 
 
+def ghosts(folder: Path, index: dict[str, int]) -> list[list]:
+    """Ghosts: [t_s, AV, x_m, y_m, near a vehicle (1/0)] per `ghosts` row (none in older run folders)."""
+    g = _table(folder, "ghosts", ["t_s", "av", "x_m", "y_m", "near_vehicle"])
+    return [
+        [
+            round(float(r.t_s), 3),
+            index.get(r.av, -1),
+            round(float(r.x_m), 2),
+            round(float(r.y_m), 2),
+            int(r.near_vehicle),
+        ]
+        for r in g.itertuples()
+    ]
+
+
 def replay_data(folder: Path) -> dict[str, object]:
     """Everything the page draws, as JSON-ready values."""
     import json
@@ -156,5 +172,6 @@ def replay_data(folder: Path) -> dict[str, object]:
         "poses": frames(folder, index, notes),
         "messages": messages(folder, index, notes),
         "fn": fn_events(folder, index),
+        "ghosts": ghosts(folder, index),
         "notes": notes,
     }

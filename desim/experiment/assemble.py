@@ -33,7 +33,7 @@ from desim.sumo.stepper import SumoStepper
 from desim.truth.case_c import CASE_C_SCHEMA, CaseCGrading
 from desim.truth.collisions import COLLISIONS_SCHEMA, CollisionLog
 from desim.truth.consistency import TrackConsistency
-from desim.truth.fn_events import DETECTIONS_SCHEMA, HEALTH_SCHEMA, FnGrading
+from desim.truth.fn_events import DETECTIONS_SCHEMA, GHOSTS_SCHEMA, HEALTH_SCHEMA, FnGrading
 from desim.truth.positions import POSITIONS_SCHEMA, PositionLog
 from desim.truth.ssm import CONFLICTS_SCHEMA, ConflictLog
 from desim.truth.visibility import Visibility
@@ -197,6 +197,7 @@ def _fusion(core: Core, perception: Perception, radio: Radio, visibility: Visibi
         range_m=config.perception.max_range_m,
         detections=recorder.table("detections", DETECTIONS_SCHEMA),
         health=recorder.table("health", HEALTH_SCHEMA),
+        ghosts=recorder.table("ghosts", GHOSTS_SCHEMA),
     )
     case_c = CaseCGrading(core.world, recorder.table("case_c", CASE_C_SCHEMA))
     fusion = CooperativeFusion(

@@ -55,6 +55,17 @@ HEALTH_SCHEMA = {
     "diverged": pa.int32(),
     "fn_events": pa.int32(),
 }
+GHOSTS_SCHEMA = {
+    "t_s": pa.float64(),
+    "av": pa.string(),
+    "x_m": pa.float64(),
+    "y_m": pa.float64(),
+    "sigma_m": pa.float64(),
+    "nearest_m": pa.float64(),
+    "near_vehicle": pa.bool_(),
+}
+"""One row per ghost (an accepted fused object no vehicle takes): where it was put, its largest sigma, the
+distance to the nearest vehicle's box, and whether that is within the matching gate (a duplicate)."""
 
 
 def percent(part: int, whole: int) -> float | None:
@@ -65,10 +76,11 @@ def percent(part: int, whole: int) -> float | None:
 class FnGrading:
     """put(Evaluation): grade one AV's evaluation; rows to `detections` and `health`."""
 
-    def __init__(self, *, world, visibility: Visibility, range_m: float, detections, health):
-        """`range_m`: the LIDAR range (perception.max_range_m): local misses are graded within it."""
+    def __init__(self, *, world, visibility: Visibility, range_m: float, detections, health, ghosts):
+        """`range_m`: the LIDAR range (perception.max_range_m): local misses are graded within it;
+        `detections`, `health`, `ghosts`: the recorder's tables (DETECTIONS_, HEALTH_, GHOSTS_SCHEMA)."""
         self.world, self.visibility, self.range_m = world, visibility, range_m
-        self.detections, self.health = detections, health
+        self.detections, self.health, self.ghosts = detections, health, ghosts
         self.counts = dict.fromkeys(("fn_events", "fn_passed", "fn_covered", "fn_covered_passed"), 0)
         self.counts |= {"fn_covered_bad": 0, "fn_covered_passed_bad": 0}
         self.counts |= {"ghosts": 0, "ghosts_near": 0, "accepted": 0}
@@ -139,11 +151,20 @@ class FnGrading:
         point between two neighbours); the rest have no vehicle within the gate (the thesis's ghost, 5:
         "no existence of any obstacle within the predicted distance")."""
         ghost = ev.accepted[~final.assigned[ev.accepted]]
+        nearest_m = final_dist[ghost].min(axis=1, initial=np.inf)
         self.counts["ghosts"] += len(ghost)
-        self.counts["ghosts_near"] += int(
-            (final_dist[ghost].min(axis=1, initial=np.inf) <= TOLERANCE_M).sum()
-        )
+        self.counts["ghosts_near"] += int((nearest_m <= TOLERANCE_M).sum())
         self.counts["accepted"] += len(ev.accepted)
+        if len(ghost):
+            self.ghosts.extend(
+                t_s=ev.t_s,
+                av=ev.av,
+                x_m=ev.final_xy_m[ghost, 0],
+                y_m=ev.final_xy_m[ghost, 1],
+                sigma_m=largest_sigma_m(ev.final_cov_m2[ghost]),
+                nearest_m=nearest_m,
+                near_vehicle=nearest_m <= TOLERANCE_M,
+            )
 
     def _count_event(self, passed: bool, seen_by: int, bad_sensor: bool) -> None:
         c, covered = self.counts, seen_by > 0

@@ -2,9 +2,11 @@
 and moving the time slider changes what is drawn. The screenshot is kept as a test artifact."""
 
 import io
+import json
 import os
 from pathlib import Path
 
+import pyarrow.parquet as pq
 import pytest
 from PIL import Image, ImageChops
 
@@ -55,3 +57,18 @@ def test_the_replay_renders_and_the_slider_changes_the_drawing(view_page):
     a, b = (Image.open(io.BytesIO(png)).convert("RGB") for png in (first, second))
     changed = ImageChops.difference(a, b).convert("L").point(lambda v: 255 if v else 0).histogram()[255]
     assert changed > 500, f"only {changed} pixels changed between t = 20 s and t = 45 s"
+
+
+@pytest.mark.skipif(browser_path() is None, reason="no chromium (make test installs Debian's chromium)")
+def test_ghosts_are_drawn_at_their_instants(view_page):
+    ghosts = pq.read_table(view_page.parent / "ghosts.parquet").to_pandas()
+    summary = json.loads((view_page.parent / "summary.json").read_text())
+    assert len(ghosts) == summary["ghosts"] > 0  # one row per ghost the summary counts
+    t_s = round(float(ghosts.t_s.iloc[0]), 1)
+    with Chromium() as browser:
+        browser.open(view_page)
+        _moved(browser, t_s)
+        now = browser.evaluate("document.getElementById('now').textContent")
+        assert f"ghost of {ghosts.av.iloc[0]}" in now
+        assert browser.evaluate("D.ghosts.length") == len(ghosts)
+        assert list(browser.errors) == []

@@ -10,7 +10,7 @@ from desim.geometry import box_distance_m
 from desim.perception.records import LidarFrame
 from desim.perception.tracking import Gaussians
 from desim.recorder import Table
-from desim.truth.fn_events import DETECTIONS_SCHEMA, HEALTH_SCHEMA, FnGrading
+from desim.truth.fn_events import DETECTIONS_SCHEMA, GHOSTS_SCHEMA, HEALTH_SCHEMA, FnGrading
 from desim.truth.grading import TOLERANCE_M, assign
 from desim.truth.visibility import Visibility
 from desim.world import VehicleStates, World
@@ -82,6 +82,7 @@ def grade(local_xy, fused_only_xy, seen_by_c: list[str]) -> tuple[FnGrading, Tab
         range_m=RANGE_M,
         detections=detections,
         health=Table("h", HEALTH_SCHEMA),
+        ghosts=Table("ghosts", GHOSTS_SCHEMA),
     )
     grading.put(evaluation)
     return grading, detections
@@ -144,6 +145,12 @@ def test_a_ghost_in_the_gap_between_two_tracked_neighbours_is_counted():
     # a duplicate 0.3 m ahead of a tracked vehicle, a point with no vehicle near: two ghosts, one near "a"
     grading, _ = grade(tracked, [(22.8, 0.0), (60.0, 0.0)], ["a", "b"])
     assert (grading.summary()["ghosts"], grading.summary()["ghosts_near_vehicle"]) == (2, 1)
+    ghosts = rows(grading.ghosts)  # the `ghosts` table: where each was put, for the replay
+    assert [(g["x_m"], g["y_m"], g["near_vehicle"]) for g in ghosts] == [
+        (22.8, 0.0, True),
+        (60.0, 0.0, False),
+    ]
+    assert ghosts[0]["nearest_m"] == pytest.approx(0.3) and ghosts[1]["nearest_m"] > TOLERANCE_M
     # accepted where a vehicle has no other estimate: that vehicle takes it, no ghost
     grading, _ = grade(tracked[:1], [(20.0, LANE_M / 2)], ["a", "b"])
     assert grading.summary()["ghosts"] == 0 and grading.summary()["fn_passed"] == 1
