@@ -8,11 +8,13 @@ writes what is left. A table that never reached `flush_rows` is written in one p
 `pyarrow.parquet.write_table` would (same bytes as an in-memory write).
 
 Buffers keep what they are given, not one Python object per value: a numpy array stays one array
-(copied: the caller may reuse it), a scalar repeated down the rows is kept once with its count, and
-single rows go into one list per column. A column is turned into an Arrow array only at a flush.
+(copied: the caller may reuse it), a scalar repeated down the rows is kept once with its count, codes
+into a list of values (Coded: device indices, outcome codes) stay codes, and single rows go into one
+list per column. A column is turned into an Arrow array only at a flush.
 """
 
 import json
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -34,7 +36,7 @@ def _is_column(value) -> bool:
         return False
     if kind is np.ndarray:
         return value.ndim > 0
-    if kind is list or kind is tuple:
+    if kind is list or kind is tuple or kind is Coded:
         return True
     if isinstance(value, (np.ndarray, list, tuple)):
         return isinstance(value, (list, tuple)) or value.ndim > 0
@@ -51,25 +53,101 @@ class _Repeat:
     def __init__(self, value, n: int):
         self.value, self.n = value, n
 
-    def tolist(self) -> list:
-        return [self.value] * self.n
+
+class Coded:
+    """Column values given as integer codes into an append-only sequence of values (device indices into
+    DeviceTable.ids, outcome codes into OUTCOMES): one Arrow take per flush instead of a Python object per
+    row. The sequence may grow between the extend and the flush; codes already given keep their value."""
+
+    __slots__ = ("codes", "values")
+
+    def __init__(self, codes: np.ndarray, values: Sequence):
+        self.codes, self.values = codes, values
+
+    def __len__(self) -> int:
+        return len(self.codes)
+
+
+def _numeric_array(values: np.ndarray, type_: pa.DataType) -> pa.Array:
+    try:
+        return pa.array(values, type=type_)
+    except (pa.ArrowInvalid, pa.ArrowTypeError, TypeError):
+        return pa.array(values.tolist(), type=type_)
+
+
+class _Pools:
+    """The values of a column's chunks gathered into a few pools (one per numeric dtype, one list of
+    Python values, one per Coded sequence), with each chunk's position in the pools' concatenation."""
+
+    def __init__(self):
+        self.numeric: dict[np.dtype, list[np.ndarray]] = {}
+        self.numeric_n: dict[np.dtype, int] = {}
+        self.python: list = []
+        self.coded: dict[int, Sequence] = {}
+        self.pieces: list[tuple[str, object, int]] = []
+        """Per chunk: (pool kind, pool key, position in that pool) or ("coded", key, codes)."""
+
+    def add(self, chunk) -> int:
+        """Gather one chunk; returns its number of rows."""
+        kind = type(chunk)
+        if kind is np.ndarray and chunk.dtype.kind in "biuf":
+            key = chunk.dtype
+            start = self.numeric_n.get(key, 0)
+            self.numeric.setdefault(key, []).append(chunk)
+            self.numeric_n[key] = start + len(chunk)
+            self.pieces.append(("numeric", key, start))
+            return len(chunk)
+        if kind is Coded:
+            self.coded[id(chunk.values)] = chunk.values
+            self.pieces.append(("coded", id(chunk.values), chunk.codes))
+            return len(chunk.codes)
+        start = len(self.python)
+        if kind is _Repeat:
+            self.python.append(chunk.value)
+            self.pieces.append(("repeat", None, start))
+            return chunk.n
+        self.python.extend(chunk if kind is list else chunk.tolist())
+        self.pieces.append(("python", None, start))
+        return len(self.python) - start
+
+    def arrays(self, type_: pa.DataType) -> tuple[list[pa.Array], dict[tuple, int]]:
+        """The pools as Arrow arrays of `type_`, and each pool's offset in their concatenation."""
+        arrays, offsets, at = [], {}, 0
+        pools = [(("numeric", k), _numeric_array(np.concatenate(v), type_)) for k, v in self.numeric.items()]
+        pools.append((("python", None), pa.array(self.python, type=type_)))
+        pools += [(("coded", k), pa.array(list(v), type=type_)) for k, v in self.coded.items()]
+        for key, array in pools:
+            offsets[key] = at
+            at += len(array)
+            arrays.append(array)
+        return arrays, offsets
 
 
 def column_array(chunks: list, type_: pa.DataType) -> pa.Array:
-    """One Arrow array of `type_` from a column's buffered chunks (numpy arrays, lists, _Repeat).
+    """One Arrow array of `type_` from a column's buffered chunks (numpy arrays, lists, _Repeat, Coded).
 
-    Only numpy chunks of a numeric or boolean dtype take the fast path (np.concatenate, then one
-    conversion); anything else goes through Python values, exactly as pa.array(list) of them.
+    Numeric arrays alone are concatenated and converted at once. Otherwise the chunks' values are
+    gathered into a few pools, converted once each, and the column is one Arrow take from them: the same
+    values (and Parquet bytes) as pa.array of the whole column's Python values, at C speed.
     """
     if chunks and all(type(c) is np.ndarray and c.dtype.kind in "biuf" for c in chunks):
-        try:
-            return pa.array(np.concatenate(chunks), type=type_)
-        except (pa.ArrowInvalid, pa.ArrowTypeError, TypeError):
-            pass
-    values: list = []
-    for chunk in chunks:
-        values.extend(chunk if type(chunk) is list else chunk.tolist())
-    return pa.array(values, type=type_)
+        return _numeric_array(np.concatenate(chunks), type_)
+    pools = _Pools()
+    lengths = np.fromiter((pools.add(c) for c in chunks), dtype=np.int64, count=len(chunks))
+    arrays, offsets = pools.arrays(type_)
+    index = np.empty(int(lengths.sum()), dtype=np.int64)
+    row = 0
+    for (kind, key, where), n in zip(pools.pieces, lengths.tolist(), strict=True):
+        if kind == "coded":
+            index[row : row + n] = where
+            index[row : row + n] += offsets[("coded", key)]
+        elif kind == "repeat":
+            index[row : row + n] = offsets[("python", None)] + where
+        else:
+            start = offsets[(kind, key if kind == "numeric" else None)] + where
+            index[row : row + n] = np.arange(start, start + n)
+        row += n
+    return pa.concat_arrays(arrays).take(index)
 
 
 class Table:
@@ -119,6 +197,8 @@ class Table:
                 buffers[col].append(_Repeat(values, n))
             elif type(values) is np.ndarray:
                 buffers[col].append(values.copy())
+            elif type(values) is Coded:
+                buffers[col].append(Coded(values.codes.copy(), values.values))
             else:
                 buffers[col].append(list(values))
         self._added(n)

@@ -1,6 +1,7 @@
 """Messages: SAE J2735 BSM Part 1 and the payload superframe as real UPER encodings, and WAVE frame sizes."""
 
 from desim.messages.bsm import HeardBsm, bsm_fields, decode_bsm, encode_bsm, heard
+from desim.messages.bsm_uper import encode_bsms
 from desim.messages.codec import DecodeError
 from desim.messages.framing import PSID_BSM, PSID_SUPERFRAME, frame_bytes, frame_layers
 from desim.messages.geo import GeoReference
@@ -25,6 +26,7 @@ __all__ = [
     "decode_bsm",
     "decode_superframe",
     "encode_bsm",
+    "encode_bsms",
     "encode_superframe",
     "frame_bytes",
     "frame_layers",

@@ -11,6 +11,7 @@ import numpy as np
 
 from desim.messages import Superframe
 from desim.net.frames import Frame, Message
+from desim.recorder import Coded
 
 
 class Outgoing(NamedTuple):
@@ -99,7 +100,8 @@ class Receptions(NamedTuple):
     path: str
     channel: int
     t_start_s: float
-    receivers: list[str]
+    receivers: list[str] | Coded
+    """Receiver ids, or (DSRC) their device indices into DeviceTable.ids."""
     outcome: np.ndarray
     """(n,) int8 outcome codes."""
     arrival_s: np.ndarray
@@ -114,11 +116,11 @@ class Receptions(NamedTuple):
 
 class Hops(NamedTuple):
     """Latency hops of a delivered message, for the `latency` table: with `receiver` a list, one array
-    per hop aligned with it; with a string ("" before the receivers part), one float per hop."""
+    per hop aligned with it (a Coded list: device indices into DeviceTable.ids); with a string ("" before the receivers part), one float per hop."""
 
     message: Message
     path: str
-    receiver: str | list[str]
+    receiver: str | list[str] | Coded
     hops: dict[str, object]
     channel: int = 0
     """DSRC channel number, 0 for cellular (keys the latency histograms)."""

@@ -11,6 +11,7 @@ import numpy as np
 from desim.net.batches import Aired, Delivered, Hops, Receptions, Transmitted
 from desim.net.devices import DeviceTable
 from desim.net.frames import DELIVERED
+from desim.recorder import Coded
 
 
 class DsrcReception:
@@ -35,7 +36,7 @@ class DsrcReception:
                 message, "dsrc", aired.channel, aired.t_start_s, n_bytes, frame.mpdu_bytes, relay=relay
             )
         )
-        receivers = [ids[d] for d in aired.candidates.tolist()]
+        receivers = Coded(aired.candidates, ids)  # device ids, looked up when the rows are written
         self.tap.put(
             Receptions(
                 message,
@@ -66,9 +67,9 @@ class DsrcReception:
         )
         if len(delivered):
             hops = {"propagation": propagation_s, "host": np.asarray(host_s, dtype=float)}
-            self.tap.put(Hops(message, "dsrc", [receivers[i] for i in delivered], hops, aired.channel, relay))
+            delivered_to = Coded(aired.candidates[delivered], ids)
+            self.tap.put(Hops(message, "dsrc", delivered_to, hops, aired.channel, relay))
         if self.delivery.wanted(message.cls):
-            for i in delivered:
-                self.delivery.put(
-                    Delivered(message, receivers[i], int(aired.candidates[i]), float(arrival_s[i]))
-                )
+            for i in delivered.tolist():
+                device = int(aired.candidates[i])
+                self.delivery.put(Delivered(message, ids[device], device, float(arrival_s[i])))

@@ -10,6 +10,8 @@ latency_histograms: per (cls, simulated, path, channel, relay, hop): count of la
     BINS_PER_DECADE per decade from MIN_LATENCY_S (below it: one bin from 0), last bin open.
 """
 
+from bisect import bisect_right
+
 import numpy as np
 import pyarrow as pa
 
@@ -26,6 +28,8 @@ LATENCY_EDGES_S = np.concatenate(
     ([0.0], MIN_LATENCY_S * 10.0 ** (np.arange(BINS_PER_DECADE * DECADES + 1) / BINS_PER_DECADE))
 )
 """Lower edges of the latency bins, s; the last bin is [LATENCY_EDGES_S[-1], inf)."""
+_EDGES_S = LATENCY_EDGES_S.tolist()
+"""LATENCY_EDGES_S as floats, for one latency's bin by bisect (the bin np.searchsorted gives)."""
 END_TO_END = "end_to_end"
 
 KEY_SCHEMA = {
@@ -102,6 +106,9 @@ class LatencyHistograms:
 
     def add(self, key: StreamKey, hop: str, latency_s) -> None:
         """`latency_s`: a float or (n,) array, s (non-finite values are skipped)."""
+        if type(latency_s) is float:
+            self._add_one(key, hop, latency_s)
+            return
         values = np.atleast_1d(np.asarray(latency_s, dtype=float))
         values = values[np.isfinite(values)]
         if not values.size:
@@ -111,6 +118,15 @@ class LatencyHistograms:
             counts = self.counts[(key, hop)] = np.zeros(len(LATENCY_EDGES_S), dtype=np.int64)
         bins = np.searchsorted(LATENCY_EDGES_S, np.maximum(values, 0.0), side="right") - 1
         counts += np.bincount(bins, minlength=len(LATENCY_EDGES_S))
+
+    def _add_one(self, key: StreamKey, hop: str, latency_s: float) -> None:
+        """`add` of one latency, without arrays (most hops of a transmission are one value)."""
+        if latency_s - latency_s != 0.0:  # NaN or infinite
+            return
+        counts = self.counts.get((key, hop))
+        if counts is None:
+            counts = self.counts[(key, hop)] = np.zeros(len(LATENCY_EDGES_S), dtype=np.int64)
+        counts[bisect_right(_EDGES_S, max(latency_s, 0.0)) - 1] += 1
 
     def quantile_s(self, keys: list[tuple[StreamKey, str]], q: float) -> float | None:
         """The q-quantile of the pooled histograms of `keys`, linear within its bin; None if empty."""

@@ -38,6 +38,7 @@ from desim.net.reception_stats import (
     ReceptionCounts,
 )
 from desim.net.record_level import RecordLevel
+from desim.recorder import Coded
 
 MESSAGES_SCHEMA = {
     "msg_id": pa.int64(),
@@ -68,7 +69,6 @@ LATENCY_SCHEMA = {
     "hop": pa.string(),
     "latency_s": pa.float64(),
 }
-OUTCOME_NAMES = np.array(OUTCOMES, dtype=object)
 RECORD_COLUMNS = ("path", "channel", "t_start_s", "payload_bytes", "frame_bytes", "relay")
 """`messages` columns taken as they are from a Transmitted or Receptions record."""
 MESSAGE_COLUMNS = ("msg_id", "cls", "resolution", "t_gen_s", "simulated")
@@ -163,7 +163,7 @@ class RecordingTap:
             distance_m=nan if r.distance_m is None else r.distance_m,
             rx_power_dbm=nan if r.rx_power_dbm is None else r.rx_power_dbm,
             sinr_db=nan if r.sinr_db is None else r.sinr_db,
-            outcome=OUTCOME_NAMES[outcome].tolist(),
+            outcome=Coded(outcome, OUTCOMES),
             latency_s=latency_s,
         )
 
@@ -192,9 +192,10 @@ class RecordingTap:
         stream = (message.cls, message.simulated, h.path, h.channel, h.relay)
         for hop, latency_s in h.hops.items():
             self.histograms.add(stream, hop, latency_s)
-        if h.receiver != "" and not self.level.keeps(message.msg_id):
+        per_receiver = not isinstance(h.receiver, str)
+        if (per_receiver or h.receiver != "") and not self.level.keeps(message.msg_id):
             return
-        if isinstance(h.receiver, list):
+        if per_receiver:
             for hop, latency_s in h.hops.items():
                 self.latency.extend(
                     msg_id=message.msg_id, path=h.path, receiver=h.receiver, hop=hop, latency_s=latency_s

@@ -44,8 +44,9 @@ class BsmSender:
             msg_count=np.array([self.kit.numbering.next_count(v) for v in ids]),
             geo=self.kit.codec.geo,
         )
+        payloads = messages.encode_bsms(fields)
         for i, vid in enumerate(ids):
-            message = Message(self.kit.numbering.next_id(), "bsm", vid, now_s, messages.encode_bsm(fields, i))
+            message = Message(self.kit.numbering.next_id(), "bsm", vid, now_s, payloads[i])
             self.kit.out.put(Outgoing(message, self.kit.devices.index[vid], int(rows[i])))
         if self.simulated is not None:
             self.simulated.on_schedule(now_s, rows[w.role[rows] == int(Role.AV)])

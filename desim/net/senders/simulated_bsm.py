@@ -87,7 +87,7 @@ class SimulatedBsmSender:
             t_s=now_s, msg_count=counts, geo=self.kit.codec.geo,
         )  # fmt: skip
         device = self.kit.devices.index[av]
+        payloads = messages.encode_bsms(fields)
         for i, name in enumerate(names):
-            payload = messages.encode_bsm(fields, i)
-            message = Message(self.kit.numbering.next_id(), "bsm", av, now_s, payload, simulated_for=name)
+            message = Message(self.kit.numbering.next_id(), "bsm", av, now_s, payloads[i], simulated_for=name)
             self.kit.out.put(Outgoing(message, device, row))

@@ -1,0 +1,77 @@
+"""UPER MessageFrame bytes of many core-only BSMs at once, with array code (no asn1tools per message).
+
+A core-only BasicSafetyMessage has a fixed layout in UPER (X.691): every BSMcoreData element is a
+constrained integer, an enumeration, a fixed-size BIT or OCTET STRING, so each takes a fixed number
+of bits (`value - lo` in ceil(log2(hi - lo + 1)) bits, X.691 11.6). The message is: extension bit 0,
+partII and regional absent (2 bits), the core elements in order, padded to an octet; the MessageFrame
+is: extension bit 0, messageId (15 bits), the value's length in one octet, the value's octets.
+j2735_subset.asn stays the source of truth: tests/unit/messages/test_bsm_uper.py compares these bytes
+with asn1tools' (desim.messages.bsm.encode_bsm) on thousands of random messages.
+"""
+
+import numpy as np
+
+CORE_LAYOUT: tuple[tuple[str, int, int], ...] = (
+    ("msgCnt", 0, 127),  # MsgCount
+    ("id", 0, 2**32 - 1),  # TemporaryID: OCTET STRING (SIZE(4)), big-endian
+    ("secMark", 0, 65535),  # DSecond
+    ("lat", -900000000, 900000001),  # Latitude
+    ("long", -1799999999, 1800000001),  # Longitude
+    ("elev", -4096, 61439),  # Elevation
+    ("semiMajor", 0, 255),  # PositionalAccuracy
+    ("semiMinor", 0, 255),
+    ("orientation", 0, 65535),
+    ("transmission", 0, 7),  # TransmissionState: 8 root enumerations
+    ("speed", 0, 8191),  # Speed
+    ("heading", 0, 28800),  # Heading
+    ("angle", -126, 127),  # SteeringWheelAngle
+    ("accelLong", -2000, 2001),  # AccelerationSet4Way
+    ("accelLat", -2000, 2001),
+    ("accelVert", -127, 127),
+    ("accelYaw", -32767, 32767),
+    ("wheelBrakes", 0, 31),  # BrakeAppliedStatus: BIT STRING (SIZE(5)), bit 0 first
+    ("traction", 0, 3),  # BrakeSystemStatus enumerations
+    ("abs", 0, 3),
+    ("scs", 0, 3),
+    ("brakeBoost", 0, 2),
+    ("auxBrakes", 0, 3),
+    ("width", 0, 1023),  # VehicleSize
+    ("length", 0, 4095),
+)
+"""BSMcoreData's elements in encoding order (flat names of desim.messages.bsm.bsm_fields), lo, hi."""
+BASIC_SAFETY_MESSAGE_ID = 20  # J2735 DSRCmsgID basicSafetyMessage
+MESSAGE_ID_BITS = 15  # DSRCmsgID ::= INTEGER (0..32767)
+
+
+def _bits(lo: int, hi: int) -> int:
+    return (hi - lo).bit_length()
+
+
+CORE_BITS = 3 + sum(_bits(lo, hi) for _, lo, hi in CORE_LAYOUT)
+"""Bits of a core-only BasicSafetyMessage before padding (extension bit, two presence bits, core)."""
+VALUE_OCTETS = -(-CORE_BITS // 8)
+FRAME_OCTETS = -(-(1 + MESSAGE_ID_BITS + 8 + 8 * VALUE_OCTETS) // 8)
+"""Octets of the MessageFrame of a core-only BSM (every one has this size)."""
+
+
+def _bit_columns(values: np.ndarray, n_bits: int) -> np.ndarray:
+    """(n, n_bits) uint8: the non-negative integers `values` in `n_bits` bits, most significant first."""
+    shifts = np.arange(n_bits - 1, -1, -1, dtype=np.uint64)
+    return ((values.astype(np.uint64)[:, None] >> shifts) & np.uint64(1)).astype(np.uint8)
+
+
+def encode_bsms(fields: dict[str, np.ndarray]) -> list[bytes]:
+    """MessageFrame bytes of every sender of `fields` (bsm_fields: int64 arrays in J2735 units, each
+    within its element's range), the same bytes as encode_bsm(fields, i) for each i."""
+    n = len(fields["msgCnt"])
+    value = [np.zeros((n, 3), np.uint8)]  # extension bit, partII and regional absent
+    value += [_bit_columns(fields[name] - lo, _bits(lo, hi)) for name, lo, hi in CORE_LAYOUT]
+    value_octets = np.packbits(np.concatenate(value, axis=1), axis=1)  # pads the last octet with 0
+    head = [
+        np.zeros((n, 1), np.uint8),  # MessageFrame extension bit
+        _bit_columns(np.full(n, BASIC_SAFETY_MESSAGE_ID), MESSAGE_ID_BITS),
+        _bit_columns(np.full(n, VALUE_OCTETS), 8),  # length determinant (< 128: one octet)
+    ]
+    frames = np.concatenate((np.packbits(np.concatenate(head, axis=1), axis=1), value_octets), axis=1)
+    data = frames.tobytes()
+    return [data[i * FRAME_OCTETS : (i + 1) * FRAME_OCTETS] for i in range(n)]
