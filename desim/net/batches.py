@@ -115,8 +115,9 @@ class Receptions(NamedTuple):
 
 
 class Hops(NamedTuple):
-    """Latency hops of a delivered message, for the `latency` table: with `receiver` a list, one array
-    per hop aligned with it (a Coded list: device indices into DeviceTable.ids); with a string ("" before the receivers part), one float per hop."""
+    """Latency hops of a delivered message, for the `latency` table: with `receiver` a list (or Coded:
+    device indices into DeviceTable.ids), one array per hop aligned with it; with a string ("" before
+    the receivers part), one float per hop."""
 
     message: Message
     path: str
