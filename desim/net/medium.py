@@ -36,6 +36,7 @@ from desim.net.frames import (
     OUT_OF_RANGE,
     Frame,
 )
+from desim.net.listeners import INDEXED_LISTENERS, Listeners
 from desim.net.step_reception import decide_by_steps
 from radio_models import wave1609
 from radio_models.derived import constant
@@ -79,19 +80,6 @@ def _faded_dbm(channel: "Channel", distance_m: np.ndarray, mean_rx_dbm: np.ndarr
     np.multiply(rx_dbm, TEN, rx_dbm)
     np.add(rx_dbm, mean_rx_dbm, rx_dbm)
     return rx_dbm
-
-
-class Listeners:
-    """The devices with a radio for one channel and their motion over the current World step."""
-
-    __slots__ = ("key", "index", "slot", "motion", "any_alternating")
-
-    def __init__(self, key: tuple, devices: DeviceTable, index: np.ndarray):
-        self.key, self.index = key, index
-        self.slot = dict(zip(index.tolist(), range(len(index)), strict=True))
-        """device index -> position in `index`."""
-        self.motion = devices.motion(index)
-        self.any_alternating = bool((devices.access[index] == ALTERNATING).any())
 
 
 class Channel:
@@ -206,15 +194,13 @@ class Medium:
         now, sender, devices = self.kernel.now, frame.device, self.devices
         channel.ensure_devices(devices.n)
         listening = self.listening(channel)
-        z = listening.motion.at(now)  # positions x + iy of the listeners
-        slot = listening.slot.get(sender)
-        tx_z = z[slot] if slot is not None else devices.motion(np.array([sender])).at(now)[0]
-        distance_m = np.abs(np.subtract(z, tx_z, z))  # hypot
-        near = distance_m <= channel.candidate_range_m
-        if slot is not None:
-            near[slot] = False
-        near = near.nonzero()[0]
-        cand, distance_m = listening.index.take(near), distance_m.take(near)
+        z, tx_z, rows = self._positions(listening, sender, now, channel.candidate_range_m)
+        distance_m = np.abs(np.subtract(z, tx_z, z))  # hypot; z now holds the offsets from the sender
+        near = (distance_m <= channel.candidate_range_m).nonzero()[0]
+        cand, distance_m = (
+            listening.index.take(near if rows is None else rows.take(near)),
+            distance_m.take(near),
+        )
         power_dbm = channel.device_power_dbm[sender]
         if power_dbm != power_dbm:  # NaN: the channel's configured power
             power_dbm = channel.cfg.tx_power_dbm
@@ -223,7 +209,7 @@ class Medium:
         if channel.position_free_shadowing is not None and channel.blockage is None:
             mean_rx_dbm -= channel.position_free_shadowing(len(cand), channel.rng)
         else:
-            rx_xy = as_xy(np.add(z.take(near), tx_z))  # z now holds the offsets from the sender
+            rx_xy = as_xy(np.add(z.take(near), tx_z))
             tx_xy_n = np.empty_like(rx_xy)
             tx_xy_n[:] = (tx_z.real, tx_z.imag)
             mean_rx_dbm -= channel.shadowing.sample_db(tx_xy_n, rx_xy, channel.rng)
@@ -260,6 +246,27 @@ class Medium:
         tx.end_event = self.kernel.at(t_end_s, Priority.DELIVER, "dsrc.end")
         tx.end_event.callbacks.append(lambda _e: self._end(tx))
         return tx
+
+    def _positions(self, listening: Listeners, sender: int, now: float, range_m: float):
+        """Positions x + iy at `now` of the listeners that may be candidates, the sender's, and their
+        positions in `listening.index` (None: every listener, the sender's own position at infinity so
+        that it is never its own candidate). Many listeners: only those the spatial index finds."""
+        slot = listening.slot.get(sender)
+        if len(listening.index) < INDEXED_LISTENERS:
+            z = listening.motion.at(now)
+            if slot is None:
+                return z, self.devices.motion(np.array([sender])).at(now)[0], None
+            tx_z = z[slot]
+            z[slot] = np.inf
+            return z, tx_z, None
+        if slot is None:
+            tx_z = self.devices.motion(np.array([sender])).at(now)[0]
+        else:
+            tx_z = listening.motion.at_rows(now, np.array([slot]))[0]
+        rows = listening.near(tx_z, range_m, now)
+        if slot is not None:
+            rows = rows[rows != slot]
+        return listening.motion.at_rows(now, rows), tx_z, rows
 
     def _blockage_db(self, channel, sender, cand, tx_xy_n, rx_xy) -> np.ndarray:
         w = self.devices.world
