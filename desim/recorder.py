@@ -185,7 +185,9 @@ class Table:
         self._added(1)
 
     def extend(self, **columns) -> None:
-        """Add many rows given as column=array or list (same length; scalars are repeated)."""
+        """Add many rows given as column=array or list (same length; scalars are repeated; all scalars:
+        one row). A scalar equal to the one repeated just above it lengthens that repeat (rows written
+        one extend at a time, e.g. a transmission and its receptions, share most of their columns)."""
         if columns.keys() != self._chunks.keys():
             self._refuse(columns)
         kinds = [(col, v, _is_column(v)) for col, v in columns.items()]
@@ -194,7 +196,12 @@ class Table:
         buffers = self._chunks
         for col, values, is_col in kinds:
             if not is_col:
-                buffers[col].append(_Repeat(values, n))
+                chunks = buffers[col]
+                last = chunks[-1] if chunks else None
+                if type(last) is _Repeat and type(last.value) is type(values) and last.value == values:
+                    last.n += n
+                else:
+                    chunks.append(_Repeat(values, n))
             elif type(values) is np.ndarray:
                 buffers[col].append(values.copy())
             elif type(values) is Coded:

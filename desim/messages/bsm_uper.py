@@ -1,4 +1,4 @@
-"""UPER MessageFrame bytes of many core-only BSMs at once, with array code (no asn1tools per message).
+"""UPER MessageFrame bytes of core-only BSMs without asn1tools: the fixed bit layout, packed directly.
 
 A core-only BasicSafetyMessage has a fixed layout in UPER (X.691): every BSMcoreData element is a
 constrained integer, an enumeration, a fixed-size BIT or OCTET STRING, so each takes a fixed number
@@ -47,31 +47,26 @@ def _bits(lo: int, hi: int) -> int:
     return (hi - lo).bit_length()
 
 
-CORE_BITS = 3 + sum(_bits(lo, hi) for _, lo, hi in CORE_LAYOUT)
+_FIELDS = tuple((name, lo, _bits(lo, hi)) for name, lo, hi in CORE_LAYOUT)
+CORE_BITS = 3 + sum(bits for _, _, bits in _FIELDS)
 """Bits of a core-only BasicSafetyMessage before padding (extension bit, two presence bits, core)."""
 VALUE_OCTETS = -(-CORE_BITS // 8)
-FRAME_OCTETS = -(-(1 + MESSAGE_ID_BITS + 8 + 8 * VALUE_OCTETS) // 8)
+_PAD_BITS = 8 * VALUE_OCTETS - CORE_BITS
+_HEADER = ((BASIC_SAFETY_MESSAGE_ID << 8) | VALUE_OCTETS) << (8 * VALUE_OCTETS)
+"""Extension bit 0, messageId, the value's length determinant (< 128: one octet), before the value."""
+FRAME_OCTETS = (1 + MESSAGE_ID_BITS + 8) // 8 + VALUE_OCTETS
 """Octets of the MessageFrame of a core-only BSM (every one has this size)."""
-
-
-def _bit_columns(values: np.ndarray, n_bits: int) -> np.ndarray:
-    """(n, n_bits) uint8: the non-negative integers `values` in `n_bits` bits, most significant first."""
-    shifts = np.arange(n_bits - 1, -1, -1, dtype=np.uint64)
-    return ((values.astype(np.uint64)[:, None] >> shifts) & np.uint64(1)).astype(np.uint8)
 
 
 def encode_bsms(fields: dict[str, np.ndarray]) -> list[bytes]:
     """MessageFrame bytes of every sender of `fields` (bsm_fields: int64 arrays in J2735 units, each
-    within its element's range), the same bytes as encode_bsm(fields, i) for each i."""
-    n = len(fields["msgCnt"])
-    value = [np.zeros((n, 3), np.uint8)]  # extension bit, partII and regional absent
-    value += [_bit_columns(fields[name] - lo, _bits(lo, hi)) for name, lo, hi in CORE_LAYOUT]
-    value_octets = np.packbits(np.concatenate(value, axis=1), axis=1)  # pads the last octet with 0
-    head = [
-        np.zeros((n, 1), np.uint8),  # MessageFrame extension bit
-        _bit_columns(np.full(n, BASIC_SAFETY_MESSAGE_ID), MESSAGE_ID_BITS),
-        _bit_columns(np.full(n, VALUE_OCTETS), 8),  # length determinant (< 128: one octet)
-    ]
-    frames = np.concatenate((np.packbits(np.concatenate(head, axis=1), axis=1), value_octets), axis=1)
-    data = frames.tobytes()
-    return [data[i * FRAME_OCTETS : (i + 1) * FRAME_OCTETS] for i in range(n)]
+    within its element's range), the same bytes as encode_bsm(fields, i) for each i. Each message is one
+    Python integer built field by field (a BSM instant has few senders: no array set-up per field)."""
+    columns = [(fields[name].tolist(), lo, bits) for name, lo, bits in _FIELDS]
+    frames = []
+    for i in range(len(columns[0][0])):
+        value = 0  # the extension and presence bits are 0
+        for column, lo, bits in columns:
+            value = (value << bits) | (column[i] - lo)
+        frames.append((_HEADER | (value << _PAD_BITS)).to_bytes(FRAME_OCTETS, "big"))
+    return frames

@@ -117,7 +117,7 @@ class RecordingTap:
             self.outcome_counts[QUEUE_DROP] += 1
         self._write(
             t,
-            self.messages.append,
+            self.messages.extend,  # one row, sharing repeated columns with the rows around it
             event="tx",
             receiver="",
             t_arrival_s=None,
