@@ -73,11 +73,11 @@ class ReceptionCounts:
             d = np.asarray(distance_m, dtype=float)
             rows = np.minimum(np.floor(np.maximum(d, 0.0) / DISTANCE_BIN_M), DISTANCE_BINS - 1)
             rows = np.where(np.isfinite(d), rows, DISTANCE_BINS).astype(np.int64)
-        flat = np.bincount(rows * n_out + outcome, minlength=(DISTANCE_BINS + 1) * n_out)
+        flat = np.bincount(rows * n_out + outcome)  # up to the farthest bin seen, not all of them
         counts = self.counts.get(key)
         if counts is None:
             counts = self.counts[key] = np.zeros((DISTANCE_BINS + 1) * n_out, dtype=np.int64)
-        counts += flat
+        counts[: len(flat)] += flat
 
     def write(self, table) -> None:
         """The non-zero counts as rows of `table` (RECEPTION_COUNTS_SCHEMA)."""
@@ -117,7 +117,8 @@ class LatencyHistograms:
         if counts is None:
             counts = self.counts[(key, hop)] = np.zeros(len(LATENCY_EDGES_S), dtype=np.int64)
         bins = np.searchsorted(LATENCY_EDGES_S, np.maximum(values, 0.0), side="right") - 1
-        counts += np.bincount(bins, minlength=len(LATENCY_EDGES_S))
+        flat = np.bincount(bins)
+        counts[: len(flat)] += flat
 
     def _add_one(self, key: StreamKey, hop: str, latency_s: float) -> None:
         """`add` of one latency, without arrays (most hops of a transmission are one value)."""

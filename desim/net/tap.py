@@ -201,8 +201,8 @@ class RecordingTap:
                     msg_id=message.msg_id, path=h.path, receiver=h.receiver, hop=hop, latency_s=latency_s
                 )
             return
-        for hop, latency_s in h.hops.items():
-            self.latency.append(
+        for hop, latency_s in h.hops.items():  # one row each (extend: repeated columns are shared)
+            self.latency.extend(
                 msg_id=message.msg_id, path=h.path, receiver=h.receiver, hop=hop, latency_s=latency_s
             )
 
