@@ -31,6 +31,8 @@ LATENCY_EDGES_S = np.concatenate(
 _EDGES_S = LATENCY_EDGES_S.tolist()
 """LATENCY_EDGES_S as floats, for one latency's bin by bisect (the bin np.searchsorted gives)."""
 END_TO_END = "end_to_end"
+PENDING_VALUES = 1 << 20
+"""Values added before they are binned (8 MB per array kind; our choice)."""
 
 KEY_SCHEMA = {
     "cls": pa.string(),
@@ -57,26 +59,56 @@ StreamKey = tuple[str, bool, str, int, str]
 """(cls, simulated, path, channel, relay)."""
 
 
+class _Pending:
+    """Arrays added per key and binned later, together (one binning per key and batch instead of one per
+    transmission: the counts are the same sums); at most PENDING_VALUES values wait (bounded memory)."""
+
+    def __init__(self, bin_into):
+        self._bin_into = bin_into
+        """bin_into(key, arrays): count the concatenated `arrays` of `key`."""
+        self._arrays: dict[object, list[tuple[np.ndarray, ...]]] = {}
+        self._n = 0
+
+    def add(self, key, *arrays: np.ndarray) -> None:
+        self._arrays.setdefault(key, []).append(arrays)
+        self._n += len(arrays[0])
+        if self._n >= PENDING_VALUES:
+            self.drain()
+
+    def drain(self) -> None:
+        for key, parts in self._arrays.items():
+            self._bin_into(key, *(np.concatenate(columns) for columns in zip(*parts, strict=True)))
+        self._arrays.clear()
+        self._n = 0
+
+
 class ReceptionCounts:
     """Candidate receptions counted per StreamKey, distance bin and outcome code."""
 
     def __init__(self):
-        self.counts: dict[StreamKey, np.ndarray] = {}
+        self._counts: dict[StreamKey, np.ndarray] = {}
+        self._pending = _Pending(self._bin_into)
+
+    @property
+    def counts(self) -> dict[StreamKey, np.ndarray]:
         """key -> (DISTANCE_BINS + 1, len(OUTCOMES)) counts; row DISTANCE_BINS: no distance."""
+        self._pending.drain()
+        return self._counts
 
     def add(self, key: StreamKey, distance_m: np.ndarray | None, outcome: np.ndarray) -> None:
         """`distance_m`: (n,) m or None; `outcome`: (n,) outcome codes (desim.net.frames.OUTCOMES)."""
-        n_out = len(OUTCOMES)
         if distance_m is None:
-            rows = np.full(len(outcome), DISTANCE_BINS)
-        else:
-            d = np.asarray(distance_m, dtype=float)
-            rows = np.minimum(np.floor(np.maximum(d, 0.0) / DISTANCE_BIN_M), DISTANCE_BINS - 1)
-            rows = np.where(np.isfinite(d), rows, DISTANCE_BINS).astype(np.int64)
+            distance_m = np.full(len(outcome), np.nan)  # the bin of unknown distances
+        self._pending.add(key, np.array(distance_m, dtype=float), np.array(outcome, dtype=np.int64))
+
+    def _bin_into(self, key: StreamKey, d: np.ndarray, outcome: np.ndarray) -> None:
+        n_out = len(OUTCOMES)
+        rows = np.minimum(np.floor(np.maximum(d, 0.0) / DISTANCE_BIN_M), DISTANCE_BINS - 1)
+        rows = np.where(np.isfinite(d), rows, DISTANCE_BINS).astype(np.int64)
         flat = np.bincount(rows * n_out + outcome)  # up to the farthest bin seen, not all of them
-        counts = self.counts.get(key)
+        counts = self._counts.get(key)
         if counts is None:
-            counts = self.counts[key] = np.zeros((DISTANCE_BINS + 1) * n_out, dtype=np.int64)
+            counts = self._counts[key] = np.zeros((DISTANCE_BINS + 1) * n_out, dtype=np.int64)
         counts[: len(flat)] += flat
 
     def write(self, table) -> None:
@@ -102,20 +134,29 @@ class LatencyHistograms:
     """Latencies counted per (StreamKey, hop) in the LATENCY_EDGES_S bins."""
 
     def __init__(self):
-        self.counts: dict[tuple[StreamKey, str], np.ndarray] = {}
+        self._counts: dict[tuple[StreamKey, str], np.ndarray] = {}
+        self._pending = _Pending(self._bin_into)
+
+    @property
+    def counts(self) -> dict[tuple[StreamKey, str], np.ndarray]:
+        """(key, hop) -> counts per LATENCY_EDGES_S bin."""
+        self._pending.drain()
+        return self._counts
 
     def add(self, key: StreamKey, hop: str, latency_s) -> None:
         """`latency_s`: a float or (n,) array, s (non-finite values are skipped)."""
         if type(latency_s) is float:
             self._add_one(key, hop, latency_s)
-            return
-        values = np.atleast_1d(np.asarray(latency_s, dtype=float))
+        else:
+            self._pending.add((key, hop), np.array(latency_s, dtype=float, ndmin=1))
+
+    def _bin_into(self, key_hop: tuple[StreamKey, str], values: np.ndarray) -> None:
         values = values[np.isfinite(values)]
         if not values.size:
             return
-        counts = self.counts.get((key, hop))
+        counts = self._counts.get(key_hop)
         if counts is None:
-            counts = self.counts[(key, hop)] = np.zeros(len(LATENCY_EDGES_S), dtype=np.int64)
+            counts = self._counts[key_hop] = np.zeros(len(LATENCY_EDGES_S), dtype=np.int64)
         bins = np.searchsorted(LATENCY_EDGES_S, np.maximum(values, 0.0), side="right") - 1
         flat = np.bincount(bins)
         counts[: len(flat)] += flat
@@ -124,9 +165,9 @@ class LatencyHistograms:
         """`add` of one latency, without arrays (most hops of a transmission are one value)."""
         if latency_s - latency_s != 0.0:  # NaN or infinite
             return
-        counts = self.counts.get((key, hop))
+        counts = self._counts.get((key, hop))
         if counts is None:
-            counts = self.counts[(key, hop)] = np.zeros(len(LATENCY_EDGES_S), dtype=np.int64)
+            counts = self._counts[(key, hop)] = np.zeros(len(LATENCY_EDGES_S), dtype=np.int64)
         counts[bisect_right(_EDGES_S, max(latency_s, 0.0)) - 1] += 1
 
     def quantile_s(self, keys: list[tuple[StreamKey, str]], q: float) -> float | None:
