@@ -190,24 +190,23 @@ class Table:
         one extend at a time, e.g. a transmission and its receptions, share most of their columns)."""
         if columns.keys() != self._chunks.keys():
             self._refuse(columns)
-        kinds = [(col, v, _is_column(v)) for col, v in columns.items()]
-        n = next((len(v) for _, v, is_col in kinds if is_col), 1)
+        n = next((len(v) for v in columns.values() if type(v) not in _SCALAR_TYPES and _is_column(v)), 1)
         self._rows_list = None
         buffers = self._chunks
-        for col, values, is_col in kinds:
-            if not is_col:
-                chunks = buffers[col]
+        for col, values in columns.items():
+            kind, chunks = type(values), buffers[col]
+            if kind in _SCALAR_TYPES or not _is_column(values):
                 last = chunks[-1] if chunks else None
-                if type(last) is _Repeat and type(last.value) is type(values) and last.value == values:
+                if type(last) is _Repeat and type(last.value) is kind and last.value == values:
                     last.n += n
                 else:
                     chunks.append(_Repeat(values, n))
-            elif type(values) is np.ndarray:
-                buffers[col].append(values.copy())
-            elif type(values) is Coded:
-                buffers[col].append(Coded(values.codes.copy(), values.values))
+            elif kind is np.ndarray:
+                chunks.append(values.copy())
+            elif kind is Coded:
+                chunks.append(Coded(values.codes.copy(), values.values))
             else:
-                buffers[col].append(list(values))
+                chunks.append(list(values))
         self._added(n)
 
     def _added(self, n: int) -> None:
