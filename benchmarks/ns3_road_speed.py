@@ -7,7 +7,7 @@ for this case on this machine class (issue 13); the target is >= 20x faster: <= 
 time of the run are reported with bare libsumo stepping of the same configuration, measured in the
 same process.
 
-    .venv/bin/python benchmarks/ns3_road_speed.py [--vehicles 200] [--seed 1]
+    .venv/bin/python benchmarks/ns3_road_speed.py [--vehicles 200] [--seed 1] [--receptions none]
 """
 
 import argparse
@@ -33,6 +33,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--vehicles", type=int, default=200)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--receptions", choices=["all", "sample", "none"], help="default: the run's default")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -42,6 +43,8 @@ def main() -> None:
             *loss_settings("logdistance_nakagami"),
             f"simulation.duration_s={DURATION_S}",
         ]
+        if args.receptions:
+            overrides.append(f"output.receptions='{args.receptions}'")
         config, _ = load_scenario(str(cfg), [*overrides, f"simulation.seed={args.seed}"])
         steps = round(DURATION_S / config.simulation.step_length_s)
         bare_wall_s, bare_cpu_s = bare_stepping_s(config, steps, tmp)
@@ -50,6 +53,7 @@ def main() -> None:
         wall_s, cpu_s = time.perf_counter() - wall0, time.process_time() - cpu0
     result = {
         "vehicles": args.vehicles,
+        "receptions": config.output.receptions,
         "sim_time_s": summary["sim_time_s"],
         "bare_sumo_cpu_s": round(bare_cpu_s, 3),
         "bare_sumo_wall_s": round(bare_wall_s, 3),
