@@ -3,7 +3,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from desim.recorder import Recorder
+from desim.recorder import Coded, Recorder
 
 
 def test_rows_and_columns_mix_and_round_trip(tmp_path):
@@ -48,3 +48,32 @@ def test_extend_repeats_every_kind_of_scalar():
     assert got.column("c").to_pylist() == [1, 2, 3, 4, 5]
     assert got.column("d").to_pylist() == [2.0, 2.0, 2.0, 0.25, None]
     assert got.column("e").to_pylist() == [True, True, True, False, True]
+
+
+def test_coded_and_repeated_chunks_give_the_bytes_of_python_values(tmp_path):
+    """Codes, merged repeats, lists with nulls and arrays convert to the values (and Parquet bytes) of one
+    pa.array of the whole column's Python values; codes keep their value as their sequence grows."""
+    names = ["v0", "v1"]
+    schema = {"who": pa.string(), "x": pa.float64(), "k": pa.int16(), "what": pa.string()}
+    rec = Recorder()
+    t = rec.table("t", schema)
+    t.extend(who="", x=None, k=3, what="tx")
+    t.extend(who=Coded(np.array([1, 0]), names), x=np.array([0.5, np.nan]), k=3, what="rx")
+    names.append("v2")
+    t.append(who="v9", x=1.5, k=4, what="tx")
+    t.extend(who=Coded(np.array([2, 2, 0]), names), x=np.array([1.0, 2.0, 3.0]), k=4, what="rx")
+    t.extend(
+        who=["a", None], x=[None, 2.5], k=np.array([7, 8]), what=Coded(np.array([0, 1], np.int8), ("p", "q"))
+    )
+    expected = {
+        "who": ["", "v1", "v0", "v9", "v2", "v2", "v0", "a", None],
+        "x": [None, 0.5, float("nan"), 1.5, 1.0, 2.0, 3.0, None, 2.5],
+        "k": [3, 3, 3, 4, 4, 4, 4, 7, 8],
+        "what": ["tx", "rx", "rx", "tx", "rx", "rx", "rx", "p", "q"],
+    }
+    got = t.to_arrow()
+    plain = pa.table({c: pa.array(v, type=schema[c]) for c, v in expected.items()})
+    assert got.drop_columns(["x"]).equals(plain.drop_columns(["x"]))  # x has a NaN: compared as bytes
+    pq.write_table(got, tmp_path / "got.parquet")
+    pq.write_table(plain, tmp_path / "plain.parquet")
+    assert (tmp_path / "got.parquet").read_bytes() == (tmp_path / "plain.parquet").read_bytes()

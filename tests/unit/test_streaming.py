@@ -7,6 +7,7 @@ import pytest
 
 from desim.config import load_scenario
 from desim.errors import ConfigError
+from desim.net import reception_stats
 from desim.net.delivery import FORGET_AFTER_S, StaleFilter
 from desim.net.reception_stats import LatencyHistograms, histogram_quantile_s
 from desim.net.record_level import RecordLevel
@@ -95,3 +96,29 @@ def test_the_stale_filter_reuses_the_slots_of_devices_that_left():
         assert not stale.accept("bsm", device, np.array([0]), t_s, "full").any()  # same generation: stale
         stale.forget(device, t_s)
     assert stale._n_slots <= FORGET_AFTER_S + 4
+
+
+def test_aggregates_binned_in_batches_count_as_one_at_a_time(monkeypatch):
+    """Pending arrays binned when PENDING_VALUES wait, or when the counts are read, give the counts of
+    binning each transmission alone."""
+    rng = np.random.default_rng(3)
+    batches = [
+        (rng.uniform(0, 12_000, 50), rng.integers(0, 4, 50), rng.exponential(1e-3, 50)) for _ in range(40)
+    ]
+    batches[3][0][:5] = np.inf  # out of range: the unknown-distance bin
+    batches[4][2][:5] = np.nan  # not delivered: skipped
+
+    def counted(pending_values: int):
+        monkeypatch.setattr(reception_stats, "PENDING_VALUES", pending_values)
+        counts, histograms = reception_stats.ReceptionCounts(), reception_stats.LatencyHistograms()
+        key = ("bsm", False, "dsrc", 178, "")
+        for d, outcome, latency in batches:
+            counts.add(key, d, outcome)
+            counts.add(("superframe", False, "cellular", 0, ""), None, outcome)
+            histograms.add(key, "end_to_end", latency)
+            histograms.add(key, "access", float(latency[0]))
+        return counts.counts, histograms.counts
+
+    one_at_a_time, batched = counted(1), counted(1 << 20)
+    for a, b in zip(one_at_a_time, batched, strict=True):
+        assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
