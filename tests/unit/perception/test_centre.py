@@ -54,8 +54,8 @@ def _scene(rng, n: int, *, moving: bool, known_size: bool = False):
 
 @pytest.mark.parametrize("moving", [True, False])
 def test_ellipses_hold_the_true_centre_about_95_percent(moving):
-    # 1,500 scenes each; 95 % +- 0.6 % binomial sd for an honest covariance. Measured 96.2 % (moving,
-    # the aspect from the velocity) and 97.5 % (stopped: any aspect); error / sigma rms 1.11 and 0.99.
+    # 1,500 scenes each; 95 % +- 0.6 % binomial sd for an honest covariance. Measured 98.4 % (moving,
+    # the aspect from the velocity) and 94.9 % (stopped: any aspect); error / sigma rms 1.06 and 0.95.
     err, sigma, inside, _ = _scene(np.random.default_rng(3 + moving), 1500, moving=moving).T
     assert 0.92 <= inside.mean() <= 0.99
     assert np.sqrt(np.mean((err / sigma) ** 2)) < 1.5
@@ -63,14 +63,14 @@ def test_ellipses_hold_the_true_centre_about_95_percent(moving):
 
 def test_the_bsm_size_leaves_only_the_span_error():
     err, sigma, inside, _ = _scene(np.random.default_rng(5), 800, moving=True, known_size=True).T
-    assert np.sqrt(np.mean(err**2)) < 0.3  # measured 0.22 m rms; the class unknown: 0.28 m
+    assert np.sqrt(np.mean(err**2)) < 0.3  # measured 0.16 m rms; the class unknown: 0.40 m
     assert 0.90 <= inside.mean() <= 0.995
 
 
 def test_near_sigmas_are_a_few_decimetres():
     # what lets the thesis's 5 %-of-range MDT tolerance hold honest readings (README)
     err, sigma, _, r_m = _scene(np.random.default_rng(7), 1000, moving=True).T
-    assert np.median(sigma[r_m < 30]) < 0.3  # measured 0.15 m, as at every range
+    assert np.median(sigma[r_m < 30]) < 0.3  # measured 0.17 m, as at every range
     assert np.median(sigma) < 0.3
 
 
