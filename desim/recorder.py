@@ -1,16 +1,18 @@
 """Columnar buffers of a run -> Parquet tables streamed in row groups, and the flat summary.json.
 
 A table is declared with its schema, so an empty table is still written with typed columns.
-Rows are appended one at a time or as whole columns (arrays, one call per event). With a folder, a
-table whose buffer passes `flush_rows` rows is written out as one Parquet row group and its buffer
-emptied, so memory stays bounded whatever the simulated duration (DESIGN: bounded memory); `close()`
-writes what is left. A table that never reached `flush_rows` is written in one piece at close, as
-`pyarrow.parquet.write_table` would (same bytes as an in-memory write).
+Rows are appended one at a time or as whole columns (arrays, one call per event). With a folder, each
+time a table's buffer holds `flush_rows` rows they are written out as one Parquet row group, so memory
+stays bounded whatever the simulated duration (DESIGN: bounded memory), and the file's bytes depend on
+the rows only, not on how they were added; `close()` writes what is left. A table that never reached
+`flush_rows` is written in one piece at close, as `pyarrow.parquet.write_table` would (same bytes as
+an in-memory write).
 
 Buffers keep what they are given, not one Python object per value: a numpy array stays one array
-(copied: the caller may reuse it), a scalar repeated down the rows is kept once with its count, codes
-into a list of values (Coded: device indices, outcome codes) stay codes, and single rows go into one
-list per column. A column is turned into an Arrow array only at a flush.
+(copied: the caller may reuse it), an Arrow array stays as it is (for columns with nulls built in
+bulk), a scalar repeated down the rows is kept once with its count, codes into a list of values
+(Coded: device indices, outcome codes) stay codes, and single rows go into one list per column. A
+column is turned into an Arrow array only at a flush.
 """
 
 import json
@@ -36,7 +38,7 @@ def _is_column(value) -> bool:
         return False
     if kind is np.ndarray:
         return value.ndim > 0
-    if kind is list or kind is tuple or kind is Coded:
+    if kind is list or kind is tuple or kind is Coded or isinstance(value, pa.Array):
         return True
     if isinstance(value, (np.ndarray, list, tuple)):
         return isinstance(value, (list, tuple)) or value.ndim > 0
@@ -124,12 +126,26 @@ class _Pools:
 
 
 def column_array(chunks: list, type_: pa.DataType) -> pa.Array:
-    """One Arrow array of `type_` from a column's buffered chunks (numpy arrays, lists, _Repeat, Coded).
+    """One Arrow array of `type_` from a column's buffered chunks (numpy arrays, Arrow arrays, lists,
+    _Repeat, Coded).
 
-    Numeric arrays alone are concatenated and converted at once. Otherwise the chunks' values are
-    gathered into a few pools, converted once each, and the column is one Arrow take from them: the same
-    values (and Parquet bytes) as pa.array of the whole column's Python values, at C speed.
+    Numeric arrays alone are concatenated and converted at once; Arrow arrays are concatenated with the
+    runs of other chunks between them. Otherwise the chunks' values are gathered into a few pools,
+    converted once each, and the column is one Arrow take from them: the same values (and Parquet bytes)
+    as pa.array of the whole column's Python values, at C speed.
     """
+    if any(isinstance(c, pa.Array) for c in chunks):
+        parts, run = [], []
+        for c in [*chunks, None]:
+            if c is None or isinstance(c, pa.Array):
+                if run:
+                    parts.append(column_array(run, type_))
+                    run = []
+                if c is not None:
+                    parts.append(c if c.type == type_ else c.cast(type_))
+            else:
+                run.append(c)
+        return pa.concat_arrays(parts)
     if chunks and all(type(c) is np.ndarray and c.dtype.kind in "biuf" for c in chunks):
         return _numeric_array(np.concatenate(chunks), type_)
     pools = _Pools()
@@ -205,6 +221,8 @@ class Table:
                 chunks.append(values.copy())
             elif kind is Coded:
                 chunks.append(Coded(values.codes.copy(), values.values))
+            elif isinstance(values, pa.Array):
+                chunks.append(values)
             else:
                 chunks.append(list(values))
         self._added(n)
@@ -213,7 +231,7 @@ class Table:
         self.rows += n
         self.buffered += n
         if self.path is not None and self.buffered >= self.flush_rows:
-            self.flush()
+            self._flush_groups()
 
     def _refuse(self, row: dict) -> None:
         raise KeyError(f"table {self.name}: columns {sorted(row)} != {sorted(self._chunks)}")
@@ -223,12 +241,21 @@ class Table:
         arrays = [column_array(self._chunks[f.name], f.type) for f in self.schema]
         return pa.Table.from_arrays(arrays, schema=self.schema)
 
-    def flush(self) -> None:
-        """Write the buffered rows as one row group of `path` and empty the buffer."""
+    def _flush_groups(self) -> None:
+        """Write row groups of exactly `flush_rows` rows while the buffer holds that many; the rest
+        stays in the buffer (as Arrow arrays)."""
         if self._writer is None:
             self._writer = pq.ParquetWriter(self.path, self.schema)
-        self._writer.write_table(self.to_arrow())
+        table, at = self.to_arrow(), 0
+        while self.buffered - at >= self.flush_rows:
+            self._writer.write_table(table.slice(at, self.flush_rows))
+            at += self.flush_rows
+        rest = table.slice(at)
         self._empty()
+        if rest.num_rows:
+            for name, column in zip(rest.column_names, rest.columns, strict=True):
+                self._chunks[name].append(column.combine_chunks())
+            self.buffered = rest.num_rows
 
     def close(self) -> None:
         """Write what is left: in one piece if nothing was flushed (an empty table too), else the last

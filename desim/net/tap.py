@@ -23,8 +23,6 @@ The summary's latency quantiles are exact while a class has at most EXACT_LATENC
 receptions, then read from its latency histogram (bounded memory; error within one bin, 4.7 %).
 """
 
-import operator
-
 import numpy as np
 import pyarrow as pa
 
@@ -38,7 +36,7 @@ from desim.net.reception_stats import (
     ReceptionCounts,
 )
 from desim.net.record_level import RecordLevel
-from desim.recorder import Coded
+from desim.net.tap_rows import Vocabulary, latency_rows, message_rows
 
 MESSAGES_SCHEMA = {
     "msg_id": pa.int64(),
@@ -69,11 +67,9 @@ LATENCY_SCHEMA = {
     "hop": pa.string(),
     "latency_s": pa.float64(),
 }
-RECORD_COLUMNS = ("path", "channel", "t_start_s", "payload_bytes", "frame_bytes", "relay")
-"""`messages` columns taken as they are from a Transmitted or Receptions record."""
-MESSAGE_COLUMNS = ("msg_id", "cls", "resolution", "t_gen_s", "simulated")
-"""`messages` columns taken as they are from the Message."""
-_record_values, _message_values = operator.attrgetter(*RECORD_COLUMNS), operator.attrgetter(*MESSAGE_COLUMNS)
+BLOCK_RECORDS = 4096
+"""Records put before their rows are written and their receptions counted, together (our choice: about
+a second of a dense 200-vehicle road, a few MB)."""
 ALL = RecordLevel(level="all")
 EXACT_LATENCIES = 2_000_000
 """Delivered latencies kept per counting class for exact summary quantiles (16 MB; our choice)."""
@@ -103,6 +99,13 @@ class RecordingTap:
         self._n_latencies = dict.fromkeys(self.tx, 0)
         self.outcome_counts = np.zeros(len(OUTCOMES), dtype=np.int64)
         self._writers = {Transmitted: self._transmission, Receptions: self._receptions, Hops: self._hops}
+        self._rows: list[Transmitted | Receptions] = []
+        """Records whose `messages` rows are written at the next drain, in order."""
+        self._rx: list[Receptions] = []
+        """Receptions counted at the next drain."""
+        self._hop_records: list[Hops] = []
+        """Records whose `latency` rows are written at the next drain, in order."""
+        self._vocabulary = Vocabulary()
 
     def add_class(self, cls: str) -> None:
         """Count an application's message class (its rows are written like any other; desim.apps)."""
@@ -117,74 +120,85 @@ class RecordingTap:
 
     def put(self, record: Transmitted | Receptions | Hops) -> None:
         self._writers[type(record)](record)
+        if len(self._rows) + len(self._rx) + len(self._hop_records) >= BLOCK_RECORDS:
+            self.drain()
 
     def _transmission(self, t: Transmitted) -> None:
         """One transmission (a relayed one is recorded but not counted); a queue drop is also the fate of
         the frame (outcome count queue_drop)."""
-        message = t.message
         if not t.relay:
-            self.tx[(kind_of(message), t.path)] += 1
+            self.tx[(kind_of(t.message), t.path)] += 1
         if t.outcome == "queue_drop":
             self.outcome_counts[QUEUE_DROP] += 1
-        self._write(
-            t,
-            self.messages.extend,  # one row, sharing repeated columns with the rows around it
-            event="tx",
-            receiver="",
-            t_arrival_s=None,
-            distance_m=None,
-            rx_power_dbm=None,
-            sinr_db=None,
-            outcome=t.outcome,
-            latency_s=None,
-        )
+        self._rows.append(t)
 
     def _receptions(self, r: Receptions) -> None:
-        """Candidate receptions of one transmission; receptions of an RSU's rebroadcast (`relay`) are
-        recorded but not counted in the summary's direct-path figures."""
-        n = len(r.receivers)
-        if n == 0:
-            return
-        message, outcome = r.message, r.outcome
-        delivered = outcome == DELIVERED
-        latency_s = np.where(delivered, r.arrival_s - message.t_gen_s, np.nan)
-        self.outcome_counts += np.bincount(outcome, minlength=len(OUTCOMES))
-        stream = (message.cls, message.simulated, r.path, r.channel, r.relay)
-        self.reception_counts.add(stream, r.distance_m, outcome)
-        self.histograms.add(stream, END_TO_END, latency_s[delivered])
-        if not r.relay:
-            key = (kind_of(message), r.path)
-            self.rx_candidates[key] += n
-            self.rx_delivered[key] += int(np.count_nonzero(delivered))
-            self._keep_latencies(key, latency_s[delivered])
-            if r.distance_m is not None:
-                in_range = r.distance_m <= self.pdr_range_m
-                self.pdr_counts[key][0] += int(np.count_nonzero(delivered & in_range))
-                self.pdr_counts[key][1] += int(np.count_nonzero(in_range))
-        if not self.level.keeps(message.msg_id):
-            return
-        powers = (r.distance_m, r.rx_power_dbm, r.sinr_db)
-        nan = np.full(n, np.nan) if any(p is None for p in powers) else None
-        self._write(
-            r,
-            self.messages.extend,
-            event="rx",
-            receiver=r.receivers,
-            t_arrival_s=np.where(delivered, r.arrival_s, np.nan),
-            distance_m=nan if r.distance_m is None else r.distance_m,
-            rx_power_dbm=nan if r.rx_power_dbm is None else r.rx_power_dbm,
-            sinr_db=nan if r.sinr_db is None else r.sinr_db,
-            outcome=Coded(outcome, OUTCOMES),
-            latency_s=latency_s,
-        )
+        """Candidate receptions of one transmission: counted at the next drain; their rows are written if
+        the record level keeps the message."""
+        if len(r.receivers):
+            self._rx.append(r)
+            if self.level.keeps(r.message.msg_id):
+                self._rows.append(r)
 
-    def _write(self, record: Transmitted | Receptions, write, **columns) -> None:
-        """Rows of the `messages` table by `write` (Table.append for one row, extend for columns): the
-        columns of the message and of the record, then `columns`."""
-        message = record.message
-        columns.update(zip(RECORD_COLUMNS, _record_values(record), strict=True))
-        columns.update(zip(MESSAGE_COLUMNS, _message_values(message), strict=True))
-        write(sender=message.sender_id, **columns)
+    def _hops(self, h: Hops) -> None:
+        """Latency hops: per receiver (arrays aligned with a receiver list), or one value each; every hop
+        goes into the histograms, the rows with a receiver only if the record level keeps the message."""
+        message, stream = h.message, _stream(h)
+        for hop, latency_s in h.hops.items():
+            self.histograms.add(stream, hop, latency_s)
+        if (not isinstance(h.receiver, str) or h.receiver != "") and not self.level.keeps(message.msg_id):
+            return
+        self._hop_records.append(h)
+
+    def drain(self) -> None:
+        """Count the receptions and write the rows of the records put since the last drain."""
+        if self._rx:
+            self._count(self._rx)
+        if self._rows:
+            self.messages.extend(**message_rows(self._rows, self._vocabulary))
+        if self._hop_records:
+            self.latency.extend(**latency_rows(self._hop_records, self._vocabulary))
+        self._rows, self._rx, self._hop_records = [], [], []
+
+    def _count(self, block: list[Receptions]) -> None:
+        """The counters and online aggregates of a block of Receptions, per stream."""
+        outcome = np.concatenate([r.outcome for r in block])
+        self.outcome_counts += np.bincount(outcome, minlength=len(OUTCOMES))
+        n = np.fromiter((len(r.outcome) for r in block), np.int64, len(block))
+        groups: dict[tuple, int] = {}
+        group = np.fromiter(
+            (
+                groups.setdefault(
+                    (r.message.cls, r.message.simulated, r.path, r.channel, r.relay), len(groups)
+                )
+                for r in block
+            ),
+            np.int64,
+            len(block),
+        )
+        row_group = np.repeat(group, n)
+        t_gen_s = np.repeat(np.fromiter((r.message.t_gen_s for r in block), float, len(block)), n)
+        arrival_s = np.concatenate([r.arrival_s for r in block])
+        distance_m = np.concatenate([_distance(r) for r in block])
+        delivered = outcome == DELIVERED
+        latency_s = np.where(delivered, arrival_s - t_gen_s, np.nan)
+        for stream, g in groups.items():
+            rows = row_group == g
+            cls, simulated, path, _, relay = stream
+            d, o = distance_m[rows], outcome[rows]
+            ok = delivered[rows]
+            self.reception_counts.add(stream, d, o)
+            self.histograms.add(stream, END_TO_END, latency_s[rows][ok])
+            if relay:
+                continue
+            key = ("simulated_bsm" if simulated else cls, path)
+            self.rx_candidates[key] += len(o)
+            self.rx_delivered[key] += int(np.count_nonzero(ok))
+            self._keep_latencies(key, latency_s[rows][ok])
+            if path == "dsrc":
+                in_range = d <= self.pdr_range_m
+                self.pdr_counts[key][0] += int(np.count_nonzero(ok & in_range))
+                self.pdr_counts[key][1] += int(np.count_nonzero(in_range))
 
     def _keep_latencies(self, key: tuple[str, str], latency_s: np.ndarray) -> None:
         kept = self.latencies_s[key]
@@ -196,28 +210,9 @@ class RecordingTap:
         else:
             kept.append(latency_s)
 
-    def _hops(self, h: Hops) -> None:
-        """Latency hops: per receiver (arrays aligned with a receiver list), or one value each; every hop
-        goes into the histograms, the rows with a receiver only if the record level keeps the message."""
-        message = h.message
-        stream = (message.cls, message.simulated, h.path, h.channel, h.relay)
-        for hop, latency_s in h.hops.items():
-            self.histograms.add(stream, hop, latency_s)
-        per_receiver = not isinstance(h.receiver, str)
-        if (per_receiver or h.receiver != "") and not self.level.keeps(message.msg_id):
-            return
-        if per_receiver:
-            for hop, latency_s in h.hops.items():
-                self.latency.extend(
-                    msg_id=message.msg_id, path=h.path, receiver=h.receiver, hop=hop, latency_s=latency_s
-                )
-            return
-        for hop, latency_s in h.hops.items():  # one row each (extend: repeated columns are shared)
-            self.latency.extend(
-                msg_id=message.msg_id, path=h.path, receiver=h.receiver, hop=hop, latency_s=latency_s
-            )
-
     def summary(self, cbr_cch_mean: float | None) -> dict[str, object]:
+        self.drain()
+
         def pdr(key):
             delivered, n = self.pdr_counts[key]
             return round(delivered / n, 6) if n else None
@@ -260,6 +255,18 @@ class RecordingTap:
         ]
 
     def finish(self) -> None:
-        """Write the online aggregates (tables reception_counts and latency_histograms)."""
+        """Write the rows still in the block and the online aggregates (tables reception_counts and
+        latency_histograms)."""
+        self.drain()
         self.reception_counts.write(self.recorder.table("reception_counts", RECEPTION_COUNTS_SCHEMA))
         self.histograms.write(self.recorder.table("latency_histograms", LATENCY_HISTOGRAMS_SCHEMA))
+
+
+def _distance(r: Receptions) -> np.ndarray:
+    """The receptions' distances, NaN where the path has none (cellular)."""
+    return np.full(len(r.outcome), np.nan) if r.distance_m is None else r.distance_m
+
+
+def _stream(r: Receptions | Hops) -> tuple:
+    """The record's key in the online aggregates: (cls, simulated, path, channel, relay)."""
+    return (r.message.cls, r.message.simulated, r.path, r.channel, r.relay)
