@@ -3,7 +3,9 @@
 A schedule fires every `period_s` at its priority. With per-vehicle phases (e.g. BSMs, so
 that vehicles do not all transmit at the same instant) it wakes once per distinct phase in
 the period and hands the handlers only the rows due then; phases are quantized to
-`phase_resolution_s` (schedules.phase_resolution_s).
+`phase_resolution_s` (schedules.phase_resolution_s). A planner (`subscribe_plan`) is shown each plan
+when it is made: every instant of the period still to come with its rows, while the World stays as it
+is (a change of rows makes a new plan), so that a handler can do the work of the whole period at once.
 """
 
 import math
@@ -12,13 +14,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from desim.kernel.env import Kernel, Priority
+from desim.kernel.env import Kernel, Priority, quantize_s
 from desim.roles import Role
 from desim.world import World
 
 PHASE_RESOLUTION_S = 1e-6
 """Default phase grid (schedules.phase_resolution_s): the kernel's microsecond."""
 Handler = Callable[[float, np.ndarray], None]
+Plan = list[tuple[float, np.ndarray]]
+"""(instant s, World rows due then), by instant."""
+Planner = Callable[[Plan], None]
 
 
 class PeriodicSchedule:
@@ -48,6 +53,7 @@ class PeriodicSchedule:
         self.phase_resolution_s = phase_resolution_s
         self.column = f"phase.{name}"
         self.handlers: list[Handler] = []
+        self.planners: list[Planner] = []
         if phased:
             world.add_static_column(self.column, np.float64, 0.0)
         self._process = None
@@ -57,6 +63,10 @@ class PeriodicSchedule:
         self.handlers.append(handler)
         if self._process is None:
             self._process = self.kernel.process(self._run())
+
+    def subscribe_plan(self, planner: Planner) -> None:
+        """Show `planner` every plan before its first instant is served (handlers still serve each)."""
+        self.planners.append(planner)
 
     def draw_phase_s(self, vehicle_id: str) -> float:
         """Phase of one vehicle in [0, period), quantized to phase_resolution_s."""
@@ -75,6 +85,12 @@ class PeriodicSchedule:
             done_phase_s = -1.0
             while True:  # one plan per period, made again when the World's rows change
                 plan, version = self._plan(done_phase_s, self.kernel.now - t0_s), self.world.version
+                if self.planners:
+                    instants = [
+                        (max(quantize_s(t0_s + phase_s), self.kernel.now), rows) for phase_s, rows in plan
+                    ]
+                    for planner in self.planners:
+                        planner(instants)
                 for phase_s, rows in plan:
                     if phase_s > 0.0 and self.kernel.now < t0_s + phase_s:
                         yield self.kernel.at(t0_s + phase_s, self.priority, self.name)

@@ -183,6 +183,7 @@ def _radio(core: Core, perception: Perception) -> Radio:
         core.stepper.departure_hooks.append(radio.on_departure)
         core.stepper.arrival_hooks.append(radio.on_arrival)
         core.schedules.bsm.subscribe(radio.bsm_sender.on_schedule)
+        core.schedules.bsm.subscribe_plan(radio.bsm_sender.on_plan)
         core.schedules.superframe.subscribe(radio.superframe_sender.on_schedule)
     return radio
 

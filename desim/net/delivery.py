@@ -39,11 +39,15 @@ class StaleFilter:
 
     def _slots(self, devices: np.ndarray) -> np.ndarray:
         """Slots of device indices, given to the devices that have none yet."""
-        if len(devices) and devices.max() >= len(self._slot_of):
+        try:
+            slots = self._slot_of[devices]
+        except IndexError:  # a device index past the table: grow it
             grown = np.full(max(int(devices.max()) + 1, 2 * len(self._slot_of)), -1, dtype=np.int64)
             grown[: len(self._slot_of)] = self._slot_of
             self._slot_of = grown
-        slots = self._slot_of[devices]
+            slots = self._slot_of[devices]
+        if len(slots) and slots.min() >= 0:
+            return slots
         for i in np.flatnonzero(slots < 0).tolist():
             device = int(devices[i])
             if self._slot_of[device] < 0:
@@ -82,7 +86,8 @@ class StaleFilter:
         self, cls: str, sender: int, receivers: np.ndarray, t_gen_s: float, resolution: str
     ) -> np.ndarray:
         """Boolean per receiver (device indices): accepted (and remembered) or stale."""
-        sender = int(self._slots(np.array([sender]))[0])
+        slot = self._slot_of[sender] if sender < len(self._slot_of) else -1
+        sender = int(slot) if slot >= 0 else int(self._slots(np.array([sender]))[0])
         receivers = self._slots(np.asarray(receivers, dtype=np.int64))
         self._grow(cls, max(sender, int(receivers.max(initial=0))) + 1)
         sender_t, sender_r = self._t_gen[cls][sender], self._res[cls][sender]  # views of the sender's row

@@ -62,7 +62,9 @@ def lock_at_start(channel, tx, on_air: list) -> None:
         rx_dbm, dev, held = tx.rx_dbm[at], cand[at], holding[at]
         snr_db = rx_dbm - 10.0 * np.log10(channel.noise_mw + interference_mw(dev, on_air))
         detected = model.detected(rx_dbm, snr_db)
-        sending = np.isin(dev, [o.frame.device for o in on_air])
+        sending = np.zeros(len(dev), bool)
+        for o in on_air:  # a few frames at most
+            sending |= dev == o.frame.device
         released, competed = _release(channel, tx, at, held, on_air) if held.any() else (held, held)
         tx.locked[at] = detected & ~sending & (~held | released)
         tx.busy[at] = held & ~released & ~competed

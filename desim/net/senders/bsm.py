@@ -16,21 +16,38 @@ from desim.roles import Role
 
 
 class BsmSender:
-    """Schedule handler: one encoded BSM per due vehicle, handed to `out` (the router)."""
+    """Schedule handler: one encoded BSM per due vehicle, handed to `out` (the router).
+
+    As a planner (`on_plan`) it encodes the BSMs of a whole plan at once, each at its own instant and
+    with the message count its vehicle will have then; `on_schedule` sends those it finds for its rows
+    and instant, and encodes the others itself (the same bytes either way)."""
 
     def __init__(self, kit: SenderKit, *, congestion: CongestionControl | None = None, simulated=None):
         """`simulated`: a SimulatedBsmSender, given the AVs that sent now."""
         self.kit = kit
         self.congestion, self.simulated = congestion, simulated
+        self._planned: dict[int, tuple[float, int, bytes]] = {}
+        """World row -> (instant s, message count, payload) of the current plan."""
 
-    def on_schedule(self, now_s: float, rows: np.ndarray) -> None:
+    def on_plan(self, plan: list[tuple[float, np.ndarray]]) -> None:
+        """Encode the BSM of every row of a schedule plan ((instant s, rows) while the World stays)."""
+        if not plan:
+            self._planned = {}
+            return
+        w, numbering = self.kit.world, self.kit.numbering
+        rows = np.concatenate([r for _, r in plan])
+        t_s = np.concatenate([np.full(len(r), t) for t, r in plan])
+        motion = w.motion()
+        z_m = np.concatenate([motion.at_rows(t, r) for t, r in plan])
+        ids = [w.ids[r] for r in rows.tolist()]
+        counts = [numbering.peek_count(v) for v in ids]
+        payloads = self._encode(ids, rows, z_m, t_s, np.array(counts))
+        self._planned = dict(
+            zip(rows.tolist(), zip(t_s.tolist(), counts, payloads, strict=True), strict=True)
+        )
+
+    def _encode(self, ids: list[str], rows: np.ndarray, z_m: np.ndarray, t_s, counts) -> list[bytes]:
         w = self.kit.world
-        if self.congestion is not None:
-            devices = np.array([self.kit.devices.index[w.ids[r]] for r in rows])
-            xy = np.column_stack((w.x_m, w.y_m))
-            rows = rows[self.congestion.admit(now_s, devices, xy[rows], xy)]
-        ids = [w.ids[r] for r in rows]
-        z_m = w.motion().at_rows(now_s, rows)  # positions at the generation instant, between SUMO steps
         fields = messages.bsm_fields(
             ids,
             x_m=z_m.real,
@@ -40,13 +57,32 @@ class BsmSender:
             accel_mps2=w.accel_mps2[rows],
             length_m=w.length_m[rows],
             width_m=w.width_m[rows],
-            t_s=now_s,
-            msg_count=np.array([self.kit.numbering.next_count(v) for v in ids]),
+            t_s=t_s,
+            msg_count=counts,
             geo=self.kit.codec.geo,
         )
-        payloads = messages.encode_bsms(fields)
+        return messages.encode_bsms(fields)
+
+    def on_schedule(self, now_s: float, rows: np.ndarray) -> None:
+        w, numbering = self.kit.world, self.kit.numbering
+        if self.congestion is not None:
+            devices = np.array([self.kit.devices.index[w.ids[r]] for r in rows])
+            xy = np.column_stack((w.x_m, w.y_m))
+            rows = rows[self.congestion.admit(now_s, devices, xy[rows], xy)]
+        ids = [w.ids[r] for r in rows]
+        counts = [numbering.next_count(v) for v in ids]
+        payloads = [self._planned_payload(r, now_s, c) for r, c in zip(rows.tolist(), counts, strict=True)]
+        if None in payloads:  # not (or differently) planned: encode here
+            z_m = w.motion().at_rows(now_s, rows)  # positions at the generation instant, between SUMO steps
+            payloads = self._encode(ids, rows, z_m, now_s, np.array(counts))
         for i, vid in enumerate(ids):
-            message = Message(self.kit.numbering.next_id(), "bsm", vid, now_s, payloads[i])
+            message = Message(numbering.next_id(), "bsm", vid, now_s, payloads[i])
             self.kit.out.put(Outgoing(message, self.kit.devices.index[vid], int(rows[i])))
         if self.simulated is not None:
             self.simulated.on_schedule(now_s, rows[w.role[rows] == int(Role.AV)])
+
+    def _planned_payload(self, row: int, now_s: float, count: int) -> bytes | None:
+        planned = self._planned.get(row)
+        if planned is None or abs(planned[0] - now_s) > 0.5e-6 or planned[1] != count:
+            return None
+        return planned[2]

@@ -19,6 +19,10 @@ class Numbering:
     def next_id(self) -> int:
         return next(self._ids)
 
+    def peek_count(self, sender: str) -> int:
+        """The DE_MsgCount `next_count(sender)` will give."""
+        return (self._count.get(sender, -1) + 1) % MSG_COUNT_MODULUS
+
     def next_count(self, sender: str) -> int:
         """J2735 DE_MsgCount of the sender's next message, 0..127 (a simulated BSM's sender is its track)."""
         self._count[sender] = (self._count.get(sender, -1) + 1) % MSG_COUNT_MODULUS
