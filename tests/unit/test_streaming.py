@@ -122,3 +122,21 @@ def test_aggregates_binned_in_batches_count_as_one_at_a_time(monkeypatch):
     one_at_a_time, batched = counted(1), counted(1 << 20)
     for a, b in zip(one_at_a_time, batched, strict=True):
         assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+
+
+def test_heard_bsms_keep_only_recent_senders_and_every_fresh_one():
+    from types import SimpleNamespace
+
+    from desim.messages.heard_bsms import KEEP_S, HeardBsms
+
+    heard = HeardBsms(lambda receiver: True, simulated=False)
+    fields = {"x_m": 1.0, "y_m": 2.0, "speed_mps": 3.0, "heading_rad": 0.0, "length_m": 5.0, "width_m": 1.8}
+    sent_s = {}
+    for step in range(600):  # 60 s at 10 Hz; a new TemporaryID every step, each heard once
+        t_s = sent_s[step] = step / 10
+        message = SimpleNamespace(decoded={"id": step, "t_s": t_s, **fields}, simulated=False)
+        heard("av0", message, t_s)
+        fresh = {k for k, v in heard.of("av0").items() if t_s - v.t_s <= 0.3}  # the consumers' rule
+        assert fresh == {k for k, sent in sent_s.items() if t_s - sent <= 0.3}
+        assert len(fresh) >= min(step + 1, 3)
+    assert len(heard.of("av0")) <= 2 * KEEP_S * 10 + 1
