@@ -86,20 +86,15 @@ class CooperativeFusion:
             for sender, (t_s, sf) in self.inbox.get(vehicle_id, {}).items()
             if now_s - t_s <= self.cfg.window_s and sender in self.world.index
         ]
-        parts = [
-            received_objects(
-                sf,
-                now_s,
-                q_m2ps3=self.q_m2ps3,
-                own_box_then=self.own_boxes.at(vehicle_id, sf.t_s),
-                own_box_now=own_box_now,
-                self_gate_m=self.cfg.self_gate_m,
-                sender=sender,
-            )
-            for sender, sf in fresh
-        ]
+        received = received_objects(
+            [(sender, sf, self.own_boxes.at(vehicle_id, sf.t_s)) for sender, sf in fresh],
+            now_s,
+            q_m2ps3=self.q_m2ps3,
+            own_box_now=own_box_now,
+            self_gate_m=self.cfg.self_gate_m,
+        )
         contributors = tuple(Contributor(s, sf.t_s, (sf.ref_x_m, sf.ref_y_m)) for s, sf in fresh)
-        return Received.concatenate(parts), contributors
+        return received, contributors
 
     def _evaluate(self, now_s: float, row: int) -> None:
         w, vid = self.world, self.world.ids[row]

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from desim.fusion.transform import predict_to
-from desim.geometry import box_distance_m
+from desim.geometry import box_distance_pairs_m
 
 
 @dataclass(frozen=True, slots=True)
@@ -39,19 +39,31 @@ class Received:
 
 
 def received_objects(
-    sf, now_s: float, *, q_m2ps3: float, own_box_then, own_box_now, self_gate_m: float, sender=""
-):
-    """A received superframe's objects predicted from its time t_s to now_s, and whether each is the
-    receiver itself: its sent position within self_gate_m of the receiver's box at t_s (`own_box_then`:
-    xy (1,2), heading, length, width), or without that box, its predicted position within self_gate_m
-    of the box now."""
-    xy_m, cov_m2 = predict_to(sf.xy_m, sf.vel_mps, sf.cov_m2, now_s - sf.t_s, q_m2ps3)
-    gap_m = box_distance_m(*((sf.xy_m, *own_box_then) if own_box_then else (xy_m, *own_box_now)))
-    n = len(xy_m)
-    sensors = np.repeat([[sf.ref_x_m, sf.ref_y_m]], n, axis=0)
-    return Received(
-        xy_m, sf.vel_mps, cov_m2, sensors, np.array([sender] * n, dtype=object), gap_m[:, 0] <= self_gate_m
+    superframes: list, now_s: float, *, q_m2ps3: float, own_box_now, self_gate_m: float
+) -> Received:
+    """The objects of received superframes, each predicted from its superframe's time t_s to now_s, and
+    whether each is the receiver itself: its sent position within self_gate_m of the receiver's box at
+    t_s (`own_box_then`: xy (1,2), heading, length, width), or without that box, its predicted position
+    within self_gate_m of the box now. `superframes`: (sender id, superframe, own_box_then or None), all
+    evaluated in one set of array operations."""
+    if not superframes:
+        return Received.concatenate([])
+    n = np.array([len(sf.xy_m) for _, sf, _ in superframes])
+    sent_xy = np.concatenate([sf.xy_m for _, sf, _ in superframes]).reshape(-1, 2)
+    vel = np.concatenate([sf.vel_mps for _, sf, _ in superframes]).reshape(-1, 2)
+    cov = np.concatenate([sf.cov_m2 for _, sf, _ in superframes]).reshape(-1, 2, 2)
+    age_s = np.repeat([now_s - sf.t_s for _, sf, _ in superframes], n)
+    xy_m, cov_m2 = predict_to(sent_xy, vel, cov, age_s, q_m2ps3)
+    then = np.repeat([box is not None for _, _, box in superframes], n)
+    boxes = [box if box is not None else own_box_now for _, _, box in superframes]
+    centre, heading, length, width = (
+        np.repeat(np.concatenate([b[k] for b in boxes]), n, axis=0) for k in range(4)
     )
+    points = np.where(then[:, None], sent_xy, xy_m)
+    gap_m = box_distance_pairs_m(points, centre, heading, length, width)
+    sensors = np.repeat([[sf.ref_x_m, sf.ref_y_m] for _, sf, _ in superframes], n, axis=0)
+    senders = np.repeat(np.array([sender for sender, _, _ in superframes], dtype=object), n)
+    return Received(xy_m, vel, cov_m2, sensors, senders, gap_m <= self_gate_m)
 
 
 class OwnBoxes:
