@@ -50,6 +50,7 @@ class CooperativeFusion:
         self.range_m, self.q_m2ps3, self.outs = range_m, q_m2ps3, outs
         self.inbox: dict[str, dict[str, tuple[float, object]]] = {}
         """AV -> sender -> (host arrival time, decoded superframe), the latest per sender."""
+        self._inbox_pruned_s = 0.0
         self.own_boxes = OwnBoxes(cfg.window_s)
         self.corrections: dict[str, Correction] = {}
         """AV -> what it took from the fused map at its last evaluation."""
@@ -59,8 +60,18 @@ class CooperativeFusion:
         """Case-c objects judged on contributor subsets (fusion.combinatorial)."""
 
     def on_superframe(self, receiver_id: str, message, t_s: float) -> None:
-        """Radio subscription handler: keep the latest superframe of each sender."""
+        """Radio subscription handler: keep the latest superframe of each sender. Once per fusion window
+        the receivers and senders that left the road are dropped (neither is read again), so memory is
+        bounded by the AVs on the road; the others keep their order (the evaluation reads senders in it)."""
         self.inbox.setdefault(receiver_id, {})[message.sender_id] = (t_s, message.decoded)
+        if t_s - self._inbox_pruned_s >= self.cfg.window_s:
+            present = self.world.index
+            for receiver in [r for r in self.inbox if r not in present]:
+                del self.inbox[receiver]
+            for held in self.inbox.values():
+                for sender in [s for s in held if s not in present]:
+                    del held[sender]
+            self._inbox_pruned_s = t_s
 
     def on_superframe_instant(self, now_s: float, rows: np.ndarray) -> None:
         """Schedule handler: remember the AVs' boxes now; evaluate them evaluation_delay_s later (rows are

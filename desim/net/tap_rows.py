@@ -16,6 +16,8 @@ from desim.net.frames import DELIVERED, OUTCOMES
 from desim.recorder import Coded
 
 _ONE_NAN = np.full(1, np.nan)
+_NULL_ON_TX = ("t_arrival_s", "distance_m", "rx_power_dbm", "sinr_db", "latency_s")
+"""`messages` columns that are null on a transmission row."""
 
 
 class Vocabulary:
@@ -55,10 +57,6 @@ class Vocabulary:
 
     def column(self, codes: np.ndarray) -> Coded:
         return Coded(codes, self.values)
-
-
-def _floats(parts: list[np.ndarray], null: np.ndarray) -> pa.Array:
-    return pa.array(np.concatenate(parts), type=pa.float64(), mask=null)
 
 
 def message_rows(records: list[Transmitted | Receptions], vocab: Vocabulary) -> dict[str, object]:
@@ -111,16 +109,14 @@ def message_rows(records: list[Transmitted | Receptions], vocab: Vocabulary) -> 
         "resolution": vocab.column(resolution),
         "t_gen_s": np.repeat(np.array(t_gen_s, float), n),
         "t_start_s": np.repeat(np.array(t_start_s, float), n),
-        "t_arrival_s": _floats(arrival or [np.zeros(0)], null),
         "payload_bytes": np.repeat(np.array(payload, np.int32), n),
         "frame_bytes": np.repeat(np.array(frame, np.int32), n),
-        "distance_m": _floats(distance or [np.zeros(0)], null),
-        "rx_power_dbm": _floats(power or [np.zeros(0)], null),
-        "sinr_db": _floats(sinr or [np.zeros(0)], null),
         "outcome": vocab.column(np.concatenate(outcome or [np.zeros(0, np.int64)])),
-        "latency_s": _floats(latency or [np.zeros(0)], null),
         "relay": vocab.column(relay),
         "simulated": np.repeat(np.array(simulated, bool), n),
+    } | {
+        name: pa.array(np.concatenate(parts or [np.zeros(0)]), type=pa.float64(), mask=null)
+        for name, parts in zip(_NULL_ON_TX, (arrival, distance, power, sinr, latency), strict=True)
     }
 
 
