@@ -12,9 +12,11 @@ parameter, Bar-Shalom, Li & Kirubarajan 2001), not to the measurement noise.
 Geometry: beams are evenly spaced in angle, so each visible face of a box L x W gets points in
 proportion to the angle it subtends, denser where it is near; the centroid is their mean. Seen end-on and
 far away (orthographic) it lies L W / (2 s) in front of the centre, s the span; `_shown` computes it in
-perspective, with the part of a grazing face the segmentation splits off left out (its gates), for every
-hypothesis (vehicle class, aspect) at once, and places the centre so that the box's centroid lands on
-the measured one: along and across the line of sight.
+perspective, with the part of a grazing face the segmentation splits off left out (its gates), and places
+the centre so that the box's centroid lands on the measured one: along and across the line of sight. It
+depends only on the box, its aspect to the line of sight and the range, so it is tabulated once per
+vehicle class (`_class_table`) and interpolated for every track and frame, over ten times cheaper than
+computing it (a BSM's size, rare, is computed).
 
 The hypotheses: the vehicle's size is its BSM's where the track is labelled (J2735 VehicleSize,
 `perception.bsm_labels`), else one of the vehicle classes (SUMO's vClass default sizes); the aspect is
@@ -31,6 +33,7 @@ Checked against the ray caster (tests/unit/perception/test_centre.py) and on the
 (intersection), seed 1, 2026-12-17.
 """
 
+from functools import cache
 from typing import NamedTuple
 
 import numpy as np
@@ -74,6 +77,16 @@ ASPECTS = 21
 """Aspects per track the offset is averaged over (9 deg apart when the heading is unknown)."""
 OCCLUDED_SHARE = 0.1
 """Design choice: the share of views partly occluded, whose span is any shorter than the class's."""
+ASPECT_NODES = 721
+"""Aspects (to the line of sight) at which `_shown` is tabulated per class: 0-90 deg, 1/8 deg apart (the
+box's symmetries give the rest; the 9-deg grid of an unknown heading falls on nodes). With RANGE_NODES_M,
+chosen so that the lookup moves the offsets and sigmas by under a millimetre on average and at most a few
+centimetres, where a grazing face drops out (test_centre.py; the dense-road run: 0.9 mm mean, 3.6 cm max).
+A span longer than every hypothesis shows is weighed by the far tails, where a centimetre of span moves
+the weights: there it can move the offset by a metre (1 of 5,239 updates in the lane-change setting-1 run)."""
+RANGE_NODES_M = np.geomspace(0.25, 600.0, 160)
+"""Ranges at which `_shown` is tabulated: log-spaced, from a box touching the sensor to past the largest
+configurable LIDAR range (500 m); a range outside them is clamped."""
 ACROSS_FLOOR_M = 0.35
 """The across offset's error besides the hypotheses' spread, from the lane-change setting-1 run: car tracks
 at 20-130 m were 0.47 m rms across against 0.35 m predicted with a 0.15 m floor (0.31 m missing)."""
@@ -92,8 +105,8 @@ class Views(NamedTuple):
     size_m: np.ndarray
 
 
-def _class_sizes(views: Views) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Length, width and prior weight (k, c) per track and class: the BSM's size where it has one."""
+def _class_sizes(views: Views) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Length, width and prior weight (k, c) per track and class: the BSM's size where it has one (k,)."""
     k = len(views.span_m)
     length = np.broadcast_to([c.length_m for c in CLASSES], (k, len(CLASSES))).copy()
     width = np.broadcast_to([c.width_m for c in CLASSES], (k, len(CLASSES))).copy()
@@ -101,7 +114,7 @@ def _class_sizes(views: Views) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     known = (np.isfinite(views.size_m) & (views.size_m > 0)).all(axis=1)  # J2735: 0 is "unavailable"
     length[known], width[known] = views.size_m[known, :1], views.size_m[known, 1:]
     prior[known] = np.eye(1, len(CLASSES))
-    return length, width, prior
+    return length, width, prior, known
 
 
 def heading_from_velocity(vel_mps: np.ndarray, vel_cov_m2ps2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -190,30 +203,87 @@ def _shown(length, width, theta, range_m, beam_step_rad: float) -> tuple[np.ndar
     return r_c * total, d - r_c, e
 
 
+@cache
+def _class_table(beam_step_rad: float) -> np.ndarray:
+    """(3, c * ranges * aspects) `_shown` (span, along and across offset) of every class at RANGE_NODES_M and
+    ASPECT_NODES aspects, flattened in that order: built at first use, per beam step (0.5 s of CPU)."""
+    length = np.array([c.length_m for c in CLASSES])[None, :, None]
+    width = np.array([c.width_m for c in CLASSES])[None, :, None]
+    aspect = np.linspace(0.0, np.pi / 2, ASPECT_NODES)[None, None, :]
+    table = np.stack(_shown(length, width, aspect, RANGE_NODES_M, beam_step_rad))  # (3, ranges, c, aspects)
+    return np.ascontiguousarray(table.transpose(0, 2, 1, 3)).reshape(3, -1)
+
+
+def _tabulated(theta, range_m, beam_step_rad: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`_shown` (k, c, a) of every class at aspects theta (k, a) and ranges range_m (k,), interpolated in
+    _class_table (bilinear in aspect and log range). A box looks the same turned half a turn, and mirrored
+    across the line of sight but for the across offset's sign, so every aspect folds onto 0-90 deg."""
+    n_r, n_a = len(RANGE_NODES_M), ASPECT_NODES
+    folded = theta - np.pi * np.rint(theta / np.pi)  # -90 to 90 deg
+    x = np.abs(folded) * ((n_a - 1) / (np.pi / 2))
+    i = np.minimum(x.astype(np.intp), n_a - 2)
+    y = np.log(np.clip(range_m, RANGE_NODES_M[0], RANGE_NODES_M[-1]) / RANGE_NODES_M[0])
+    y *= (n_r - 1) / np.log(RANGE_NODES_M[-1] / RANGE_NODES_M[0])
+    j = np.minimum(y.astype(np.intp), n_r - 2)
+    fx, fy = (x - i)[:, None, :], (y - j)[:, None, None]
+    node = ((np.arange(len(CLASSES)) * n_r)[None, :] + j[:, None]) * n_a  # (k, c): the nearer range's row
+    node = node[:, :, None] + i[:, None, :]  # (k, c, a)
+    shown_m, along_m, across_m = (_lerp(table, node, fx, fy, n_a) for table in _class_table(beam_step_rad))
+    across_m *= np.where(folded < 0, -1.0, 1.0)[:, None, :]
+    return shown_m, along_m, across_m
+
+
+def _lerp(table: np.ndarray, node: np.ndarray, fx, fy, row: int) -> np.ndarray:
+    """Bilinear interpolation in the flat `table` between node, node + 1 and the same a `row` further."""
+    near, far = np.take(table, node), np.take(table, node + row)
+    near += (np.take(table, node + 1) - near) * fx
+    far += (np.take(table, node + row + 1) - far) * fx
+    near += (far - near) * fy
+    return near
+
+
 def _likelihood(span_m: np.ndarray, shown_m: np.ndarray, span_sigma_m: np.ndarray):
     """(k, c, a) densities of the measured spans (k,) given the spans shown (k, c, a): the shown one blurred
     by the measurement and by the aspect grid's spacing (a full view), and (OCCLUDED_SHARE) any shorter one
     (a partly occluded view, or a fragment the segmentation split off)."""
     s = span_m[:, None, None]
-    grid_m = np.abs(np.gradient(shown_m, axis=2)) / np.sqrt(12.0)
-    sig = np.hypot(span_sigma_m[:, None, None], grid_m)
-    full = (1 - OCCLUDED_SHARE) * np.exp(-0.5 * ((s - shown_m) / sig) ** 2) / (np.sqrt(2 * np.pi) * sig)
-    return full, OCCLUDED_SHARE * np.where(s < shown_m, 1.0 / np.maximum(shown_m, 1e-9), 0.0)
+    sig = np.gradient(shown_m, axis=2)
+    sig *= sig
+    sig /= 12.0
+    sig += (span_sigma_m**2)[:, None, None]
+    np.sqrt(sig, out=sig)  # the measurement's and the grid's (|gradient| / sqrt(12)) errors together
+    z = s - shown_m
+    z /= sig
+    z *= z
+    z *= -0.5
+    full = np.exp(z, out=z)
+    full /= sig
+    full *= (1 - OCCLUDED_SHARE) / np.sqrt(2 * np.pi)
+    partial = np.where(s < shown_m, OCCLUDED_SHARE / np.maximum(shown_m, 1e-9), 0.0)
+    return full, partial
 
 
-def _partial_views(length, width, theta, span_m, shown_m, full):
-    """(k, c, a) along and across offsets, with their variances, of a view that shows only span_m of the
-    shown_m a hypothesis would: the points lie somewhere on the visible outline, which along the line of
-    sight reaches from the nearest corner, (L/2)|cos| + (W/2)|sin| in front of the centre, to the far end
-    of the visible side, |(L/2)|cos| - (W/2)|sin|| behind it. The hidden share (1 - f) of the outline sets
-    how far from the full view's offsets (`full`: along, across) the points' centroid may be."""
-    a, b = length / 2 * np.abs(np.cos(theta)), width / 2 * np.abs(np.sin(theta))
-    near, far = a + b, -np.abs(a - b)
-    hidden = 1.0 - np.clip(span_m[:, None, None] / np.maximum(shown_m, 1e-9), 0.0, 1.0)
-    along = (1 - hidden) * full[0] + hidden * (near + far) / 2
-    along_var = (hidden * (near - far)) ** 2 / 12
-    across_var = (hidden * shown_m) ** 2 / 12
-    return along, along_var, full[1], across_var
+def _partial_views(length, width, theta, span_m, shown_m, along):
+    """(k, c, a) along offset and its variance, and the across offset's variance, of a view that shows only
+    span_m of the shown_m a hypothesis would: the points lie somewhere on the visible outline, which along
+    the line of sight reaches from the nearest corner, a + b = (L/2)|cos| + (W/2)|sin| in front of the
+    centre, to the far end of the visible side, |a - b| behind it. The hidden share (1 - f) of the outline
+    sets how far from the full view's offsets (`along`; across, unchanged) the points' centroid may be."""
+    a = length * (np.abs(np.cos(theta)) / 2)
+    b = width * (np.abs(np.sin(theta)) / 2)
+    middle, half_depth = np.minimum(a, b), np.maximum(a, b)  # the outline's middle and half its depth
+    shown = np.clip(span_m[:, None, None] / np.maximum(shown_m, 1e-9), 0.0, 1.0)
+    hidden = 1.0 - shown
+    p_along = along - middle
+    p_along *= shown
+    p_along += middle
+    half_depth *= hidden
+    along_var = np.square(half_depth, out=half_depth)
+    along_var /= 3.0
+    across_var = hidden * shown_m
+    across_var *= across_var
+    across_var /= 12.0
+    return p_along, along_var, across_var
 
 
 def centre_offsets(views: Views, beam_step_rad: float) -> np.ndarray:
@@ -221,39 +291,45 @@ def centre_offsets(views: Views, beam_step_rad: float) -> np.ndarray:
     sensor), its sigma, across it (90 deg counter-clockwise), its sigma. The moments over the (class,
     aspect) hypotheses and, for each, a full or a partial view of it (see the module and _partial_views).
     A point target (NaN span) gives zeros."""
-    k = len(views.span_m)
     span_m = np.where(np.isnan(views.span_m), 1.0, views.span_m)
     span_sigma_m = np.hypot(views.range_m * beam_step_rad / np.sqrt(6.0), SPAN_FLOOR_M)
-    length, width, prior = (a[:, :, None] for a in _class_sizes(views))
+    length, width, prior, known = _class_sizes(views)
+    length, width, prior = length[:, :, None], width[:, :, None], prior[:, :, None]
     theta, aspect_weight = _aspects(views)
-    shown_m, along, across = _shown(length, width, theta[:, None, :], views.range_m, beam_step_rad)
+    shown_m, along, across = _tabulated(theta, views.range_m, beam_step_rad)
+    if known.any():  # a BSM's size: computed directly
+        direct = _shown(
+            length[known], width[known], theta[known, None, :], views.range_m[known], beam_step_rad
+        )
+        for table, value in zip((shown_m, along, across), direct, strict=True):
+            table[known] = value
     full, partial = _likelihood(span_m, shown_m, span_sigma_m)
-    p_along, p_along_var, _, p_across_var = _partial_views(
-        length, width, theta[:, None, :], span_m, shown_m, (along, across)
+    p_along, p_along_var, p_across_var = _partial_views(
+        length, width, theta[:, None, :], span_m, shown_m, along
     )
     hypothesis = prior * aspect_weight[:, None, :]
-    weight = np.concatenate(
-        (
-            (hypothesis * full).reshape(k, len(CLASSES) * ASPECTS),
-            (hypothesis * partial).reshape(k, len(CLASSES) * ASPECTS),
-        ),
-        axis=1,
+    w_full = full * hypothesis
+    w_part = partial * hypothesis
+    total = np.maximum(np.einsum("kca->k", w_full) + np.einsum("kca->k", w_part), 1e-300)
+    w_all = w_full + w_part
+    along_mean = (np.einsum("kca,kca->k", w_full, along) + np.einsum("kca,kca->k", w_part, p_along)) / total
+    along_ms = np.einsum("kca,kca,kca->k", w_full, along, along) + np.einsum(
+        "kca,kca,kca->k", w_part, p_along, p_along
     )
-    weight /= np.maximum(weight.sum(axis=1, keepdims=True), 1e-300)
-    zero = np.zeros_like(along)
-    out = np.zeros((k, 4))
-    branches = ((0, (along, p_along), (zero, p_along_var), OFFSET_FLOOR_M),
-                (2, (across, across), (zero, p_across_var), ACROSS_FLOOR_M))  # fmt: skip
-    for col, (m_full, m_part), (v_full, v_part), floor_m in branches:
-        value = np.concatenate(
-            (m_full.reshape(k, len(CLASSES) * ASPECTS), m_part.reshape(k, len(CLASSES) * ASPECTS)), axis=1
+    along_var = (along_ms + np.einsum("kca,kca->k", w_part, p_along_var)) / total - along_mean**2
+    across_mean = np.einsum("kca,kca->k", w_all, across) / total
+    across_ms = np.einsum("kca,kca,kca->k", w_all, across, across) + np.einsum(
+        "kca,kca->k", w_part, p_across_var
+    )
+    across_var = across_ms / total - across_mean**2
+    out = np.column_stack(
+        (
+            along_mean,
+            np.sqrt(np.maximum(along_var, 0.0) + OFFSET_FLOOR_M**2),
+            across_mean,
+            np.sqrt(np.maximum(across_var, 0.0) + ACROSS_FLOOR_M**2),
         )
-        spread = np.concatenate(
-            (v_full.reshape(k, len(CLASSES) * ASPECTS), v_part.reshape(k, len(CLASSES) * ASPECTS)), axis=1
-        )
-        mean = (weight * value).sum(axis=1)
-        var = (weight * ((value - mean[:, None]) ** 2 + spread)).sum(axis=1)
-        out[:, col], out[:, col + 1] = mean, np.sqrt(var + floor_m**2)
+    )
     out[np.isnan(views.span_m)] = 0.0
     return out
 

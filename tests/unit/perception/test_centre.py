@@ -20,8 +20,9 @@ def _views(cl, row: int, vel_mps, size_m=(np.nan, np.nan)) -> centre.Views:
     )
 
 
-def _scene(rng, n: int, *, moving: bool, known_size: bool = False):
-    """n scanned boxes: along-sight error, its sigma, 95 % ellipse hit, range (one row per scene)."""
+def _scans(rng, n: int, *, moving: bool, known_size: bool = False):
+    """n scanned boxes of random classes, ranges, bearings and headings: the views of each one's largest
+    cluster (one row each) and its true centre."""
     cls = np.array([(c.length_m, c.width_m) for c in centre.CLASSES])
     share = np.array([c.share for c in centre.CLASSES])
     out = []
@@ -39,16 +40,25 @@ def _scene(rng, n: int, *, moving: bool, known_size: bool = False):
         row = int(np.argmax(cl.n_points))
         speed = 15.0 if moving else 0.0
         vel = speed * np.array([np.cos(heading), np.sin(heading)]) + rng.normal(0, SIGMA_V_MPS, 2)
-        views = _views(cl, row, vel, (length_m, width_m) if known_size else (np.nan, np.nan))
-        u = np.array([np.cos(cl.bearing_rad[row]), np.sin(cl.bearing_rad[row])])
+        out.append((_views(cl, row, vel, (length_m, width_m) if known_size else (np.nan, np.nan)), c[1]))
+    return out
+
+
+def _scene(rng, n: int, *, moving: bool, known_size: bool = False):
+    """n scanned boxes: along-sight error, its sigma, 95 % ellipse hit, range (one row per scene)."""
+    out = []
+    for views, truth in _scans(rng, n, moving=moving, known_size=known_size):
+        u = np.array([np.cos(views.los_rad[0]), np.sin(views.los_rad[0])])
         xy, cov = centre.centre_estimates(
-            cl.range_m[row] * u[None],
+            views.range_m[0] * u[None],
             np.eye(2)[None] * 1e-4,
             views.los_rad,
             centre.centre_offsets(views, STEP_RAD),
         )
-        err = xy[0] - c[1]
-        out.append((err @ u, np.sqrt(u @ cov[0] @ u), err @ np.linalg.solve(cov[0], err) <= 5.991, r_m))
+        err = xy[0] - truth
+        out.append(
+            (err @ u, np.sqrt(u @ cov[0] @ u), err @ np.linalg.solve(cov[0], err) <= 5.991, np.hypot(*truth))
+        )
     return np.array(out)
 
 
@@ -105,3 +115,20 @@ def test_a_bsm_size_of_zero_is_unknown():
     zero = centre.centre_offsets(centre.Views(*spans, np.zeros((1, 2))), STEP_RAD)
     np.testing.assert_array_equal(zero, unknown)
     assert np.isfinite(zero).all()
+
+
+def _direct(theta, range_m, beam_step_rad):
+    """What centre._tabulated interpolates: centre._shown of every class, computed."""
+    length = np.array([[c.length_m for c in centre.CLASSES]])[:, :, None]
+    width = np.array([[c.width_m for c in centre.CLASSES]])[:, :, None]
+    return centre._shown(length, width, theta[:, None, :], range_m, beam_step_rad)
+
+
+@pytest.mark.parametrize("moving", [True, False])
+def test_the_tabulated_geometry_moves_the_offsets_by_millimetres(moving, monkeypatch):
+    scans = _scans(np.random.default_rng(11 + moving), 600, moving=moving)
+    views = centre.Views(*(np.concatenate(field) for field in zip(*(v for v, _ in scans), strict=True)))
+    tabulated = centre.centre_offsets(views, STEP_RAD)
+    monkeypatch.setattr(centre, "_tabulated", _direct)
+    err = np.abs(tabulated - centre.centre_offsets(views, STEP_RAD))  # along, its sigma, across, its sigma
+    assert err.mean(axis=0).max() < 0.02 and err.max() < 0.05  # measured 0.3 mm mean, 2.7 cm max (moving)
