@@ -226,7 +226,7 @@ def _tabulated(theta, range_m, beam_step_rad: float) -> tuple[np.ndarray, np.nda
     y *= (n_r - 1) / np.log(RANGE_NODES_M[-1] / RANGE_NODES_M[0])
     j = np.minimum(y.astype(np.intp), n_r - 2)
     fx, fy = (x - i)[:, None, :], (y - j)[:, None, None]
-    node = ((np.arange(len(CLASSES)) * n_r)[None, :] + j[:, None]) * n_a  # (k, c): the nearer range's row
+    node = ((np.arange(len(CLASSES)) * n_r)[None, :] + j[:, None]) * n_a  # (k, c): the shorter range's row
     node = node[:, :, None] + i[:, None, :]  # (k, c, a)
     shown_m, along_m, across_m = (_lerp(table, node, fx, fy, n_a) for table in _class_table(beam_step_rad))
     across_m *= np.where(folded < 0, -1.0, 1.0)[:, None, :]
@@ -234,7 +234,8 @@ def _tabulated(theta, range_m, beam_step_rad: float) -> tuple[np.ndarray, np.nda
 
 
 def _lerp(table: np.ndarray, node: np.ndarray, fx, fy, row: int) -> np.ndarray:
-    """Bilinear interpolation in the flat `table` between node, node + 1 and the same a `row` further."""
+    """Bilinear interpolation in the flat `table`: between its entries node and node + 1 (by fx), and
+    between those and the entries one `row` further (by fy)."""
     near, far = np.take(table, node), np.take(table, node + row)
     near += (np.take(table, node + 1) - near) * fx
     far += (np.take(table, node + row + 1) - far) * fx
