@@ -142,24 +142,32 @@ def test_kernel_clock_world_and_schedules_in_a_full_lane_change_run(tmp_path):
     assert len(phases) > 5  # per-vehicle phase offsets, not one synchronised burst
 
 
-def test_stop_runners_cause_junction_collisions_and_stoppers_do_not(tmp_path):
-    results = {}
-    for share in (0.5, 0.0):
-        config, _ = load_scenario(
-            "intersection/setting1", [f"traffic.stop_runner_share={share}", "simulation.seed=3"]
-        )
-        results[share] = run_one(config, tmp_path / f"share{share}")
-    assert results[0.5]["vehicles_stop_runner"] > 10
-    assert results[0.5]["collisions"] >= 1
-    collisions = table(tmp_path / "share0.5", "collisions")
-    assert len(collisions) == results[0.5]["collisions"]
+def intersection_run(folder, stop_runner_share: float) -> dict:
+    """Summary of a full intersection setting-1 run (seed 3) with that share of stop runners."""
+    config, _ = load_scenario(
+        "intersection/setting1", [f"traffic.stop_runner_share={stop_runner_share}", "simulation.seed=3"]
+    )
+    return run_one(config, folder)
+
+
+def test_stop_runners_cause_junction_collisions(tmp_path):
+    summary = intersection_run(tmp_path / "run", 0.5)
+    assert summary["vehicles_stop_runner"] > 10
+    assert summary["collisions"] >= 1
+    collisions = table(tmp_path / "run", "collisions")
+    assert len(collisions) == summary["collisions"]
     assert collisions.lane.str.startswith(":c_").all()  # inside the junction
-    assert results[0.0]["vehicles_stop_runner"] == 0 and results[0.0]["collisions"] == 0
     # SUMO's SSM device: runners make conflicts (TTC below 3 s); a crash is a conflict whose last TTC
     # sample before impact is within a step of 0 (0.1 s step, speeds <= 15 m/s: under half a second)
-    conflicts = table(tmp_path / "share0.5", "conflicts")
-    assert results[0.5]["conflicts"] >= results[0.5]["collisions"] and results[0.5]["min_ttc_s"] < 0.5
-    assert (conflicts.min_ttc_s < 3.0).all() and not (tmp_path / "share0.5" / "ssm.xml").exists()
+    conflicts = table(tmp_path / "run", "conflicts")
+    assert summary["conflicts"] >= summary["collisions"] and summary["min_ttc_s"] < 0.5
+    assert (conflicts.min_ttc_s < 3.0).all() and not (tmp_path / "run" / "ssm.xml").exists()
+
+
+def test_stoppers_cause_no_collisions(tmp_path):
+    # the same run without runners (a test of its own, so that the two runs can go to both cores)
+    summary = intersection_run(tmp_path / "run", 0.0)
+    assert summary["vehicles_stop_runner"] == 0 and summary["collisions"] == 0
 
 
 def test_trace_table_when_asked(tmp_path):
