@@ -105,7 +105,7 @@ class OutputSection(Section):
     """Record every kernel event in a `trace` table."""
     positions: bool = True
     """Record every vehicle's pose once per second, at the fusion evaluation instants (`positions`)."""
-    receptions: Literal["all", "sample", "none"] = "all"
+    receptions: Literal["all", "sample", "none"] = "sample"
     """Per-receiver rows of `messages` (event "rx") and `latency` (hops with a receiver): "all" of them,
     those of a "sample" of transmissions (1 in receptions_sample_one_in, chosen by a hash of msg_id:
     desim.net.record_level), or "none". Transmission rows, the online aggregates (reception_counts,

@@ -31,7 +31,7 @@ def splitmix64(value: int) -> int:
 class RecordLevel:
     """`keeps(msg_id)`: whether the per-receiver rows of a message are written."""
 
-    level: str = "all"
+    level: str = "sample"
     """"all", "sample" or "none"."""
     sample_one_in: int = 10
     """With level "sample": 1 message in this many is kept."""

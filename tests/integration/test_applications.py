@@ -79,8 +79,13 @@ class Broken(Application):
 
 
 def test_an_application_sends_and_receives_its_own_messages_over_dsrc_and_cellular(tmp_path):
+    every_reception = {**SHORT, "output.receptions": "all"}  # rx rows compared with the app's counts
     run = desim.run(
-        "lane_change/setting1", seed=2, set=SHORT, out=tmp_path / "run", applications=[Ping(), Stopper()]
+        "lane_change/setting1",
+        seed=2,
+        set=every_reception,
+        out=tmp_path / "run",
+        applications=[Ping(), Stopper()],
     )
     s = run.summary
     assert s["ping_sent"] > 10 and s["ping_dsrc_rx"] > 0 and s["ping_cellular_rx"] > 0

@@ -29,8 +29,10 @@ EVERYWHERE = "{x_min_m = -1e9, x_max_m = 1e9}"
 
 
 def run(tmp_path, *overrides, name="run", components=()):
+    # every reception recorded: the tests compare the per-receiver rows with the summary's counts
     config, _ = load_scenario(
-        "lane_change/setting1", ["simulation.duration_s=40", "roles.connected_share=0.3", *overrides]
+        "lane_change/setting1",
+        ["simulation.duration_s=40", "roles.connected_share=0.3", "output.receptions='all'", *overrides],
     )
     summary = run_one(config, tmp_path / name, components=components)
     return summary, pq.read_table(tmp_path / name / "messages.parquet").to_pandas()
