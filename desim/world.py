@@ -28,6 +28,9 @@ class VehicleStates:
     lane_index: np.ndarray
     lane_id: list[str]
     lane_pos_m: np.ndarray  # distance of the front bumper from the lane start
+    leaders: tuple[list[str], np.ndarray] | None = None
+    """With SumoBridge(leader_range_m=...): each vehicle's leader ("" for none) and SUMO's gap to it (m,
+    from the front bumper plus minGap to the leader's back; -1 for none)."""
 
 
 class World:

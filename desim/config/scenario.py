@@ -94,9 +94,12 @@ class SchedulesSection(Section):
 
 
 class TruthSection(Section):
-    """Ground truth from SUMO beyond collisions: its SSM device for conflicts (time to collision)."""
+    """Ground truth from SUMO beyond collisions: conflicts (time to collision below a threshold)."""
 
-    ssm: bool = True
+    conflicts: Literal["ttc", "ssm", "none"] = "ttc"
+    """Who finds them: "ttc" desim from SUMO's leaders and junction foes at every step (desim.truth.ttc:
+    memory bounded by the open conflicts), "ssm" SUMO's SSM device (every encounter's trajectory kept
+    while the two stay within 50 m: in dense traffic memory and CPU grow with trip length), "none"."""
     ttc_threshold_s: float = Field(3.0, gt=0.0, le=30.0)  # SUMO SSM device default TTC threshold: 3.0 s
 
 

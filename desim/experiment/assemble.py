@@ -36,6 +36,7 @@ from desim.truth.consistency import TrackConsistency
 from desim.truth.fn_events import DETECTIONS_SCHEMA, GHOSTS_SCHEMA, HEALTH_SCHEMA, FnGrading
 from desim.truth.positions import POSITIONS_SCHEMA, PositionLog
 from desim.truth.ssm import CONFLICTS_SCHEMA, ConflictLog
+from desim.truth.ttc import TtcConflicts
 from desim.truth.visibility import Visibility
 from desim.world import World
 
@@ -66,7 +67,7 @@ class RunParts(Core):
     case_c: CaseCGrading
     control: AutonomousControl
     collisions: CollisionLog
-    conflicts: ConflictLog
+    conflicts: ConflictLog | TtcConflicts
     positions: PositionLog
     consistency: TrackConsistency
     extra: list = field(default_factory=list)
@@ -136,16 +137,23 @@ def _fleet(
 
 
 def _truth_logs(core: Core, folder: Path) -> tuple:
-    """Collisions, SSM conflicts and positions from SUMO (step hooks)."""
+    """Collisions, conflicts (desim's TTC or SUMO's SSM device) and positions from SUMO (step hooks)."""
     config, recorder, stepper = core.config, core.recorder, core.stepper
     collisions = CollisionLog(recorder.table("collisions", COLLISIONS_SCHEMA))
     stepper.step_hooks.append(collisions.on_step)
-    conflicts = ConflictLog(
-        enabled=config.truth.ssm,
-        folder=folder,
-        table=recorder.table("conflicts", CONFLICTS_SCHEMA),
-        begin_s=core.bridge.begin_s,
-    )
+    table = recorder.table("conflicts", CONFLICTS_SCHEMA)
+    if config.truth.conflicts == "ttc":
+        conflicts = TtcConflicts(
+            world=core.world, bridge=core.bridge, table=table, threshold_s=config.truth.ttc_threshold_s
+        )
+        name, dtype, default, hook = TtcConflicts.column(core.bridge)
+        core.world.add_static_column(name, dtype, default)
+        stepper.column_hooks.append(hook)
+        stepper.step_hooks.append(conflicts.on_step)
+    else:
+        conflicts = ConflictLog(
+            enabled=config.truth.conflicts == "ssm", folder=folder, table=table, begin_s=core.bridge.begin_s
+        )
     positions = PositionLog(
         world=core.world,
         offset_s=config.fusion.evaluation_delay_s,

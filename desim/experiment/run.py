@@ -27,6 +27,7 @@ from desim.sumo import sumocfg
 from desim.sumo.bridge import SumoBridge, sumo_version
 from desim.sumo.demand import write_routes
 from desim.truth.ssm import ssm_args
+from desim.truth.ttc import LEADER_RANGE_M
 
 Progress = Callable[[float, int], None]
 """Called about once per simulated second with (sim_time_s, vehicles in the network)."""
@@ -176,6 +177,7 @@ def _bridge(
         collision_action=config.sumo.collision_action,
         check_junctions=config.sumo.check_junctions,
         extra_args=ssm_args(config.truth, folder) + list(config.sumo.extra_args),
+        leader_range_m=LEADER_RANGE_M if config.truth.conflicts == "ttc" else None,
     )
 
 

@@ -109,10 +109,14 @@ class SumoBridge:
         extra_args: list[str] = (),
         begin_s: float = 0.0,
         end_s: float | None = None,
+        leader_range_m: float | None = None,
     ):
         """`begin_s`: SUMO's time at the run's t = 0 (step results are reported in run time, t - begin_s);
-        `end_s`: SUMO's --end (the SUMO time of the run's last step; None: no end, SUMO's -1)."""
+        `end_s`: SUMO's --end (the SUMO time of the run's last step; None: no end, SUMO's -1);
+        `leader_range_m`: also subscribe each leader within that distance (VehicleStates.leaders)."""
         self.log_path = log_path
+        self.leader_range_m = leader_range_m
+        self._lane_length_m: dict[str, float] = {}
         self.begin_s, self.end_s = begin_s, end_s
         self.step_length_s = step_length_s
         self.sumocfg, self.route_files = sumocfg, list(route_files)
@@ -158,6 +162,8 @@ class SumoBridge:
             departed = list(sim[tc.VAR_DEPARTED_VEHICLES_IDS])
             for vid in departed:
                 libsumo.vehicle.subscribe(vid, list(VEHICLE_VARS))
+                if self.leader_range_m is not None:  # added to the vehicle's subscription
+                    libsumo.vehicle.subscribeLeader(vid, self.leader_range_m)
             t_s = sim[tc.VAR_TIME] - self.begin_s if self.begin_s else sim[tc.VAR_TIME]
             self.expected_vehicles = sim[tc.VAR_MIN_EXPECTED_VEHICLES]
             collisions = [
@@ -165,6 +171,8 @@ class SumoBridge:
                 for c in (libsumo.simulation.getCollisions() if sim[tc.VAR_COLLIDING_VEHICLES_NUMBER] else ())
             ]
             states = self._states(t_s, libsumo.vehicle.getAllSubscriptionResults())
+            if self.leader_range_m is not None:
+                states.leaders = self._leaders(libsumo.vehicle.getAllSubscriptionResults())
         except (libsumo.TraCIException, libsumo.FatalTraCIError) as exc:
             raise SumoError(self._error_message(exc, "SUMO failed")) from None
         return StepData(states, departed, list(sim[tc.VAR_ARRIVED_VEHICLES_IDS]), collisions)
@@ -186,6 +194,28 @@ class SumoBridge:
             lane_id=[r[LANE_ID] for r in records],
             lane_pos_m=values[:, 6],
         )
+
+    @staticmethod
+    def _leaders(results: dict) -> tuple[list[str], np.ndarray]:
+        """Each vehicle's leader ("" for none) and the gap from its front plus minGap to the leader's back."""
+        pairs = [r.get(tc.VAR_LEADER) or ("", -1.0) for r in results.values()]
+        return [leader for leader, _ in pairs], np.fromiter((gap for _, gap in pairs), float, len(pairs))
+
+    def junction_foes(self, vehicle_id: str, range_m: float) -> list[tuple]:
+        """SUMO's vehicles sharing a junction conflict with this one within range_m ahead (vehicle.
+        getJunctionFoes): (foe, ego entry distance, foe entry distance, ego exit, foe exit, ...) per foe."""
+        return libsumo.vehicle.getJunctionFoes(vehicle_id, range_m)
+
+    def lane_length_m(self, lane_id: str) -> float:
+        """A lane's length (asked of SUMO once per lane)."""
+        length = self._lane_length_m.get(lane_id)
+        if length is None:
+            length = self._lane_length_m[lane_id] = libsumo.lane.getLength(lane_id)
+        return length
+
+    def min_gap_m(self, vehicle_id: str) -> float:
+        """The gap the vehicle keeps to its leader at a standstill (its vType's minGap)."""
+        return libsumo.vehicle.getMinGap(vehicle_id)
 
     def describe(self, vehicle_id: str) -> dict[str, object]:
         """Static attributes of a vehicle that just departed."""

@@ -29,7 +29,7 @@ CONFLICTS_SCHEMA = {
 
 def ssm_args(truth: TruthSection, folder: Path) -> list[str]:
     """SUMO options of the SSM device: TTC for every vehicle, conflicts below the threshold."""
-    if not truth.ssm:
+    if truth.conflicts != "ssm":
         return []
     return [
         "--device.ssm.probability",

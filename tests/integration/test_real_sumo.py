@@ -122,7 +122,7 @@ def test_generated_grid_with_traffic_lights(grid_city, tmp_path, cli):
     assert expected | {"sumo-own.log"} <= sumo_outputs(out)
     vehicles = pq.read_table(out / "vehicles.parquet").to_pydict()
     assert 0.0 <= min(vehicles["depart_s"]) < 60.0, "run times count from SUMO's begin"
-    conflicts = pq.read_table(out / "conflicts.parquet").to_pydict()  # read from SUMO's SSM log
+    conflicts = pq.read_table(out / "conflicts.parquet").to_pydict()  # on the run's clock
     assert conflicts["begin_s"] and all(
         0.0 <= t <= 60.0 for t in conflicts["begin_s"] + conflicts["min_ttc_time_s"]
     )
