@@ -1,5 +1,5 @@
 """The EEBL study: scenarios/studies/sweep_eebl.toml (braking event, with and without EEBL, 10 paired
-repetitions), then the paired comparison of collisions, SSM conflicts (TTC < 3 s) and min TTC.
+repetitions), then the paired comparison of collisions, conflicts (TTC < 3 s) and min TTC.
 
     python examples/eebl_study.py [SWEEP_FOLDER]     # from the project root; default runs/sweep_eebl
 

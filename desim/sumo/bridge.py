@@ -88,6 +88,13 @@ def georeferenced(sumocfg: Path) -> bool:
     return False
 
 
+def leaders_of(results: dict) -> tuple[list[str], np.ndarray]:
+    """Each vehicle's subscribed leader ("" for none) and the gap from its front plus minGap to the leader's
+    back (-1 for none)."""
+    pairs = [r.get(tc.VAR_LEADER) or ("", -1.0) for r in results.values()]
+    return [leader for leader, _ in pairs], np.fromiter((gap for _, gap in pairs), float, len(pairs))
+
+
 def sumo_version() -> str:
     """Version string of the SUMO library in use."""
     return libsumo.__version__
@@ -172,7 +179,7 @@ class SumoBridge:
             ]
             states = self._states(t_s, libsumo.vehicle.getAllSubscriptionResults())
             if self.leader_range_m is not None:
-                states.leaders = self._leaders(libsumo.vehicle.getAllSubscriptionResults())
+                states.leaders = leaders_of(libsumo.vehicle.getAllSubscriptionResults())
         except (libsumo.TraCIException, libsumo.FatalTraCIError) as exc:
             raise SumoError(self._error_message(exc, "SUMO failed")) from None
         return StepData(states, departed, list(sim[tc.VAR_ARRIVED_VEHICLES_IDS]), collisions)
@@ -194,12 +201,6 @@ class SumoBridge:
             lane_id=[r[LANE_ID] for r in records],
             lane_pos_m=values[:, 6],
         )
-
-    @staticmethod
-    def _leaders(results: dict) -> tuple[list[str], np.ndarray]:
-        """Each vehicle's leader ("" for none) and the gap from its front plus minGap to the leader's back."""
-        pairs = [r.get(tc.VAR_LEADER) or ("", -1.0) for r in results.values()]
-        return [leader for leader, _ in pairs], np.fromiter((gap for _, gap in pairs), float, len(pairs))
 
     def junction_foes(self, vehicle_id: str, range_m: float) -> list[tuple]:
         """SUMO's vehicles sharing a junction conflict with this one within range_m ahead (vehicle.

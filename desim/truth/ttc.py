@@ -23,6 +23,8 @@ dense road at 1,000 vehicles, 100 s: 7 s CPU and 331 MB without it, 73 s and 2.2
 
 import numpy as np
 
+from desim.truth.ssm import CONFLICTS_SCHEMA
+
 LEADER_RANGE_M = 150.0
 """Our choice: a follower closing in at 50 m/s is 3 s from its leader at 150 m."""
 JUNCTION_RANGE_M = 100.0
@@ -156,16 +158,8 @@ class TtcConflicts:
         for key in [k for k, c in self._open.items() if done(c)]:
             first, last, ttc, t_min, x, y = self._open.pop(key)
             for ego, foe in (key, key[::-1]):
-                self.table.append(
-                    ego=ego,
-                    foe=foe,
-                    begin_s=first,
-                    end_s=last,
-                    min_ttc_s=ttc,
-                    min_ttc_time_s=t_min,
-                    x_m=x,
-                    y_m=y,
-                )
+                row = (ego, foe, first, last, ttc, t_min, x, y)
+                self.table.append(**dict(zip(CONFLICTS_SCHEMA, row, strict=True)))
             self._pairs.add(key)
             self.min_ttc_s = ttc if self.min_ttc_s is None else min(self.min_ttc_s, ttc)
 
