@@ -4,9 +4,12 @@ The dense straight road (scenarios/benchmarks/dense_road: about 200 vehicles on 
 0.1 veh/m, 30 % AVs + 30 % connected, full pipeline) runs as a child `desim run` process for each
 simulated duration and each output.receptions level; its peak RSS is that child's ru_maxrss
 (os.wait4, so each run is measured alone). A flat RSS from the shortest to the longest duration is
-what lets a one-hour run be extrapolated without running it.
+what lets a one-hour run be extrapolated without running it. `--vehicles N` runs the road of
+benchmarks/dense_road.py stretched to hold N vehicles instead (issue 13: a 10-minute 2,000-vehicle
+run <= 4 GB).
 
     .venv/bin/python benchmarks/memory_run.py [--duration-s 60 --duration-s 300] [--level all ...]
+    .venv/bin/python benchmarks/memory_run.py --vehicles 2000 --duration-s 10 --duration-s 30 --level sample
 """
 
 import argparse
@@ -19,14 +22,17 @@ import time
 from pathlib import Path
 
 SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "benchmarks" / "dense_road" / "dense_road.toml"
-LIMIT_MB = 2048
-"""Issue 13: peak RSS of a one-hour dense 200-vehicle run <= 2 GB."""
+LIMIT_MB = {None: 2048, 2000: 4096}
+"""Issue 13: peak RSS of a one-hour dense 200-vehicle run <= 2 GB, a 10-minute 2,000-vehicle one <= 4 GB."""
 
 
-def measure(duration_s: float, level: str, out: Path) -> dict[str, object]:
-    """One child run; its peak RSS (MB), wall time and output sizes."""
+def measure(duration_s: float, level: str, out: Path, sumo_config: Path | None = None) -> dict[str, object]:
+    """One child run (of `sumo_config` on the dense road's settings if given); its peak RSS (MB), wall time
+    and output sizes."""
     args = [sys.executable, "-m", "desim.cli", "run", str(SCENARIO), "--out", str(out), "--overwrite"]
     args += ["--set", f"simulation.duration_s={duration_s}", "--set", f"output.receptions='{level}'"]
+    if sumo_config is not None:
+        args += ["--set", f"scenario.sumo_config='{sumo_config}'"]
     start = time.perf_counter()
     child = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     _, status, usage = os.wait4(child.pid, 0)
@@ -48,7 +54,6 @@ def measure(duration_s: float, level: str, out: Path) -> dict[str, object]:
         "pdr_cch": summary["pdr_cch"],
         "messages_mb": sizes_mb.get("messages"),
         "latency_mb": sizes_mb.get("latency"),
-        "limit_mb": LIMIT_MB,
     }
 
 
@@ -58,12 +63,20 @@ def main() -> None:
     parser.add_argument(
         "--level", action="append", choices=["all", "sample", "none"], help="default: all three"
     )
+    parser.add_argument("--vehicles", type=int, help="the stretched road of dense_road.py with this many")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
+        road = None
+        if args.vehicles:
+            sys.path.insert(0, str(Path(__file__).parent))
+            from dense_road import write_road
+
+            road = write_road(Path(tmp), args.vehicles)
         for level in args.level or ["all", "sample", "none"]:
             for duration_s in args.duration_s or [60.0, 300.0]:
-                result = measure(duration_s, level, Path(tmp) / f"{level}_{duration_s:g}")
-                print(json.dumps(result), flush=True)
+                result = measure(duration_s, level, Path(tmp) / f"{level}_{duration_s:g}", road)
+                limit = LIMIT_MB.get(args.vehicles, LIMIT_MB[None])
+                print(json.dumps({**result, "vehicles": args.vehicles or 200, "limit_mb": limit}), flush=True)
 
 
 if __name__ == "__main__":

@@ -183,13 +183,14 @@ def test_trace_table_when_asked(tmp_path):
     "name", ["lane_change/setting2", "lane_change/setting3", "intersection/setting2", "intersection/setting3"]
 )
 def test_built_in_settings_run_to_completion(name, tmp_path):
-    # Each setting's own file and role shares at 60 vehicles over 360 s: the settings' rate (one departure
-    # every 6 s, the same traffic on the road) for 60 % of setting 2's window and 30 % of setting 3's, whose
-    # full runs were 95-343 s each of the suite's critical path; a demand at which setting 2's 10 % of AVs
-    # with bad sensors are two (of 15), where setting 1's 5 % would be one.
-    config, _ = load_scenario(name, ["demand.vehicles=60", "demand.depart_window_s=360"])
+    # Each setting's own file and role shares at the settings' rate (one departure every 6 s, the same
+    # traffic on the road) for part of its window, whose full runs were 95-343 s each of the suite's
+    # critical path: setting 2 at 60 vehicles over 360 s, setting 3 (twice the AV share) at 40 over 240 s,
+    # demands at which 10 % of AVs with bad sensors are two (of 15 or 20), where setting 1's 5 % would be one.
+    vehicles = 60 if name.endswith("setting2") else 40
+    config, _ = load_scenario(name, [f"demand.vehicles={vehicles}", f"demand.depart_window_s={6 * vehicles}"])
     summary = run_one(config, tmp_path / "run")
     assert summary["ended_by"] == "all_vehicles_left"
     assert summary["vehicles_total"] == config.demand.vehicles
     assert summary["vehicles_av"] == int(np.floor(config.roles.av_share * config.demand.vehicles + 0.5))
-    assert summary["vehicles_bad_sensor"] == (2 if name.endswith("setting2") else 3)  # 10 % of 15 or 30 AVs
+    assert summary["vehicles_bad_sensor"] == 2
