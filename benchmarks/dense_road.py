@@ -4,7 +4,7 @@ The road of scenarios/benchmarks/dense_road (3 lanes at 20 m/s, 0.1 veh/m, 30 % 
 defaults otherwise) is stretched to hold N vehicles: N / 0.1 m long (2 km for 200), N vehicles on it at
 t = 0 (30 m apart per lane) and the same 2 veh/s inflow, which keeps the density (0.1 veh/m x 20 m/s).
 The network is built with SUMO's netconvert in a temporary folder. Each size runs the full pipeline
-for `--duration-s` simulated seconds with every table written (the default record level), next to bare
+for `--duration-s` simulated seconds at the default record level ("sample"), next to bare
 libsumo stepping of the same configuration for the same steps, measured in the same process. CPU time
 is this process's (SUMO runs in it through libsumo): on a shared machine it is the one-core figure.
 Issue 13 targets: 200 vehicles >= 10x real time, 1,000 >= 2x, 2,000 >= 1x with a cost per vehicle-step

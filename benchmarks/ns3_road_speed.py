@@ -2,10 +2,10 @@
 
 The SUMO twin of the ns-3.37 802.11p reference road (benchmarks/validation/ns3_pdr.py: 3219 m, 3 lanes,
 constant speeds, LogDistance n = 2 + Nakagami, ns-3's PHY/MAC attributes, every vehicle connected and a
-candidate of every frame), at the default record level (every reception written). ns-3.37 takes 67 s
-for this case on this machine class (issue 13); the target is >= 20x faster: <= 3.3 s. Wall and CPU
-time of the run are reported with bare libsumo stepping of the same configuration, measured in the
-same process.
+candidate of every frame), at the default record level ("sample"; `--receptions all` writes every
+reception). ns-3.37 takes 67 s for this case on this machine class (issue 13); the target is >= 20x
+faster: <= 3.3 s. Wall and CPU time of the run are reported with bare libsumo stepping of the same
+configuration, measured in the same process.
 
     .venv/bin/python benchmarks/ns3_road_speed.py [--vehicles 200] [--seed 1] [--receptions none]
 """
