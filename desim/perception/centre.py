@@ -105,12 +105,14 @@ class Views(NamedTuple):
     size_m: np.ndarray
 
 
+_CLASS_ROWS = tuple(np.array([getattr(c, f) for c in CLASSES]) for f in ("length_m", "width_m", "share"))
+"""Length, width and share of every class, as rows."""
+
+
 def _class_sizes(views: Views) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Length, width and prior weight (k, c) per track and class: the BSM's size where it has one (k,)."""
     k = len(views.span_m)
-    length = np.broadcast_to([c.length_m for c in CLASSES], (k, len(CLASSES))).copy()
-    width = np.broadcast_to([c.width_m for c in CLASSES], (k, len(CLASSES))).copy()
-    prior = np.broadcast_to([c.share for c in CLASSES], (k, len(CLASSES))).copy()
+    length, width, prior = (np.repeat(row[None], k, axis=0) for row in _CLASS_ROWS)
     known = (np.isfinite(views.size_m) & (views.size_m > 0)).all(axis=1)  # J2735: 0 is "unavailable"
     length[known], width[known] = views.size_m[known, :1], views.size_m[known, 1:]
     prior[known] = np.eye(1, len(CLASSES))
