@@ -88,7 +88,7 @@ def main() -> None:
     parser.add_argument("--json", type=Path, help="also write the result here")
     args = parser.parse_args()
     config, _ = load_scenario(
-        args.scenario, ["radio.enabled=false", "perception.enabled=false", "truth.ssm=false"]
+        args.scenario, ["radio.enabled=false", "perception.enabled=false", "truth.conflicts='none'"]
     )
     bare, kernel = [], []
     with tempfile.TemporaryDirectory() as tmp:

@@ -52,7 +52,7 @@ NS3_SETTINGS = [
     "radio.cch.candidate_range_m=5000",  # every vehicle a candidate (the reference counts all)
     "schedules.phase_resolution_s=1e-6",  # first packets at U[0, 100 ms), continuous
     "radio.security='certificate'",  # 40 B BSM + 160 B + WSMP + LLC + MAC + FCS = 237 B (ns-3: 236)
-    "truth.ssm=false",
+    "truth.conflicts='none'",
     "output.positions=false",
 ]
 
