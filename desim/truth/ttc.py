@@ -122,6 +122,8 @@ class TtcConflicts:
         w, lane_length_m = self.world, self.bridge.lane_length_m
         rows = []
         for i, (lane, pos_m) in enumerate(zip(states.lane_id, states.lane_pos_m.tolist(), strict=True)):
+            if not lane:  # parked off the road
+                continue
             if lane.startswith(":") or lane_length_m(lane) - pos_m < JUNCTION_RANGE_M:
                 for foe in self.bridge.junction_foes(w.ids[i], JUNCTION_RANGE_M):
                     j = w.index.get(foe[0], -1)
