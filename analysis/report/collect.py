@@ -57,7 +57,7 @@ def collect(runs: pd.DataFrame, radio_variant: pd.Series) -> Collected:
 
 
 def _all_receptions(folder: Path) -> bool:
-    """Whether the run recorded every reception (output.receptions "all", the default), or has no
+    """Whether the run recorded every reception (output.receptions "all"), or has no
     aggregates to read instead (a run of an earlier desim)."""
     config, path = read_run_config(folder)
     level = config_value(config, "output.receptions", path)

@@ -54,6 +54,7 @@ NS3_SETTINGS = [
     "radio.security='certificate'",  # 40 B BSM + 160 B + WSMP + LLC + MAC + FCS = 237 B (ns-3: 236)
     "truth.conflicts='none'",
     "output.positions=false",
+    "output.receptions='all'",  # every rx row: the PDR of the BSMs generated after the warm-up
 ]
 
 
