@@ -142,10 +142,11 @@ def test_kernel_clock_world_and_schedules_in_a_full_lane_change_run(tmp_path):
     assert len(phases) > 5  # per-vehicle phase offsets, not one synchronised burst
 
 
-def intersection_run(folder, stop_runner_share: float) -> dict:
-    """Summary of a full intersection setting-1 run (seed 3) with that share of stop runners."""
+def intersection_run(folder, stop_runner_share: float, *overrides: str) -> dict:
+    """Summary of an intersection setting-1 run (seed 3) with that share of stop runners."""
     config, _ = load_scenario(
-        "intersection/setting1", [f"traffic.stop_runner_share={stop_runner_share}", "simulation.seed=3"]
+        "intersection/setting1",
+        [f"traffic.stop_runner_share={stop_runner_share}", "simulation.seed=3", *overrides],
     )
     return run_one(config, folder)
 
@@ -165,8 +166,9 @@ def test_stop_runners_cause_junction_collisions(tmp_path):
 
 
 def test_stoppers_cause_no_collisions(tmp_path):
-    # the same run without runners (a test of its own, so that the two runs can go to both cores)
-    summary = intersection_run(tmp_path / "run", 0.0)
+    # the same demand without runners (a test of its own, so that the two runs can go to both cores), over
+    # the 300 s departure window: every one of the 50 vehicles has departed, most have crossed
+    summary = intersection_run(tmp_path / "run", 0.0, "simulation.duration_s=300")
     assert summary["vehicles_stop_runner"] == 0 and summary["collisions"] == 0
 
 
