@@ -177,9 +177,10 @@ class SumoBridge:
                 Collision(t_s, c.collider, c.victim, c.type, c.lane, c.colliderSpeed, c.victimSpeed)
                 for c in (libsumo.simulation.getCollisions() if sim[tc.VAR_COLLIDING_VEHICLES_NUMBER] else ())
             ]
-            states = self._states(t_s, libsumo.vehicle.getAllSubscriptionResults())
+            results = libsumo.vehicle.getAllSubscriptionResults()
+            states = self._states(t_s, results)
             if self.leader_range_m is not None:
-                states.leaders = leaders_of(libsumo.vehicle.getAllSubscriptionResults())
+                states.leaders = leaders_of(results)
         except (libsumo.TraCIException, libsumo.FatalTraCIError) as exc:
             raise SumoError(self._error_message(exc, "SUMO failed")) from None
         return StepData(states, departed, list(sim[tc.VAR_ARRIVED_VEHICLES_IDS]), collisions)

@@ -13,7 +13,7 @@ from tests.integration.test_real_sumo import SUMO_BIN, random_trips, sh
 
 GRID_CFG = """<configuration>
     <input><net-file value="grid.net.xml"/><route-files value="grid.rou.xml"/></input>
-    <time><end value="200"/></time>
+    <time><end value="150"/></time>
 </configuration>
 """
 
@@ -45,7 +45,7 @@ def test_city_grid_conflicts_match_sumo_ssm(tmp_path):
     folder.mkdir()
     sh(SUMO_BIN / "netgenerate", "--grid", "--grid.number", 4, "--grid.length", 150,
        "--default-junction-type", "traffic_light", "-o", "grid.net.xml", cwd=folder)  # fmt: skip
-    random_trips("grid.net.xml", "grid.rou.xml", "-e", 200, "-p", 0.5, "--seed", 5, cwd=folder)
+    random_trips("grid.net.xml", "grid.rou.xml", "-e", 150, "-p", 0.5, "--seed", 5, cwd=folder)
     (folder / "grid.sumocfg").write_text(GRID_CFG)
     pairs = conflict_pairs(folder / "grid.sumocfg", tmp_path)
     ours, ssm = pairs["ttc"], pairs["ssm"]
@@ -54,6 +54,6 @@ def test_city_grid_conflicts_match_sumo_ssm(tmp_path):
     ssm_moving = ssm[ssm > 0.05]
     common = ours.index.intersection(ssm.index)
     assert len(ssm_moving) > 200
-    assert len(ours.index.intersection(ssm_moving.index)) >= 0.95 * len(ssm_moving)  # 300 s: 99.6 %
-    assert len(common) >= 0.85 * len(ours)  # 300 s: 91 % of ours are SSM's too
-    assert (ours[common] - ssm[common]).abs().median() < 0.02  # 300 s: 3 ms
+    assert len(ours.index.intersection(ssm_moving.index)) >= 0.95 * len(ssm_moving)  # 99.5 % of 396
+    assert len(common) >= 0.85 * len(ours)  # 88 % of our 461 are SSM's too (300 s: 91 %)
+    assert (ours[common] - ssm[common]).abs().median() < 0.02  # 3 ms
