@@ -28,13 +28,16 @@ class BsmSender:
         self.congestion, self.simulated = congestion, simulated
         self._planned: dict[int, tuple[float, int, bytes]] = {}
         """World row -> (instant s, message count, payload) of the current plan."""
+        self._planned_at_s = -1.0
+        """The World's time (its last SUMO step) the plan's positions were extrapolated from."""
 
     def on_plan(self, plan: list[tuple[float, np.ndarray]]) -> None:
         """Encode the BSM of every row of a schedule plan ((instant s, rows) while the World stays)."""
+        w, numbering = self.kit.world, self.kit.numbering
+        self._planned_at_s = w.t_s
         if not plan:
             self._planned = {}
             return
-        w, numbering = self.kit.world, self.kit.numbering
         rows = np.concatenate([r for _, r in plan])
         t_s = np.concatenate([np.full(len(r), t) for t, r in plan])
         motion = w.motion()
@@ -72,7 +75,7 @@ class BsmSender:
         ids = [w.ids[r] for r in rows]
         counts = [numbering.next_count(v) for v in ids]
         payloads = [self._planned_payload(r, now_s, c) for r, c in zip(rows.tolist(), counts, strict=True)]
-        if None in payloads:  # not (or differently) planned: encode here
+        if None in payloads:  # not (or differently) planned, or SUMO stepped since the plan: encode here
             z_m = w.motion().at_rows(now_s, rows)  # positions at the generation instant, between SUMO steps
             payloads = self._encode(ids, rows, z_m, now_s, np.array(counts))
         for i, vid in enumerate(ids):
@@ -83,6 +86,7 @@ class BsmSender:
 
     def _planned_payload(self, row: int, now_s: float, count: int) -> bytes | None:
         planned = self._planned.get(row)
-        if planned is None or abs(planned[0] - now_s) > 0.5e-6 or planned[1] != count:
+        stale = self.kit.world.t_s != self._planned_at_s  # a SUMO step since: positions have moved on
+        if stale or planned is None or abs(planned[0] - now_s) > 0.5e-6 or planned[1] != count:
             return None
         return planned[2]
