@@ -70,6 +70,9 @@ class TtcConflicts:
         self._open: dict[tuple[str, str], list] = {}
         """(ego, foe) in id order -> [first, last instant below the threshold, min TTC, its instant, x, y]."""
         self._pairs: set[tuple[str, str]] = set()
+        """Pairs with a written conflict whose two vehicles may still meet again (both on the road)."""
+        self._pairs_gone = 0
+        """Pairs with a written conflict of which a vehicle has left (vehicle ids are never reused)."""
         self._next_sweep_s = SWEEP_PERIOD_S
         self.min_ttc_s: float | None = None
 
@@ -92,6 +95,7 @@ class TtcConflicts:
         if t_s >= self._next_sweep_s - 1e-9:
             self._next_sweep_s += SWEEP_PERIOD_S
             self._close(lambda c: c[1] < t_s - EXTRA_TIME_S)
+            self._forget_gone_pairs()
 
     def _following(self, states) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(follower rows, leader rows, TTC, gap) of every vehicle and each vehicle ahead of it on its route
@@ -165,8 +169,16 @@ class TtcConflicts:
             self._pairs.add(key)
             self.min_ttc_s = ttc if self.min_ttc_s is None else min(self.min_ttc_s, ttc)
 
+    def _forget_gone_pairs(self) -> None:
+        """Count, then drop, the written pairs of which a vehicle has left: memory stays bounded by the
+        vehicles on the road, not by every conflict of the run."""
+        index = self.world.index
+        gone = [p for p in self._pairs if (p[0] not in index or p[1] not in index) and p not in self._open]
+        self._pairs.difference_update(gone)
+        self._pairs_gone += len(gone)
+
     def finish(self) -> None:
         self._close(lambda c: True)
 
     def summary(self) -> dict[str, object]:
-        return {"min_ttc_s": self.min_ttc_s, "conflicts": len(self._pairs)}
+        return {"min_ttc_s": self.min_ttc_s, "conflicts": self._pairs_gone + len(self._pairs)}

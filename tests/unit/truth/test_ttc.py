@@ -85,3 +85,25 @@ def test_a_closing_episode_becomes_two_rows_once_it_has_been_over_for_the_extra_
     )
     assert rows[0]["x_m"] == pytest.approx(120.0)  # the follower's front moved by the 20 m gap
     assert conflicts.summary() == {"min_ttc_s": pytest.approx(2.0), "conflicts": 1}
+
+
+def test_a_written_pair_is_forgotten_but_still_counted_once_a_vehicle_has_left():
+    world = World()
+    table = types.SimpleNamespace(append=lambda **row: None)
+    conflicts = TtcConflicts(world=world, bridge=Road, table=table, threshold_s=3.0)
+    name, dtype, default, hook = TtcConflicts.column(Road)
+    world.add_static_column(name, dtype, default)
+    for vid in ("f", "l"):
+        world.depart(vid, length_m=5.0, **hook(vid))
+    for k in range(1, 71):  # a conflict at 0.1 s, written at the 6 s sweep
+        conflicts.on_step(_step(world, round(0.1 * k, 1), [100.0, 125.0], [20.0 if k == 1 else 10.0, 10.0]))
+    assert conflicts._pairs == {("f", "l")}
+    world.retire("l")
+    alone = VehicleStates(
+        t_s=8.0, ids=["f"], front_xy_m=np.array([[180.0, 0.0]]), angle_deg=np.array([90.0]),
+        speed_mps=np.array([10.0]), accel_mps2=np.zeros(1), lane_index=np.zeros(1, dtype=np.int16),
+        lane_id=["a"], lane_pos_m=np.array([180.0]), leaders=([""], np.array([-1.0])),
+    )  # fmt: skip
+    world.update(alone)
+    conflicts.on_step(types.SimpleNamespace(states=alone))  # the 8 s sweep
+    assert not conflicts._pairs and conflicts.summary()["conflicts"] == 1
