@@ -3,12 +3,13 @@
 from pathlib import Path
 from typing import Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from desim.config.apps import ApplicationSpec
 from desim.config.av import ControlSection, FusionSection, PerceptionSection
 from desim.config.radio import RadioSection
 from desim.config.section import Section
+from desim.sumo import extra_args
 
 DEFAULT_STEP_LENGTH_S = 0.1  # thesis 4.1: SUMO step 100 ms
 
@@ -32,7 +33,16 @@ class SumoSection(Section):
     check_junctions: bool = True
     """SUMO --collision.check-junctions: collisions inside junctions count too."""
     extra_args: list[str] = []
-    """Passed to SUMO as they are, after desim's own options."""
+    """Passed to SUMO after desim's own options; outputs they name go into the run's sumo/ folder and
+    GUI-only options are dropped (desim.sumo.extra_args). Options desim sets are refused."""
+
+    @field_validator("extra_args")
+    @classmethod
+    def _passable(cls, args: list[str]) -> list[str]:
+        reason = extra_args.refused(args)
+        if reason:
+            raise ValueError(reason)
+        return args
 
 
 class DemandSection(Section):
@@ -137,6 +147,13 @@ class ScenarioConfig(Section):
     output: OutputSection = OutputSection()
     applications: list[ApplicationSpec] = []
     """User applications (desim.apps), hosted in this order."""
+
+    @model_validator(mode="after")
+    def _routes_given_once(self):
+        """With [demand] desim passes the generated routes as --route-files: SUMO takes it only once."""
+        if self.demand is not None and "route-files" in extra_args.option_names(self.sumo.extra_args):
+            raise ValueError("sumo.extra_args: --route-files is set by desim when [demand] generates routes")
+        return self
 
     @model_validator(mode="after")
     def _miss_episodes_fit_the_sensing_rate(self):

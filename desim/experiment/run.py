@@ -161,7 +161,7 @@ def _bridge(
     notes: Callable[[str], None],
 ) -> SumoBridge:
     """The run's SUMO, started from the run's copy of the configuration (desim.sumo.sumocfg)."""
-    prepared = sumocfg.prepare(config.scenario.sumo_config, folder)
+    prepared = sumocfg.prepare(config.scenario.sumo_config, folder, config.sumo.extra_args)
     sumocfg.write_readme(prepared, folder / "sumo")
     for text in prepared.notes():
         notes(text)
@@ -176,7 +176,7 @@ def _bridge(
         route_files=route_files,
         collision_action=config.sumo.collision_action,
         check_junctions=config.sumo.check_junctions,
-        extra_args=ssm_args(config.truth, folder) + list(config.sumo.extra_args),
+        extra_args=ssm_args(config.truth, folder) + list(prepared.extra_args),
         leader_range_m=LEADER_RANGE_M if config.truth.conflicts == "ttc" else None,
     )
 

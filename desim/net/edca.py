@@ -114,6 +114,7 @@ class EdcaMac(SenseListener):
     def _functions(self, device: int) -> dict[str, Backoff]:
         fns = self.functions.get(device)
         if fns is None:
+            self._forget_departed()
             first = 1 if "DCF" in self.params else 0
             fns = self.functions[device] = {
                 key: Backoff(device, key, SIFS_US + p.aifsn * SLOT_US, first)
@@ -125,6 +126,18 @@ class EdcaMac(SenseListener):
                 )
             self.sense.ensure(device + 1)
         return fns
+
+    def _forget_departed(self) -> None:
+        """Drop the functions of devices that left with nothing pending (no event refers to them, and they
+        never send again), so that the MAC's state is bounded by the devices present, not the run's."""
+        present = self.medium.devices.present
+        gone = [
+            d
+            for d, fns in self.functions.items()
+            if not present[d] and all(f.counter is None and not f.queue for f in fns.values())
+        ]
+        for device in gone:
+            del self.functions[device]
 
     def enqueue(self, frame: Frame) -> None:
         """Queue a frame (dropped and reported if the device's queue is full); send it at once if its

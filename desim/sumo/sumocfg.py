@@ -5,8 +5,9 @@ What the copy changes (each said in a note and in RUN/sumo/README.md):
   a missing file is an error) and none has an effect without a GUI;
 - relative input paths become absolute (SUMO resolves them against the configuration's folder, which
   the copy leaves);
-- output files (tripinfo-output, <log>, ... and meandata/detector `file=` attributes of additional
-  files, see desim.sumo.additionals) go into RUN/sumo/ (desim.sumo.outputs);
+- output files (tripinfo-output, <log>, ... and meandata/detector `file=` attributes of additional and
+  route files and the files they include, see desim.sumo.additionals) go into RUN/sumo/
+  (desim.sumo.outputs), as do those named in `sumo.extra_args` (desim.sumo.extra_args);
 - <begin> is kept: the run's t = 0 is SUMO's begin (our choice: desim's tables count seconds from the
   start of the run; SUMO's own outputs keep SUMO's clock). The end is given by desim (bridge).
 """
@@ -17,36 +18,16 @@ from xml.etree import ElementTree
 
 from desim.errors import ConfigError
 from desim.sumo import additionals
+from desim.sumo.extra_args import rewrite as extra_args_rewrite
+from desim.sumo.option_names import (
+    COPIED_IF_OUTPUTS,
+    GUI_ONLY_OPTIONS,
+    INPUT_FILE_OPTIONS,
+    OUTPUT_FILE_OPTIONS,
+    SYNONYMS,
+)
 from desim.sumo.outputs import OutputPlacer
 
-GUI_ONLY_OPTIONS = frozenset(
-    "gui-settings-file quit-on-end game game.mode start delay breakpoints edgedata-files"  # noqa: SIM905 (a word list)
-    " alternative-net-file selection-file demo disable-textures registry-viewport window-size"
-    " window-pos tracker-interval gui-testing gui-testing-debug gui-testing.setting-output osg-view".split()
-)
-"""The <gui_only> section of `sumo --save-template` (SUMO 1.28), plus osg-view (sumo-gui built with
-OpenSceneGraph). Options inside a <gui_only> element are dropped too."""
-INPUT_FILE_OPTIONS = frozenset(
-    "net-file route-files additional-files weight-files load-state"  # noqa: SIM905 (a word list)
-    " fcd-output.filter-edges.input-file device.ssm.filter-edges.input-file astar.all-distances"
-    " astar.landmark-distances phemlight-path device.fcd-replay.files".split()
-)
-"""Input options of type FILE in `sumo --save-schema` (SUMO 1.28)."""
-OUTPUT_FILE_OPTIONS = frozenset(
-    "netstate-dump emission-output battery-output elechybrid-output chargingstations-output"  # noqa: SIM905 (a word list)
-    " overheadwiresegments-output substations-output fcd-output person-fcd-output full-output"
-    " queue-output vtk-output amitran-output summary-output person-summary-output tripinfo-output"
-    " personinfo-output vehroute-output personroute-output link-output railsignal-block-output"
-    " railsignal-vehicle-output bt-output lanechange-output stop-output collision-output"
-    " edgedata-output lanedata-output statistic-output deadlock-output save-state.files save-state.prefix"
-    " pedestrian.jupedsim.wkt pedestrian.jupedsim.py device.rerouting.output log message-log"
-    " error-log device.taxi.dispatch-algorithm.output device.taxi.idle-algorithm.output"
-    " device.ssm.file device.toc.file".split()
-)
-"""Output options naming a file in `sumo --save-schema` (SUMO 1.28): FILE options of <output>, <report>,
-routing and taxi devices, and the string-typed device.ssm.file / device.toc.file."""
-SYNONYMS = {"net": "net-file", "routes": "route-files", "additional": "additional-files", "log-file": "log"}
-"""Long synonyms SUMO accepts for these options (`sumo --help`)."""
 GUI_SECTION = "gui_only"
 
 
@@ -63,13 +44,15 @@ class PreparedConfig:
     outputs: dict[Path, Path]
     """Original output path -> its file in RUN/sumo/."""
     copies: dict[Path, Path]
-    """Original additional file -> its copy in RUN/sumo/input/."""
+    """Original additional or route file -> its copy in RUN/sumo/input/."""
+    extra_args: tuple[str, ...] = ()
+    """`sumo.extra_args` as SUMO gets them (outputs placed, GUI-only options dropped)."""
 
     def notes(self) -> list[str]:
         """What a user should be told about the rewrite (nothing for a configuration it leaves alone)."""
         notes = []
         if self.dropped:
-            notes.append(f"{self.original.name}: GUI-only options ignored: {', '.join(self.dropped)}")
+            notes.append(f"GUI-only SUMO options ignored: {', '.join(self.dropped)}")
         if self.outputs:
             names = ", ".join(p.name for p in self.outputs.values())
             notes.append(f"SUMO's outputs go into the run folder's sumo/ ({names}); see sumo/README.md")
@@ -98,8 +81,9 @@ def configured_time_s(sumocfg: Path, option: str) -> float | None:
     return None if node is None else sumo_time_s(node.get("value"), f"{sumocfg.name}: <{option}>")
 
 
-def prepare(sumocfg: Path, run_folder: Path) -> PreparedConfig:
-    """Write the run's copy of `sumocfg` (and of additional files with outputs) under RUN/sumo/."""
+def prepare(sumocfg: Path, run_folder: Path, extra_args: list[str] = ()) -> PreparedConfig:
+    """Write the run's copy of `sumocfg` (and of additional and route files with outputs) under RUN/sumo/,
+    and rewrite `extra_args` (the scenario's sumo.extra_args, paths relative to the working directory)."""
     tree = _parse(sumocfg)
     sumo_dir = run_folder / "sumo"
     input_dir = sumo_dir / "input"
@@ -107,6 +91,12 @@ def prepare(sumocfg: Path, run_folder: Path) -> PreparedConfig:
     placer, base = OutputPlacer(sumo_dir), sumocfg.parent
     dropped: list[str] = []
     copies: dict[Path, Path] = {}
+
+    def copy_if_outputs(path: Path) -> Path:
+        if path not in copies and path.is_file() and additionals.has_outputs(path):
+            additionals.copy_with_outputs_placed(path, placer, input_dir, copies)
+        return copies.get(path, path)
+
     for section in list(tree.getroot()):
         for node in [section, *section]:
             if node.get("value") is None:
@@ -117,27 +107,21 @@ def prepare(sumocfg: Path, run_folder: Path) -> PreparedConfig:
                 dropped.append(name)
             elif name in OUTPUT_FILE_OPTIONS:
                 node.set("value", placer.place(node.get("value"), base))
-            elif name == "additional-files":
-                node.set(
-                    "value",
-                    ",".join(str(_additional(p, placer, input_dir, copies)) for p in _paths(node, base)),
-                )
+            elif name in COPIED_IF_OUTPUTS:
+                node.set("value", ",".join(str(copy_if_outputs(p)) for p in _paths(node, base)))
             elif name in INPUT_FILE_OPTIONS:
                 node.set("value", ",".join(str(p) for p in _paths(node, base)))
+    args, dropped_args = extra_args_rewrite(list(extra_args), placer, copy_if_outputs, Path.cwd())
     begin_s = configured_time_s(sumocfg, "begin") or 0.0
     path = input_dir / sumocfg.name
     tree.write(path, encoding="UTF-8", xml_declaration=True)
-    return PreparedConfig(path, sumocfg, begin_s, tuple(dropped), dict(placer.placed), copies)
+    return PreparedConfig(
+        path, sumocfg, begin_s, (*dropped, *dropped_args), dict(placer.placed), copies, tuple(args)
+    )
 
 
 def _paths(node: ElementTree.Element, base: Path) -> list[Path]:
     return [(base / name).resolve() for name in node.get("value").replace(",", " ").split()]
-
-
-def _additional(path: Path, placer: OutputPlacer, input_dir: Path, copies: dict[Path, Path]) -> Path:
-    if path not in copies and path.is_file() and additionals.has_outputs(path):
-        copies[path] = additionals.copy_with_outputs_placed(path, placer, input_dir)
-    return copies.get(path, path)
 
 
 def _parse(sumocfg: Path) -> ElementTree.ElementTree:
@@ -162,7 +146,7 @@ def write_readme(prepared: PreparedConfig, folder: Path) -> Path:
         "Output files (original path -> file here):",
         *(f"- `{src}` -> `{dst.name}`" for src, dst in prepared.outputs.items()),
         "",
-        "Additional files copied with their outputs redirected (original -> copy):",
+        "Additional and route files copied with their outputs redirected (original -> copy):",
         *(f"- `{src}` -> `input/{dst.name}`" for src, dst in prepared.copies.items()),
     ]
     path = folder / "README.md"

@@ -133,7 +133,8 @@ def test_generated_grid_with_traffic_lights(grid_city, tmp_path, cli):
 
 RANDOM_CFG = """<configuration>
     <input><net-file value="rand.net.xml"/>
-        <route-files value="cars.rou.xml,peds.rou.xml,bus.rou.xml"/></input>
+        <route-files value="cars.rou.xml,peds.rou.xml,bus.rou.xml"/>
+        <additional-files value="wrap.add.xml"/></input>
     <time><end value="60"/></time>
     <output><tripinfo-output value="tripinfo.xml"/><personinfo-output value="persons.xml"/></output>
 </configuration>
@@ -155,19 +156,30 @@ def random_city(tmp_path) -> Path:
     random_trips("rand.net.xml", "bus.rou.xml", "-e", 60, "-p", 10, "--vehicle-class", "bus",
                  "--prefix", "bus", "--seed", 4, cwd=folder)  # fmt: skip
     (folder / "rand.sumocfg").write_text(RANDOM_CFG)
+    (folder / "wrap.add.xml").write_text('<additional><include href="more/edges.add.xml"/></additional>')
+    (folder / "more").mkdir()
+    (folder / "more" / "edges.add.xml").write_text(
+        '<additional><edgeData id="e" period="30" file="rand-edges.xml"/></additional>'
+    )
     return folder / "rand.sumocfg"
 
 
-def test_generated_random_city_with_persons_and_buses(random_city, tmp_path, cli):
-    """Persons are not vehicles (no role, no V2X); buses get roles like any vehicle."""
-    out = tmp_path / "run"
-    summary = run_config(cli, random_city, out)
+def test_generated_random_city_with_persons_and_buses(random_city, tmp_path, cli, monkeypatch):
+    """Persons are not vehicles (no role, no V2X); buses get roles like any vehicle. Meandata in an
+    included additional file and an output named in sumo.extra_args (relative to the working folder)
+    land in RUN/sumo/ too."""
+    out, cwd = tmp_path / "run", tmp_path / "cwd"
+    cwd.mkdir()
+    monkeypatch.chdir(cwd)
+    extra = ("--set", "sumo.extra_args=['--vehroute-output', 'routes-out.xml', '--time-to-teleport', '-1']")
+    summary = run_config(cli, random_city, out, *extra)
+    assert not list(cwd.iterdir()), "an output of sumo.extra_args landed in the working folder"
     assert summary["sim_time_s"] == pytest.approx(60.0)
     assert summary["vehicles_av"] >= 5 and summary["vehicles_connected"] >= 5
     ids = pq.read_table(out / "vehicles.parquet").column("vehicle_id").to_pylist()
     assert not [i for i in ids if i.startswith("ped")], "a person became a V2X vehicle"
     assert [i for i in ids if i.startswith("bus")], "no bus departed"
-    assert {"tripinfo.xml", "persons.xml"} <= sumo_outputs(out)
+    assert {"tripinfo.xml", "persons.xml", "rand-edges.xml", "routes-out.xml"} <= sumo_outputs(out)
 
 
 def test_console_run_failing_mid_run_prints_one_line(tmp_path):

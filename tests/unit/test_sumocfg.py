@@ -12,7 +12,7 @@ import pytest
 
 from desim.errors import ConfigError
 from desim.experiment.guard import run_guarded
-from desim.sumo import sumocfg
+from desim.sumo import extra_args, option_names, sumocfg
 from desim.sumo.outputs import OutputPlacer
 from desim.sumo.preflight import SUMO_BINARY
 
@@ -51,7 +51,7 @@ def options(path: Path) -> dict[str, str]:
 def test_gui_only_options_are_dropped_and_said(prepared):
     assert set(prepared.dropped) == {"gui-settings-file", "quit-on-end", "delay"}
     assert not {"gui-settings-file", "quit-on-end", "delay"} & set(options(prepared.path))
-    assert "GUI-only options ignored" in prepared.notes()[0]
+    assert "GUI-only SUMO options ignored" in prepared.notes()[0]
 
 
 def test_inputs_become_absolute_and_outputs_go_into_the_run(prepared, tmp_path):
@@ -76,6 +76,82 @@ def test_additional_file_with_outputs_is_copied_with_its_inputs_absolute(prepare
     assert files[3] == str(sumo_dir / "dump-2.xml"), "another file of the same name gets its own"
 
 
+def test_included_files_and_route_files_with_outputs_are_copied(tmp_path):
+    """An <include>d file with outputs (nested) is copied and its copy included; a route file with a
+    device output parameter is copied; files without outputs stay the originals."""
+    scenario = tmp_path / "scenario"
+    (scenario / "sub").mkdir(parents=True)
+    (scenario / "c.sumocfg").write_text(
+        '<configuration><input><net-file value="a.net.xml"/><route-files value="r.rou.xml,plain.rou.xml"/>'
+        '<additional-files value="top.add.xml"/></input></configuration>'
+    )
+    (scenario / "top.add.xml").write_text('<additional><include href="sub/mid.add.xml"/></additional>')
+    (scenario / "sub" / "mid.add.xml").write_text(
+        '<additional><include href="leaf.add.xml"/><include href="none.add.xml"/></additional>'
+    )
+    (scenario / "sub" / "leaf.add.xml").write_text(
+        '<additional><laneData id="l" file="lanes.xml"/></additional>'
+    )
+    (scenario / "sub" / "none.add.xml").write_text("<additional/>")
+    (scenario / "r.rou.xml").write_text(
+        '<routes><vType id="t"><param key="device.ssm.file" value="out/ssm-t.xml"/></vType></routes>'
+    )
+    (scenario / "plain.rou.xml").write_text("<routes/>")
+    prepared = sumocfg.prepare(scenario / "c.sumocfg", tmp_path / "run")
+    sumo_dir = tmp_path / "run" / "sumo"
+    got = options(prepared.path)
+    routes = got["route-files"].split(",")
+    assert routes[1] == str(scenario / "plain.rou.xml")
+    param = ElementTree.parse(routes[0]).getroot().find("vType/param")
+    assert param.get("value") == str(sumo_dir / "ssm-t.xml")
+    mid = ElementTree.parse(got["additional-files"]).getroot().find("include").get("href")
+    hrefs = [e.get("href") for e in ElementTree.parse(mid).getroot()]
+    assert hrefs[1] == str(scenario / "sub" / "none.add.xml"), "an include without outputs stays the original"
+    leaf = ElementTree.parse(hrefs[0]).getroot().find("laneData")
+    assert leaf.get("file") == str(sumo_dir / "lanes.xml")
+    assert set(prepared.copies) == {
+        scenario / "r.rou.xml",
+        scenario / "top.add.xml",
+        scenario / "sub" / "mid.add.xml",
+        scenario / "sub" / "leaf.add.xml",
+    }
+
+
+def test_extra_args_outputs_are_placed_and_gui_options_dropped(tmp_path, monkeypatch):
+    scenario = tmp_path / "scenario"
+    scenario.mkdir()
+    (scenario / "c.sumocfg").write_text(
+        '<configuration><input><net-file value="a.net.xml"/></input></configuration>'
+    )
+    (tmp_path / "det.add.xml").write_text('<additional><edgeData id="e" file="e.xml"/></additional>')
+    monkeypatch.chdir(tmp_path)
+    extra = ["--tripinfo-output=trips.xml", "--time-to-teleport", "-1", "-a", "det.add.xml", "--verbose",
+             "--delay", "20", "-l", "logs/s.log"]  # fmt: skip
+    prepared = sumocfg.prepare(scenario / "c.sumocfg", tmp_path / "run", extra)
+    sumo_dir = tmp_path / "run" / "sumo"
+    copy = prepared.copies[tmp_path / "det.add.xml"]
+    assert prepared.extra_args == (
+        f"--tripinfo-output={sumo_dir / 'trips.xml'}", "--time-to-teleport", "-1", "-a", str(copy),
+        "--verbose", "-l", str(sumo_dir / "s.log"),
+    )  # fmt: skip
+    assert ElementTree.parse(copy).getroot().find("edgeData").get("file") == str(sumo_dir / "e.xml")
+    assert prepared.dropped == ("delay",) and "GUI-only SUMO options ignored: delay" in prepared.notes()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--end", "100"], "--end is set by desim; set simulation.duration_s instead"),
+        (["-b=5"], "-b is set by desim; set the <begin> of scenario.sumo_config instead"),
+        (["--seed", "3"], "--seed is set by desim; set simulation.seed instead"),
+        (["trips.xml"], "'trips.xml' is not an option"),
+    ],
+)
+def test_extra_args_desim_sets_are_refused_in_one_line(args, message):
+    assert extra_args.refused(args).startswith(message)
+    assert extra_args.refused(["--verbose", "--time-to-teleport", "-1", "--fcd-output", "f.xml"]) is None
+
+
 def test_output_placer_keeps_devices_and_sockets():
     placer = OutputPlacer(Path("/run/sumo"))
     assert (
@@ -98,10 +174,10 @@ def test_option_lists_match_the_installed_sumo(tmp_path):
     subprocess.run([SUMO_BINARY, "--save-template", tmp_path / "t.xml"], capture_output=True, check=True)
     subprocess.run([SUMO_BINARY, "--save-schema", tmp_path / "s.xsd"], capture_output=True, check=True)
     gui = {n.tag for n in ElementTree.parse(tmp_path / "t.xml").getroot().find("gui_only")}
-    assert gui == sumocfg.GUI_ONLY_OPTIONS - {"osg-view"}
+    assert gui == option_names.GUI_ONLY_OPTIONS - {"osg-view"}
     schema = (tmp_path / "s.xsd").read_text()
     file_options = set(re.findall(r'name="([\w.\-]+)" type="fileOptionType"', schema))
-    known = sumocfg.INPUT_FILE_OPTIONS | sumocfg.OUTPUT_FILE_OPTIONS | sumocfg.GUI_ONLY_OPTIONS
+    known = option_names.INPUT_FILE_OPTIONS | option_names.OUTPUT_FILE_OPTIONS | option_names.GUI_ONLY_OPTIONS
     assert file_options - known == set()
 
 

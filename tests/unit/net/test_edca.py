@@ -303,3 +303,20 @@ def test_a_device_waits_eifs_after_a_reception_it_failed_to_decode(interfered):
         (start,) = starts_of(h, 0)
         offsets.add(us(start) - us(0.010 + FRAME_S + VO_AIFS_S + (120e-6 if interfered else 0.0)))
     assert offsets == {k * SLOT_US for k in range(4)}  # then the backoff, 0..3 slots of AC_VO
+
+
+def test_functions_of_departed_devices_are_dropped_once_nothing_is_pending():
+    """The MAC's per-device state is bounded by the devices present: a device that left is forgotten when
+    a new device first contends, unless a countdown of its own is still pending."""
+    h = Harness([[0, 0], [50, 0], [100, 0]], mac="edca")
+    mac = h.macs["cch"]
+    enqueue_at(h, 0.010, sender=0)
+    enqueue_at(h, 0.010, sender=1)  # same instant: backoff, then its post-backoff pending a while
+    h.kernel.run()
+    assert set(mac.functions) == {0, 1}
+    h.devices.remove("d0", 0.02)
+    h.devices.remove("d1", 0.02)
+    enqueue_at(h, 0.030, sender=2)
+    h.kernel.run()
+    assert set(mac.functions) == {2}, "departed devices with nothing pending are kept"
+    assert len(starts_of(h, 2)) == 1
