@@ -82,8 +82,9 @@ def write_road(folder: Path, vehicles: int) -> Path:
     return cfg
 
 
-def bare_stepping_s(config, steps: int, folder: Path) -> tuple[float, float]:
-    """Wall and CPU seconds of `steps` libsumo steps with the kernel's subscriptions (same SUMO seed)."""
+def bare_stepping_s(config, steps: int, folder: Path) -> tuple[float, float, int]:
+    """Wall and CPU seconds of `steps` libsumo steps with the kernel's subscriptions (same SUMO seed), and
+    the vehicle-steps (vehicles in the network summed over the steps)."""
     seed = RngStreams(config.simulation.seed).integer("sumo")
     bridge = SumoBridge(
         config.scenario.sumo_config, config.simulation.step_length_s, seed=seed, log_path=folder / "bare.log"
@@ -91,14 +92,15 @@ def bare_stepping_s(config, steps: int, folder: Path) -> tuple[float, float]:
     libsumo.start(["sumo", *bridge.args, "--end", "-1"])
     libsumo.simulation.subscribe(list(SIM_VARS))
     wall0, cpu0 = time.perf_counter(), time.process_time()
+    vehicle_steps = 0
     for _ in range(steps):
         libsumo.simulationStep()
         for vid in libsumo.simulation.getSubscriptionResults()[tc.VAR_DEPARTED_VEHICLES_IDS]:
             libsumo.vehicle.subscribe(vid, list(VEHICLE_VARS))
-        libsumo.vehicle.getAllSubscriptionResults()
+        vehicle_steps += len(libsumo.vehicle.getAllSubscriptionResults())
     wall_s, cpu_s = time.perf_counter() - wall0, time.process_time() - cpu0
     libsumo.close()
-    return wall_s, cpu_s
+    return wall_s, cpu_s, vehicle_steps
 
 
 def measure(vehicles: int, duration_s: float, radio_only: bool) -> dict[str, object]:
@@ -112,7 +114,7 @@ def measure(vehicles: int, duration_s: float, radio_only: bool) -> dict[str, obj
             overrides.append("perception.enabled=false")
         config, _ = load_scenario(SCENARIO / "dense_road.toml", overrides)
         steps = round(duration_s / config.simulation.step_length_s)
-        bare_wall_s, bare_cpu_s = bare_stepping_s(config, steps, tmp)
+        bare_wall_s, bare_cpu_s, _ = bare_stepping_s(config, steps, tmp)
         wall0, cpu0 = time.perf_counter(), time.process_time()
         summary = run_one(config, tmp / "run")
         wall_s, cpu_s = time.perf_counter() - wall0, time.process_time() - cpu0

@@ -47,7 +47,7 @@ def main() -> None:
             overrides.append(f"output.receptions='{args.receptions}'")
         config, _ = load_scenario(str(cfg), [*overrides, f"simulation.seed={args.seed}"])
         steps = round(DURATION_S / config.simulation.step_length_s)
-        bare_wall_s, bare_cpu_s = bare_stepping_s(config, steps, tmp)
+        bare_wall_s, bare_cpu_s, _ = bare_stepping_s(config, steps, tmp)
         wall0, cpu0 = time.perf_counter(), time.process_time()
         summary = run_one(config, tmp / "run")
         wall_s, cpu_s = time.perf_counter() - wall0, time.process_time() - cpu0

@@ -131,11 +131,16 @@ _NS3_TABLE = Path(__file__).with_name("ns3_table_log_success_per_bit.txt")
 by rate and SINR (0.05 dB steps, -5..30 dB), from benchmarks/validation/ns3_error_rates.cc (log)."""
 
 
+LN_SUCCESS_FLOOR = -50.0
+"""ln success per bit is floored here (success 0 for any chunk beyond a bit, no underflow to -inf)."""
+
+
 @cache
 def _ns3_table() -> dict[float, tuple[np.ndarray, np.ndarray]]:
-    """rate -> (SINR dB, ln success per bit): of 1910-bit chunks, of 24-bit ones where those underflow."""
+    """rate -> (SINR dB, ln success per bit, floored at LN_SUCCESS_FLOOR): of 1910-bit chunks, of 24-bit
+    ones where those underflow."""
     data = np.loadtxt(_NS3_TABLE)
-    per_bit = np.where(data[:, 2] > -1e299, data[:, 2], data[:, 3])
+    per_bit = np.maximum(np.where(data[:, 2] > -1e299, data[:, 2], data[:, 3]), LN_SUCCESS_FLOOR)
     return {rate: (data[data[:, 0] == rate, 1], per_bit[data[:, 0] == rate]) for rate in RATES_MBPS}
 
 
@@ -151,7 +156,5 @@ class Ns3TableErrorRate(ErrorRateModel):
         snr_db, per_bit = (
             scalar_lookup(table, rate_mbps) or table[float(RATES_MBPS[int(rate_index(rate_mbps))])]
         )
-        g = np.interp(
-            np.asarray(sinr_db, dtype=float), snr_db, np.maximum(per_bit, -50.0), left=-50.0, right=0.0
-        )
+        g = np.interp(np.asarray(sinr_db, dtype=float), snr_db, per_bit, left=LN_SUCCESS_FLOOR, right=0.0)
         return np.exp(np.asarray(bits, dtype=float) * g)

@@ -54,8 +54,8 @@ class ChannelSense:
         """[n] float, s: start of each device's latest idle period (kept while busy)."""
         self.busy_since_s = np.zeros(0)
         """[n] float, s: start of each device's latest busy period."""
-        self._frames: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        """tx_id -> (its tracked candidates, their power, those at or above the preamble threshold)."""
+        self._frames: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        """tx_id -> (its tracked candidates, their power, whether that reaches the preamble threshold)."""
         self.eifs_until_s = np.zeros(0)
         """[n] float, s: after a failed reception, its end + EIFS_EXTRA_US (AIFS counts from there)."""
 
@@ -89,34 +89,34 @@ class ChannelSense:
         self.eifs_until_s[failed] = t_s + EIFS_EXTRA_US / 1e6
 
     def change(self, tx, sign: int, t_s: float) -> None:
-        """Add (sign 1, at its start) or remove (sign -1, at its end) a frame, then report changes."""
+        """Add (sign 1, at its start) or remove (sign -1, at its end) a frame, then report changes. The
+        state of the frame's tracked candidates is gathered once, updated and scattered back."""
         cand, sender = tx.candidates, tx.frame.device
         if len(tx.power_mw) > len(self.busy) or sender >= len(self.busy):
             self.ensure(max(len(tx.power_mw), sender + 1))
+        self.sending[sender] += sign
         if sign > 0:
             power = tx.power_mw[cand]
             keep = power >= self.track_mw
             cand, power = cand[keep], power[keep]
-            detected = cand[power >= self.preamble_mw]
-            self._frames[tx.tx_id] = cand, power, detected
-            self.power_mw[cand] += power
+            strong = power >= self.preamble_mw
+            self._frames[tx.tx_id] = cand, power, strong
+            power_mw = self.power_mw[cand] + power
+            on_air = self.on_air[cand] + 1
+            detected = self.detected[cand] + strong
         else:
-            cand, power, detected = self._frames.pop(tx.tx_id)
-            self.power_mw[cand] -= power
-        self.on_air[cand] += sign
-        self.detected[detected] += sign
-        self.sending[sender] += sign
-        if sign < 0:
-            self.power_mw[cand[self.on_air[cand] == 0]] = 0.0  # no residue of float sums
+            cand, power, strong = self._frames.pop(tx.tx_id)
+            power_mw = self.power_mw[cand] - power
+            on_air = self.on_air[cand] - 1
+            power_mw[on_air == 0] = 0.0  # no residue of float sums
+            detected = self.detected[cand] - strong
+        self.power_mw[cand], self.on_air[cand], self.detected[cand] = power_mw, on_air, detected
+        sensed = (detected > 0) | (power_mw >= self.energy_mw)
+        was_busy = self.busy[cand]
         if sign > 0:  # only idle -> busy: the candidates sensing it now
-            changed = cand[
-                ~self.busy[cand] & ((self.detected[cand] > 0) | (self.power_mw[cand] >= self.energy_mw))
-            ]
+            changed = cand[sensed & ~was_busy]
         else:  # only busy -> idle
-            busy = (
-                (self.detected[cand] > 0) | (self.power_mw[cand] >= self.energy_mw) | (self.sending[cand] > 0)
-            )
-            changed = cand[self.busy[cand] & ~busy]
+            changed = cand[was_busy & ~(sensed | (self.sending[cand] > 0))]
         sender_busy = (
             self.sending[sender] > 0 or self.detected[sender] > 0 or self.power_mw[sender] >= self.energy_mw
         )
