@@ -2,7 +2,7 @@
 
 `fkk_in`: Ingolstadt's city centre (an OSM network, traffic-light programs, 0.2 s steps, about 50
 vehicles at once); `A10KW`: a stretch of the A10 motorway near Berlin (0.5 s steps, about 1,000
-vehicles at once by 1,800 s). Each runs as `desim run` does on a bare .sumocfg (defaults otherwise) with
+vehicles at once by 800 s). Each runs as `desim run` does on a bare .sumocfg (defaults otherwise) with
 30 % AVs and 30 % connected vehicles for `--duration-s` simulated seconds from the scenario's begin, next
 to bare libsumo stepping of the run's own copy of the same configuration (desim.sumo.sumocfg: GUI-only
 options dropped, outputs redirected), measured in the same process. CPU time is this process's (SUMO runs
@@ -26,8 +26,9 @@ from desim.experiment.run import run_one
 from desim.sumo import sumocfg
 
 GAME = Path(SUMO_HOME) / "tools" / "game"
-SCENARIOS = {"fkk_in": 180.0, "A10KW": 600.0}
-"""Scenario -> default simulated duration (s): fkk_in's whole configured run; 600 s of A10KW's 1,800."""
+SCENARIOS = {"fkk_in": 180.0, "A10KW": 120.0}
+"""Scenario -> default simulated duration (s): fkk_in's whole configured run; A10KW's first 120 s of 1,800
+(about 250 vehicles at once by then, 380 by 200 s)."""
 ROLES = ["roles.av_share=0.3", "roles.connected_share=0.3"]
 
 
