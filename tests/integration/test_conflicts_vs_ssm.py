@@ -2,7 +2,9 @@
 device (truth.conflicts = "ssm") on the same runs: which truth finds the conflicts does not change the
 traffic, so both see the same trajectories. Pairs of vehicles with a conflict (TTC below 3 s) and their
 minimum TTC are compared: on a highway with a hard brake (the EEBL study) and in a generated city grid
-with traffic lights (crossing, merging and following conflicts)."""
+with traffic lights (crossing, merging and following conflicts). The radio and perception are off: the
+conflicts are the traffic's, and neither changes it here (the EEBL study without its application; the
+grid under SUMO's drivers alone)."""
 
 import pandas as pd
 import pytest
@@ -32,7 +34,7 @@ def conflict_pairs(scenario, folder, *overrides) -> dict[str, pd.Series]:
 
 @pytest.mark.slow
 def test_highway_hard_brake_conflicts_match_sumo_ssm(tmp_path):
-    pairs = conflict_pairs("scenarios/studies/eebl.toml", tmp_path)
+    pairs = conflict_pairs("scenarios/studies/eebl.toml", tmp_path, "radio.enabled=false")  # no EEBL app
     ours, ssm = pairs["ttc"], pairs["ssm"]
     common = ours.index.intersection(ssm.index)
     assert len(ssm) >= 5 and len(common) >= 0.9 * len(ssm) and len(common) >= 0.9 * len(ours)  # 10 / 10 / 10
@@ -47,7 +49,9 @@ def test_city_grid_conflicts_match_sumo_ssm(tmp_path):
        "--default-junction-type", "traffic_light", "-o", "grid.net.xml", cwd=folder)  # fmt: skip
     random_trips("grid.net.xml", "grid.rou.xml", "-e", 150, "-p", 0.5, "--seed", 5, cwd=folder)
     (folder / "grid.sumocfg").write_text(GRID_CFG)
-    pairs = conflict_pairs(folder / "grid.sumocfg", tmp_path)
+    pairs = conflict_pairs(
+        folder / "grid.sumocfg", tmp_path, "radio.enabled=false", "perception.enabled=false"
+    )
     ours, ssm = pairs["ttc"], pairs["ssm"]
     # SSM gives TTC 0 (its "collision") to some pairs that never touch, both counted inside a conflict area
     # while queued through a junction (202 of 2,182 rows in a 300 s run, no collision): compared without
