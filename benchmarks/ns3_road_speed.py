@@ -39,7 +39,7 @@ def main() -> None:
         tmp = Path(tmp)
         cfg = build_twin(tmp, args.seed, args.vehicles)
         overrides = [
-            *NS3_SETTINGS,
+            *(s for s in NS3_SETTINGS if not s.startswith("output.receptions=")),  # the PDR check's "all"
             *loss_settings("logdistance_nakagami"),
             f"simulation.duration_s={DURATION_S}",
         ]
