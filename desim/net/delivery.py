@@ -32,6 +32,8 @@ class StaleFilter:
         self._t_gen: dict[str, np.ndarray] = {}  # class -> [sender slot, receiver slot]
         self._res: dict[str, np.ndarray] = {}
         self._keyed: dict[str, dict[int, tuple[float, int]]] = {}
+        self._keyed_newest_s: dict[str, float] = {}  # key -> newest generation time filtered
+        self._keyed_swept_s = -np.inf
         self._slot_of = np.full(0, -1, dtype=np.int64)  # device index -> slot, -1: none yet
         self._free: list[int] = []
         self._n_slots = 0
@@ -101,6 +103,9 @@ class StaleFilter:
 
     def accept_keyed(self, key: str, receivers: np.ndarray, t_gen_s: float, resolution: str) -> np.ndarray:
         """`accept` for a sender named by a key (a simulated BSM's tracked vehicle)."""
+        if t_gen_s - self._keyed_swept_s >= FORGET_AFTER_S:
+            self._forget_keys(t_gen_s)
+        self._keyed_newest_s[key] = max(self._keyed_newest_s.get(key, -np.inf), t_gen_s)
         last = self._keyed.setdefault(key, {})
         code = RESOLUTION_CODE[resolution]
         ok = np.zeros(len(receivers), dtype=bool)
@@ -110,6 +115,15 @@ class StaleFilter:
                 ok[i] = True
                 last[receiver] = (t_gen_s, code)
         return ok
+
+    def _forget_keys(self, t_s: float) -> None:
+        """Forget the keys with no message generated in the FORGET_AFTER_S before t_s: no copy of theirs can
+        arrive after that long, so any later one is newer than all that is forgotten (keys are vehicles,
+        which have no device to be forgotten with)."""
+        self._keyed_swept_s = t_s
+        old = [key for key, newest_s in self._keyed_newest_s.items() if newest_s < t_s - FORGET_AFTER_S]
+        for key in old:
+            del self._keyed[key], self._keyed_newest_s[key]
 
 
 def decode_once(message: Message, decoder) -> bool:

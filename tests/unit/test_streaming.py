@@ -140,3 +140,14 @@ def test_heard_bsms_keep_only_recent_senders_and_every_fresh_one():
         assert fresh == {k for k, sent in sent_s.items() if t_s - sent <= 0.3}
         assert len(fresh) >= min(step + 1, 3)
     assert len(heard.of("av0")) <= 2 * KEEP_S * 10 + 1
+
+
+def test_stale_filter_forgets_the_vehicles_of_simulated_bsms_no_longer_heard():
+    """Simulated BSMs name vehicles without devices: their state goes FORGET_AFTER_S after their last one."""
+    stale = StaleFilter()
+    for k in range(1_000):  # a new reported vehicle every second, each heard for 2 s
+        t_s = float(k)
+        for key, t_gen_s in ((f"v{k}", t_s), (f"v{k - 1}", t_s)):
+            assert stale.accept_keyed(key, np.array([0, 1]), t_gen_s, "full").all()
+        assert not stale.accept_keyed(f"v{k}", np.array([0]), t_s, "full").any()  # same generation: stale
+    assert len(stale._keyed) <= 2 * FORGET_AFTER_S + 2
