@@ -54,18 +54,25 @@ def _included(element: ElementTree.Element, base: Path) -> Path | None:
 
 
 def has_outputs(path: Path, _seen: set[Path] | None = None) -> bool:
-    """Whether an input file, or a file it includes, defines an output file (so that a copy is needed)."""
+    """Whether an input file, or a file it includes, defines an output file (so that a copy is needed).
+    Read as a stream, each element dropped once seen: route files can be hundreds of MB."""
     seen = set() if _seen is None else _seen
     if path in seen:
         return False
     seen.add(path)
-    for element in _parse(path).iter():
-        if _output_attribute(element):
-            return True
-        included = _included(element, path.parent)
-        if included is not None and included.is_file() and has_outputs(included, seen):
-            return True
-    return False
+    includes = []
+    try:
+        with open_input(path) as f:
+            for event, element in ElementTree.iterparse(f, events=("start", "end")):
+                if event == "end":
+                    element.clear()
+                elif _output_attribute(element):
+                    return True
+                elif (included := _included(element, path.parent)) is not None:
+                    includes.append(included)
+    except (ElementTree.ParseError, OSError, EOFError) as exc:
+        raise SumoError(f"sumo: {path}: not well-formed XML ({exc})") from None
+    return any(p.is_file() and has_outputs(p, seen) for p in includes)
 
 
 def copy_with_outputs_placed(
