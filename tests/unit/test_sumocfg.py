@@ -195,3 +195,13 @@ def test_guard_reports_a_child_killed_by_a_signal(tmp_path, capfd):
 
 def test_guard_passes_the_exit_status_through():
     assert run_guarded(lambda: 3, lambda pid: Path("/nonexistent")) == 3
+
+
+def test_route_files_in_extra_args_are_refused_with_generated_demand():
+    from desim.config import load_scenario
+
+    scenarios = Path(__file__).resolve().parents[2] / "scenarios"
+    extra = ["sumo.extra_args=['-r', 'more.rou.xml']"]
+    with pytest.raises(ConfigError, match="--route-files is set by desim when \\[demand\\] generates routes"):
+        load_scenario(scenarios / "studies" / "eebl.toml", extra)
+    load_scenario(scenarios / "benchmarks" / "dense_road" / "dense_road.toml", extra)  # no [demand]: passed
