@@ -196,10 +196,10 @@ def test_simulated_bsms_are_sent_by_avs_for_the_non_connected_vehicles_they_trac
     gap_m = np.array([g for _, g, _, _ in got])
     # the estimate lies on (or next to) a real vehicle, and that vehicle is a non-connected one; tracks
     # estimate the vehicle's centre behind the visible face (desim.perception.centre): all 488 deliveries
-    # lie within 3 m of a box (measured 2026-12-17; a side fragment the segmentation split off was placed
-    # 3-4 m beyond its car before partial views were modelled), and the nearest box is a non-connected
-    # vehicle's for >= 84 % (cause of the rest open, issue 12 notes)
-    assert np.median(gap_m) <= 1.0 and np.mean(gap_m <= 3.0) >= 0.9
-    assert np.mean([role == Role.LEGACY for _, _, role, _ in got]) >= 0.8
+    # lie within 3 m of a box (median 0, max 2.73 m) and every nearest box is a non-connected vehicle's
+    # (measured 2026-12-17 with the class-and-aspect centre model; a side fragment the segmentation split
+    # off was placed 3-4 m beyond its car before partial views were modelled; this bound was 84 % before)
+    assert np.median(gap_m) <= 1.0 and np.mean(gap_m <= 3.0) >= 0.98
+    assert np.mean([role == Role.LEGACY for _, _, role, _ in got]) >= 0.95
     d = got[0][3]
     assert np.isnan(d["accel_mps2"]) and d["length_m"] == 0.0 and d["width_m"] == 0.0  # "unavailable"
