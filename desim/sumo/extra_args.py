@@ -79,6 +79,12 @@ def option_names(args: list[str]) -> set[str]:
     return {option.name for option in parse(args)}
 
 
+def value_of(args: list[str], name: str) -> str | None:
+    """The value of the last option `name` (long name) in a command line, if it has one."""
+    values = [option.value for option in parse(args) if option.name == name]
+    return values[-1] if values else None
+
+
 def _tokens(option: Option, value: str | None) -> list[str]:
     if value is None:
         return [option.flag]

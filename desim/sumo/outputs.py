@@ -10,7 +10,9 @@ same name get -2, -3 ... (our choice).
 
 import re
 from dataclasses import dataclass, field
-from pathlib import Path
+from pathlib import Path, PurePosixPath
+
+from desim.errors import ConfigError
 
 NOT_A_FILE = frozenset(("", "nul", "/dev/null", "stdout", "stderr", "-"))
 """Output values SUMO treats as devices, not files (utils/iodevices/OutputDevice.cpp, SUMO 1.28)."""
@@ -46,3 +48,18 @@ class OutputPlacer:
         while candidate in taken:
             candidate, k = self.folder / f"{stem}-{k}{dot}{suffix}", k + 1
         return candidate
+
+
+def make_prefix_folder(prefix: str | None, folder: Path) -> None:
+    """Create the folder that SUMO's --output-prefix adds inside `folder`: SUMO prepends the prefix to the
+    last component of every output path (`results/run1_` -> folder/results/run1_trips.xml, an absolute
+    prefix too: SUMO 1.28, measured) and fails if that folder is missing. A prefix with `..` would leave
+    the run folder and is refused."""
+    parent = PurePosixPath(prefix or "").parent
+    if parent == PurePosixPath("."):
+        return
+    if ".." in parent.parts:
+        raise ConfigError(
+            f"output-prefix: {prefix!r} leaves the run folder (..); allowed: a name or sub-folder"
+        )
+    (folder / str(parent).lstrip("/")).mkdir(parents=True, exist_ok=True)

@@ -19,6 +19,7 @@ from xml.etree import ElementTree
 from desim.errors import ConfigError
 from desim.sumo import additionals
 from desim.sumo.extra_args import rewrite as extra_args_rewrite
+from desim.sumo.extra_args import value_of as extra_args_value
 from desim.sumo.option_names import (
     COPIED_IF_OUTPUTS,
     GUI_ONLY_OPTIONS,
@@ -26,7 +27,7 @@ from desim.sumo.option_names import (
     OUTPUT_FILE_OPTIONS,
     SYNONYMS,
 )
-from desim.sumo.outputs import OutputPlacer
+from desim.sumo.outputs import OutputPlacer, make_prefix_folder
 
 GUI_SECTION = "gui_only"
 
@@ -47,6 +48,8 @@ class PreparedConfig:
     """Original additional or route file -> its copy in RUN/sumo/input/."""
     extra_args: tuple[str, ...] = ()
     """`sumo.extra_args` as SUMO gets them (outputs placed, GUI-only options dropped)."""
+    output_prefix: str | None = None
+    """SUMO's output-prefix (prepended to each output's file name; its folder made in RUN/sumo/)."""
 
     def notes(self) -> list[str]:
         """What a user should be told about the rewrite (nothing for a configuration it leaves alone)."""
@@ -112,11 +115,16 @@ def prepare(sumocfg: Path, run_folder: Path, extra_args: list[str] = ()) -> Prep
             elif name in INPUT_FILE_OPTIONS:
                 node.set("value", ",".join(str(p) for p in _paths(node, base)))
     args, dropped_args = extra_args_rewrite(list(extra_args), placer, copy_if_outputs, Path.cwd())
+    prefix = extra_args_value(args, "output-prefix")
+    if prefix is None:
+        prefix = next((n.get("value") for n in tree.iter("output-prefix") if n.get("value")), None)
+    make_prefix_folder(prefix, sumo_dir)
     begin_s = configured_time_s(sumocfg, "begin") or 0.0
     path = input_dir / sumocfg.name
     tree.write(path, encoding="UTF-8", xml_declaration=True)
+    dropped_all = (*dropped, *dropped_args)
     return PreparedConfig(
-        path, sumocfg, begin_s, (*dropped, *dropped_args), dict(placer.placed), copies, tuple(args)
+        path, sumocfg, begin_s, dropped_all, dict(placer.placed), copies, tuple(args), prefix
     )
 
 
@@ -143,7 +151,13 @@ def write_readme(prepared: PreparedConfig, folder: Path) -> Path:
         "",
         "GUI-only options ignored: " + (", ".join(prepared.dropped) or "none"),
         "",
-        "Output files (original path -> file here):",
+        "Output files (original path -> file here"
+        + (
+            f"; SUMO's output-prefix `{prepared.output_prefix}` is prepended to each name"
+            if prepared.output_prefix
+            else ""
+        )
+        + "):",
         *(f"- `{src}` -> `{dst.name}`" for src, dst in prepared.outputs.items()),
         "",
         "Additional and route files copied with their outputs redirected (original -> copy):",

@@ -99,6 +99,14 @@ GRID_CFG = """<configuration>
 """
 
 
+def test_output_prefix_with_a_folder_lands_in_the_run(tmp_path, cli):
+    """SUMO prepends --output-prefix to each output's file name; a folder in it is made inside RUN/sumo/."""
+    out = tmp_path / "run"
+    extra = ("--set", "sumo.extra_args=['--output-prefix', 'sub/p_']")
+    run_config(cli, GAME / "cross.sumocfg", out, "--duration", "10", *extra)
+    assert {"p_netstate.xml", "p_tlsstate.xml"} <= {p.name for p in (out / "sumo" / "sub").iterdir()}
+
+
 @pytest.fixture
 def grid_city(tmp_path) -> Path:
     """A 4 x 4 grid of 150 m blocks with traffic lights everywhere (gzip network), trips from t = 20 s."""

@@ -205,3 +205,19 @@ def test_route_files_in_extra_args_are_refused_with_generated_demand():
     with pytest.raises(ConfigError, match="--route-files is set by desim when \\[demand\\] generates routes"):
         load_scenario(scenarios / "studies" / "eebl.toml", extra)
     load_scenario(scenarios / "benchmarks" / "dense_road" / "dense_road.toml", extra)  # no [demand]: passed
+
+
+def test_output_prefix_folder_is_made_in_the_run_and_may_not_leave_it(tmp_path):
+    """SUMO prepends output-prefix to each output's last path component and fails on a missing folder."""
+    scenario = tmp_path / "scenario"
+    scenario.mkdir()
+    (scenario / "c.sumocfg").write_text(
+        '<configuration><input><net-file value="a.net.xml"/></input>'
+        '<output><output-prefix value="res/run1_"/><tripinfo-output value="t.xml"/></output></configuration>'
+    )
+    prepared = sumocfg.prepare(scenario / "c.sumocfg", tmp_path / "run")
+    assert (tmp_path / "run" / "sumo" / "res").is_dir() and prepared.output_prefix == "res/run1_"
+    sumocfg.prepare(scenario / "c.sumocfg", tmp_path / "run2", ["--output-prefix", "/abs/p_"])
+    assert (tmp_path / "run2" / "sumo" / "abs").is_dir(), "extra_args win; an absolute prefix nests too"
+    with pytest.raises(ConfigError, match=r"output-prefix: '\.\./x_' leaves the run folder"):
+        sumocfg.prepare(scenario / "c.sumocfg", tmp_path / "run3", ["--output-prefix=../x_"])
