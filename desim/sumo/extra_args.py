@@ -16,6 +16,7 @@ from desim.sumo.option_names import (
     OUTPUT_FILE_OPTIONS,
     SET_BY_DESIM,
     canonical,
+    file_list,
 )
 
 
@@ -104,7 +105,6 @@ def rewrite(args: list[str], placer, copy_if_outputs, cwd: Path) -> tuple[list[s
         if option.name in OUTPUT_FILE_OPTIONS and value is not None:
             value = placer.place(value, cwd)
         elif option.name in COPIED_IF_OUTPUTS and value is not None:
-            files = [(cwd / name).resolve() for name in value.replace(",", " ").split()]
-            value = ",".join(str(copy_if_outputs(p)) for p in files)
+            value = ",".join(str(copy_if_outputs(p)) for p in file_list(value, cwd))
         kept += _tokens(option, value)
     return kept, dropped

@@ -4,6 +4,8 @@ Kept in one place so that the run's copy of a .sumocfg (desim.sumo.sumocfg), the
 `sumo.extra_args` (desim.sumo.extra_args) and the scenario check (desim.config) agree.
 """
 
+from pathlib import Path
+
 GUI_ONLY_OPTIONS = frozenset(
     "gui-settings-file quit-on-end game game.mode start delay breakpoints edgedata-files"  # noqa: SIM905 (a word list)
     " alternative-net-file selection-file demo disable-textures registry-viewport window-size"
@@ -69,6 +71,12 @@ SET_BY_DESIM = {
 }
 """Options desim passes to SUMO itself, and where a user sets them instead: SUMO refuses an option
 given twice on its command line ("Could not parse commandline options")."""
+
+
+def file_list(value: str | None, base: Path) -> list[Path]:
+    """The files of a FILE option's value (comma- or space-separated, as SUMO reads it), resolved against
+    `base` (the configuration's folder, or the working folder for the command line)."""
+    return [(base / name).resolve() for name in (value or "").replace(",", " ").split()]
 
 
 def canonical(name: str) -> str:

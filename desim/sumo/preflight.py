@@ -17,6 +17,7 @@ from xml.etree import ElementTree
 from sumo import SUMO_HOME
 
 from desim.errors import SumoError
+from desim.sumo.option_names import file_list
 
 SUMO_BINARY = Path(SUMO_HOME) / "bin" / "sumo"
 INPUT_OPTIONS = ("net-file", "route-files", "additional-files")
@@ -31,8 +32,7 @@ def input_files(sumocfg: Path, extra_route_files: list[Path] = ()) -> list[Path]
     files: list[Path] = []
     for option in INPUT_OPTIONS:
         for node in root.iter(option):
-            for name in (node.get("value") or "").replace(",", " ").split():
-                files.append((sumocfg.parent / name).resolve())
+            files += file_list(node.get("value"), sumocfg.parent)
     return files + [Path(p) for p in extra_route_files]
 
 

@@ -26,6 +26,7 @@ from desim.sumo.option_names import (
     INPUT_FILE_OPTIONS,
     OUTPUT_FILE_OPTIONS,
     SYNONYMS,
+    file_list,
 )
 from desim.sumo.outputs import OutputPlacer, make_prefix_folder
 
@@ -111,9 +112,11 @@ def prepare(sumocfg: Path, run_folder: Path, extra_args: list[str] = ()) -> Prep
             elif name in OUTPUT_FILE_OPTIONS:
                 node.set("value", placer.place(node.get("value"), base))
             elif name in COPIED_IF_OUTPUTS:
-                node.set("value", ",".join(str(copy_if_outputs(p)) for p in _paths(node, base)))
+                node.set(
+                    "value", ",".join(str(copy_if_outputs(p)) for p in file_list(node.get("value"), base))
+                )
             elif name in INPUT_FILE_OPTIONS:
-                node.set("value", ",".join(str(p) for p in _paths(node, base)))
+                node.set("value", ",".join(str(p) for p in file_list(node.get("value"), base)))
     args, dropped_args = extra_args_rewrite(list(extra_args), placer, copy_if_outputs, Path.cwd())
     prefix = extra_args_value(args, "output-prefix")
     if prefix is None:
@@ -126,10 +129,6 @@ def prepare(sumocfg: Path, run_folder: Path, extra_args: list[str] = ()) -> Prep
     return PreparedConfig(
         path, sumocfg, begin_s, dropped_all, dict(placer.placed), copies, tuple(args), prefix
     )
-
-
-def _paths(node: ElementTree.Element, base: Path) -> list[Path]:
-    return [(base / name).resolve() for name in node.get("value").replace(",", " ").split()]
 
 
 def _parse(sumocfg: Path) -> ElementTree.ElementTree:
