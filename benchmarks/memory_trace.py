@@ -3,8 +3,8 @@
 The dense straight road (scenarios/benchmarks/dense_road, about 200 vehicles, full pipeline, defaults)
 runs in this process; every `--every-s` simulated seconds an event of the run's own kernel (a run
 component) prints the process's resident set, the Arrow memory pool and glibc's heap (in use and free:
-fragmentation), after a garbage collection. A line that levels off is what lets a one-hour run be judged from a shorter one;
-benchmarks/memory_run.py measures the peak of whole `desim run` processes instead.
+fragmentation), after a garbage collection. A line that levels off is what lets a one-hour run be judged
+from a shorter one; benchmarks/memory_run.py measures the peak of whole `desim run` processes instead.
 
     .venv/bin/python benchmarks/memory_trace.py [--duration-s 900] [--every-s 50]
 """
