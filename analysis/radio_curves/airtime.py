@@ -51,6 +51,8 @@ def _typical_superframe(n_objects: int, seed: int = 0) -> Superframe:
     cov = np.zeros((n_objects, 2, 2))
     cov[:, 0, 0], cov[:, 1, 1] = g.uniform(0.05, 0.4, n_objects), g.uniform(0.05, 0.4, n_objects)
     cov[:, 0, 1] = cov[:, 1, 0] = 0.3 * np.sqrt(cov[:, 0, 0] * cov[:, 1, 1]) * g.uniform(-1.0, 1.0, n_objects)
+    vel_cov = np.zeros((n_objects, 2, 2))
+    vel_cov[:, 0, 0] = vel_cov[:, 1, 1] = g.uniform(0.05, 1.0, n_objects)
     return Superframe(
         sender_id=temporary_id("av_0"),
         t_s=12.3,
@@ -61,6 +63,9 @@ def _typical_superframe(n_objects: int, seed: int = 0) -> Superframe:
         xy_m=ref + np.column_stack((radius * np.cos(angle), radius * np.sin(angle))),
         vel_mps=np.column_stack((speed * np.cos(heading), speed * np.sin(heading))),
         cov_m2=cov,
+        vel_cov_m2ps2=vel_cov,
+        pos_vel_cov_m2ps=0.5 * np.sqrt(np.abs(cov * vel_cov)),  # correlated like a tracker's; sizes do not
+        # depend on the values (UPER sends each constrained INTEGER in its fixed width)
         age_s=g.uniform(0.0, 0.3, n_objects),
         obj_type=np.full(n_objects, int(ObjectType.VEHICLE)),
         msg_count=7,

@@ -2,7 +2,7 @@
 
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from desim.config.section import Section
 
@@ -20,6 +20,12 @@ class PerceptionSection(Section):
     """Acceleration spread of the tracked vehicles (typical of urban cars, unverified; not in the thesis):
     the tracker's process noise is q = accel_sigma^2 x the sensing period (desim.perception.ekf), and
     fusion predicts received objects with the same q."""
+    manoeuvre_accel_sigma_mps2: float = Field(3.4, gt=0.0, le=30.0)
+    """Acceleration spread of a track while it manoeuvres (desim.perception.tracking: noise level switching
+    on the innovations): 0.75 a_max, the middle of the 0.5-1 a_max guideline for a piecewise-constant
+    acceleration model (Bar-Shalom, Li & Kirubarajan 2001, 6.3.2, from memory), a_max the built-in
+    passenger cars' braking decel (4.5 m/s^2, SUMO's vClass default, scenarios/vtypes.add.xml). Equal to
+    accel_sigma_mps2: one noise level."""
     oracle_sigma_m: float = Field(0.3, gt=0.0, le=10.0)
     """With perception off: position sigma of the oracle's objects (a bad sensor's: x sqrt of
     bad_variance_factor) (design choice, unverified)."""
@@ -43,6 +49,15 @@ class PerceptionSection(Section):
     """Thesis 4.1: received BSMs label the tracks of connected vehicles and correct their velocity
     (desim.perception.pipeline). Off by default: every received BSM must then be decoded (~5 % of a
     lane-change setting-1 run's time), for little change in the graded outcomes."""
+
+    @model_validator(mode="after")
+    def _manoeuvre_level(self):
+        if self.manoeuvre_accel_sigma_mps2 < self.accel_sigma_mps2:
+            raise ValueError(
+                f"manoeuvre_accel_sigma_mps2 ({self.manoeuvre_accel_sigma_mps2}) must be >= accel_sigma_mps2 "
+                f"({self.accel_sigma_mps2}): the manoeuvre level raises the nominal noise"
+            )
+        return self
 
 
 class FusionSection(Section):

@@ -51,9 +51,12 @@ def received_objects(
     n = np.array([len(sf.xy_m) for _, sf, _ in superframes])
     sent_xy = np.concatenate([sf.xy_m for _, sf, _ in superframes]).reshape(-1, 2)
     vel = np.concatenate([sf.vel_mps for _, sf, _ in superframes]).reshape(-1, 2)
-    cov = np.concatenate([sf.cov_m2 for _, sf, _ in superframes]).reshape(-1, 2, 2)
+    cov, vel_cov, pos_vel_cov = (
+        np.concatenate([getattr(sf, name) for _, sf, _ in superframes]).reshape(-1, 2, 2)
+        for name in ("cov_m2", "vel_cov_m2ps2", "pos_vel_cov_m2ps")
+    )
     age_s = np.repeat([now_s - sf.t_s for _, sf, _ in superframes], n)
-    xy_m, cov_m2 = predict_to(sent_xy, vel, cov, age_s, q_m2ps3)
+    xy_m, cov_m2 = predict_to(sent_xy, vel, cov, vel_cov, pos_vel_cov, age_s, q_m2ps3)
     then = np.repeat([box is not None for _, _, box in superframes], n)
     boxes = [box if box is not None else own_box_now for _, _, box in superframes]
     centre, heading, length, width = (

@@ -41,22 +41,24 @@ def vectors_to_local(vectors_xy, from_pose, to_pose) -> np.ndarray:
     return np.einsum("...ij,...j->...i", r, np.asarray(vectors_xy, dtype=float).reshape(-1, 2))
 
 
-def predict_to(xy, vel, cov, age_s, q_m2ps3: float) -> tuple[np.ndarray, np.ndarray]:
-    """Constant-velocity prediction over `age_s`: mean + v dt, covariance + q dt^3 / 3 per axis.
+def predict_to(xy, vel, cov, vel_cov, pos_vel_cov, age_s, q_m2ps3: float) -> tuple[np.ndarray, np.ndarray]:
+    """Constant-velocity prediction of estimates (n, 2) over `age_s`: mean + v dt, covariance the position
+    block of F P F^T + Q with F = [[I, dt I], [0, I]]: Pp + dt (Ppv + Ppv^T) + dt^2 Pv + q dt^3 / 3 per axis.
 
-    q dt^3 / 3 is the position block of the continuous white-noise-acceleration process noise of
-    power spectral density `q_m2ps3` (Bar-Shalom, Li & Kirubarajan 2001, §6.2.2). The superframe
-    carries no velocity covariance, so the dt^2 P_v term is left out: the grown covariance is a
-    lower bound. Ages are scalar or (n,), never negative.
+    `cov`, `vel_cov`, `pos_vel_cov`: (n, 2, 2) position, velocity and position-velocity covariances (as a
+    superframe carries them); q dt^3 / 3 is the position block of the continuous white-noise-acceleration
+    process noise of power spectral density `q_m2ps3` (Bar-Shalom, Li & Kirubarajan 2001, 6.2.2). Ages are
+    scalar or (n,), never negative.
     """
     dt_s = np.asarray(age_s, dtype=float)
     if np.any(dt_s < 0):
         raise ValueError("age_s must be >= 0 (prediction runs forward in time)")
     xy = np.asarray(xy, dtype=float).reshape(-1, 2)
-    dt_s = np.broadcast_to(dt_s, xy.shape[:1])
-    grown_m2 = q_m2ps3 * dt_s**3 / 3.0
-    p = np.asarray(cov, dtype=float).reshape(-1, 2, 2) + grown_m2[:, None, None] * np.eye(2)
-    return xy + np.asarray(vel, dtype=float).reshape(-1, 2) * dt_s[:, None], p
+    dt = np.broadcast_to(dt_s, xy.shape[:1])[:, None, None]
+    pv = np.asarray(pos_vel_cov, dtype=float).reshape(-1, 2, 2)
+    p = np.asarray(cov, dtype=float).reshape(-1, 2, 2) + dt * (pv + pv.transpose(0, 2, 1))
+    p = p + dt**2 * np.asarray(vel_cov, dtype=float).reshape(-1, 2, 2) + q_m2ps3 * dt**3 / 3.0 * np.eye(2)
+    return xy + np.asarray(vel, dtype=float).reshape(-1, 2) * dt[:, :, 0], p
 
 
 def to_range(xy, cov, sensor_xy=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:

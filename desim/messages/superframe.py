@@ -32,9 +32,26 @@ _OBJECT_MEMBERS = (
     "varY",
     "covXY",
     "ageMs",
+    "gainXX",
+    "gainXY",
+    "gainYX",
+    "gainYY",
+    "velVarX",
+    "velVarY",
+    "velCovXY",
 )
+_GAIN = ("gainXX", "gainXY", "gainYX", "gainYY")
 _COLUMN = {name: i for i, name in enumerate(_OBJECT_MEMBERS)}
-_PER_OBJECT = ("object_ids", "xy_m", "vel_mps", "cov_m2", "age_s", "obj_type")
+_PER_OBJECT = (
+    "object_ids",
+    "xy_m",
+    "vel_mps",
+    "cov_m2",
+    "vel_cov_m2ps2",
+    "pos_vel_cov_m2ps",
+    "age_s",
+    "obj_type",
+)
 
 
 class ObjectType(IntEnum):
@@ -59,6 +76,8 @@ class Superframe:
     xy_m: np.ndarray  # (k, 2) mean positions at t_s
     vel_mps: np.ndarray  # (k, 2) velocities
     cov_m2: np.ndarray  # (k, 2, 2) position covariances
+    vel_cov_m2ps2: np.ndarray  # (k, 2, 2) velocity covariances
+    pos_vel_cov_m2ps: np.ndarray  # (k, 2, 2) E[(p - p^)(v - v^)^T]: rows position x, y, columns velocity
     age_s: np.ndarray  # (k,) time since each estimate's last measurement (the estimate is at t_s)
     obj_type: np.ndarray  # (k,) ObjectType codes
     msg_count: int = 0  # sent modulo 128
@@ -68,6 +87,8 @@ class Superframe:
         self.xy_m = np.asarray(self.xy_m, dtype=float).reshape(-1, 2)
         self.vel_mps = np.asarray(self.vel_mps, dtype=float).reshape(-1, 2)
         self.cov_m2 = np.asarray(self.cov_m2, dtype=float).reshape(-1, 2, 2)
+        self.vel_cov_m2ps2 = np.asarray(self.vel_cov_m2ps2, dtype=float).reshape(-1, 2, 2)
+        self.pos_vel_cov_m2ps = np.asarray(self.pos_vel_cov_m2ps, dtype=float).reshape(-1, 2, 2)
         self.age_s = np.asarray(self.age_s, dtype=float).reshape(-1)
         self.obj_type = np.asarray(self.obj_type, dtype=np.int8).reshape(-1)
         lengths = {name: len(getattr(self, name)) for name in _PER_OBJECT}
@@ -85,14 +106,16 @@ def encode_superframe(sf: Superframe, geo: GeoReference) -> bytes:
         raise ValueError("a superframe needs a finite reference position")
     ref_lat, ref_lon = position_units(*geo.to_lat_lon(sf.ref_x_m, sf.ref_y_m))
     ref_xy_m = np.array(geo.to_xy(*position_deg(ref_lat, ref_lon)))
+    pos_units = _covariance_units(sf.cov_m2)
     table = np.column_stack(
         [
             np.mod(sf.object_ids, 65536),
             sf.obj_type,
             quantise(sf.xy_m - ref_xy_m, 0.1, -32767, 32767, None),
             quantise(sf.vel_mps, 0.02, -8191, 8191, None),
-            _covariance_units(sf.cov_m2),
+            pos_units,
             quantise(sf.age_s, 0.001, 0, 65535, 65535),
+            *_velocity_given_position_units(pos_units, sf.vel_cov_m2ps2, sf.pos_vel_cov_m2ps),
         ]
     )
     return SPEC.encode(
@@ -122,7 +145,10 @@ def decode_superframe(data: bytes, geo: GeoReference, now_s: float | None = None
     column = {name: table[:, i] for name, i in _COLUMN.items()}
     if np.any(column["covXY"] ** 2 > column["varX"] * column["varY"]):
         raise DecodeError("out_of_range", "covariance not positive semi-definite")
-    cov_m2 = np.stack([column["varX"], column["covXY"], column["covXY"], column["varY"]], axis=1) * 0.01
+    cov_m2 = _symmetric(column["varX"], column["varY"], column["covXY"]) * 0.01
+    if np.any(column["velCovXY"] ** 2 > column["velVarX"] * column["velVarY"]):
+        raise DecodeError("out_of_range", "velocity covariance not positive semi-definite")
+    vel_cov, pos_vel_cov = _velocity_covariances(column, cov_m2)
     return Superframe(
         sender_id=int.from_bytes(message["id"], "big"),
         t_s=float(send_time_s(message["secMark"], now_s)),
@@ -133,6 +159,8 @@ def decode_superframe(data: bytes, geo: GeoReference, now_s: float | None = None
         xy_m=np.column_stack([ref_x_m + column["offsetX"] * 0.1, ref_y_m + column["offsetY"] * 0.1]),
         vel_mps=np.column_stack([column["velX"], column["velY"]]) * 0.02,
         cov_m2=cov_m2,
+        vel_cov_m2ps2=vel_cov,
+        pos_vel_cov_m2ps=pos_vel_cov,
         age_s=column["ageMs"] * 0.001,
         obj_type=column["objType"],
         msg_count=message["msgCnt"],
@@ -166,6 +194,40 @@ def _covariance_units(cov_m2: np.ndarray) -> np.ndarray:
         correlation * np.sqrt(var_units[:, 0] * var_units[:, 1]), 1.0, -32767, 32767, 0, rounding=np.trunc
     )
     return np.column_stack([var_units, cov_units])
+
+
+def _velocity_given_position_units(
+    pos_units: np.ndarray, vel_cov_m2ps2: np.ndarray, pos_vel_cov_m2ps: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(k, 4) gainXX..gainYY in 0.001 /s and (k, 3) velVarX, velVarY, velCovXY in 0.01 m^2/s^2: the
+    velocity's regression G = Pvp Pp^-1 on the position covariance as sent (`pos_units`, pseudo-inverse
+    where singular) and the covariance left, Pv - G Pp G^T with the sent G, sent as `_covariance_units`
+    sends a position covariance (rounded up, positive semi-definite), so that the decoded Pv and Pvp are
+    the given ones within the units. NaN anywhere sends G = 0 and a saturated velocity variance."""
+    sent_pos = _symmetric(*pos_units.T) * 0.01
+    vel_pos = np.swapaxes(pos_vel_cov_m2ps, 1, 2)
+    finite = np.isfinite(vel_pos).all(axis=(1, 2)) & np.isfinite(vel_cov_m2ps2).all(axis=(1, 2))
+    gain_ps = np.zeros_like(vel_pos)
+    if finite.any():
+        gain_ps[finite] = vel_pos[finite] @ np.linalg.pinv(sent_pos[finite], hermitian=True)
+    gain_units = quantise(gain_ps.reshape(-1, 4), 0.001, -32767, 32767, 0)
+    gain_ps = gain_units.reshape(-1, 2, 2) * 0.001
+    left = vel_cov_m2ps2 - gain_ps @ sent_pos @ gain_ps.transpose(0, 2, 1)
+    left[~finite] = np.nan
+    return gain_units, _covariance_units(0.5 * (left + left.transpose(0, 2, 1)))
+
+
+def _velocity_covariances(column: dict, pos_cov_m2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pv = W + G Pp G^T and Ppv = (G Pp)^T from the decoded gain G and covariance W left (the ASN.1)."""
+    gain_ps = np.stack([column[g] for g in _GAIN], axis=1).reshape(-1, 2, 2) * 0.001
+    vel_pos = gain_ps @ pos_cov_m2
+    left = _symmetric(column["velVarX"], column["velVarY"], column["velCovXY"]) * 0.01
+    return left + vel_pos @ gain_ps.transpose(0, 2, 1), vel_pos.transpose(0, 2, 1)
+
+
+def _symmetric(var_x: np.ndarray, var_y: np.ndarray, cov_xy: np.ndarray) -> np.ndarray:
+    """(k, 2, 2) symmetric matrices from their (k,) variances and covariance."""
+    return np.stack([var_x, cov_xy, cov_xy, var_y], axis=1).reshape(-1, 2, 2)
 
 
 def _round_up(units: np.ndarray) -> np.ndarray:

@@ -40,6 +40,16 @@ class OracleObjects:
         cov = np.zeros((len(near), 2, 2))
         cov[:, 0, 0] = cov[:, 1, 1] = sigma_m**2
         ids = [object_id(w.ids[i]) for i in near]
+        exact = np.zeros((len(near), 2, 2))  # the true velocity, independent of the position error
         return superframe_of(
-            w, row, t_s, object_ids=ids, xy_m=xy, vel_mps=vel, cov_m2=cov, age_s=np.zeros(len(near))
+            w,
+            row,
+            t_s,
+            object_ids=ids,
+            xy_m=xy,
+            vel_mps=vel,
+            cov_m2=cov,
+            vel_cov_m2ps2=exact,
+            pos_vel_cov_m2ps=exact,
+            age_s=np.zeros(len(near)),
         )

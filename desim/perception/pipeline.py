@@ -27,6 +27,7 @@ from desim.geometry import box_distance_m, largest_sigma_m, wrap_rad
 from desim.messages import Superframe
 from desim.messages.heard_bsms import HeardBsms
 from desim.perception import lidar, noise, segmentation
+from desim.perception.ekf import process_noise_q_m2ps3
 from desim.perception.miss_episodes import MissChain, MissEpisodes
 from desim.perception.objects import superframe_of
 from desim.perception.records import LidarFrame
@@ -39,8 +40,8 @@ LABEL_GATE_M = 1.0
 """Track to reported box: below the 1.4 m between 1.8 m wide cars in 3.2 m lanes (segmentation.Gates)."""
 SEND_MAX_SIGMA_V_MPS = 1.0
 """Design choice: a track goes into the superframe once its velocity sigma (largest axis) is at most
-1 m/s. The superframe carries no velocity covariance (superframe_subset.asn), and receivers predict
-objects up to fusion.window_s (1.5 s) ahead with the sent velocity: 1 m/s keeps that within 1.5 m."""
+1 m/s. Receivers predict objects up to fusion.window_s (1.5 s) ahead with the sent velocity and its
+covariance (superframe_subset.asn): 1 m/s keeps that prediction within about 1.5 m (one sigma)."""
 
 
 class Perception:
@@ -64,7 +65,11 @@ class Perception:
         self.noise = noise.LidarNoise.of(cfg)
         self.episodes = MissEpisodes(MissChain.of(cfg.bad_miss_mean_s, cfg.bad_miss_share, period_s))
         """Which vehicles each bad sensor has lost, carried across frames."""
-        self.tracks = TrackTable(q_m2ps3, beam_step_rad=2 * np.pi / cfg.beams)
+        self.tracks = TrackTable(
+            q_m2ps3,
+            beam_step_rad=2 * np.pi / cfg.beams,
+            manoeuvre_q_m2ps3=process_noise_q_m2ps3(period_s, cfg.manoeuvre_accel_sigma_mps2),
+        )
         self.owner: dict[str, int] = {}
         """AV id -> its index in the track table."""
         self.heard = HeardBsms(lambda receiver: receiver in self.owner, simulated=True)
@@ -172,6 +177,8 @@ class Perception:
             xy_m=g.xy_m,
             vel_mps=g.vel_mps,
             cov_m2=g.cov_m2,
+            vel_cov_m2ps2=g.vel_cov_m2ps2,
+            pos_vel_cov_m2ps=g.pos_vel_cov_m2ps,
             age_s=g.age_s,
         )
 

@@ -8,11 +8,27 @@ close to a track that missed this scan: that is most likely the track's own targ
 the gate (1 % of scans), and a birth there would duplicate the track. The thesis
 (3.2.2, 4.1) runs an EKF per obstacle but gives no association, confirmation or deletion rule;
 those below are design choices. Confirmed tracks feed the superframe (thesis 4.1) as Gaussians.
+
+Manoeuvres (a car braking for a junction at 4.5 m/s^2, turning) break the constant-velocity model's
+nominal noise: measured at the intersection (setting 1, 300 s), the velocity's 95 % ellipse held the
+truth for 40-53 % of the sent tracks of vehicles accelerating by more than 1.5 m/s^2 (99 % below 0.5
+m/s^2), so receivers predicting them a second on put them metres off and took them for other objects.
+A track therefore switches to a manoeuvre noise level while its innovations grow (Bar-Shalom, Li &
+Kirubarajan 2001, 11.2: noise level switching on a fading-memory average of the normalised innovation
+squared, NIS). The recent average (memory 0.8, about five scans) is approximately a chi-square with
+2 (1 + 0.8) / (1 - 0.8) = 18 degrees of freedom over 18 times its mean; it is compared with the track's
+own steady level (memory 0.98, about 50 scans) rather than with the NIS's nominal mean of 2, because a
+cluster's covariance holds where on the car its centroid may lie, which persists from scan to scan:
+steady tracks show NIS averages of 0.07-0.23 (median) in real runs, so the textbook thresholds never
+fire. Up when the recent average exceeds its 95 % quantile (1.60 times the steady level), back when it
+falls below the steady level. With honest noise (unit test) 4.5 % of steady scans switch up, as a 5 %
+test should.
 """
 
 from typing import NamedTuple
 
 import numpy as np
+from scipy.stats import chi2
 
 from desim.perception import centre, ekf
 
@@ -24,6 +40,10 @@ MAX_POS_TRACE_M2 = 2 * 5.0**2  # design choice: position std beyond ~5 m per axi
 DEFAULT_BEAM_STEP_RAD = 2 * np.pi / 720  # thesis 4.1: 360 deg at 0.5 deg (the configured default)
 V_MAX_MPS = 35.76  # scenarios/vtypes.add.xml: maxSpeed of every vehicle type (80 mph)
 SIGMA_V_BIRTH_MPS = V_MAX_MPS / 2  # design choice: a newborn's velocity is 0 with the top speed at 2 sigma
+NIS_MEMORY = 0.8  # design choice: the recent NIS average, about 1 / (1 - 0.8) = 5 scans
+NIS_BASELINE_MEMORY = 0.98  # design choice: the track's steady NIS level, about 50 scans
+_NIS_DOF = 2 * (1 + NIS_MEMORY) / (1 - NIS_MEMORY)  # 18: chi-square approximation of the recent average
+MANOEUVRE_ENTER_RATIO = float(chi2.ppf(0.95, _NIS_DOF) / _NIS_DOF)  # 1.60: its 95 % quantile over its mean
 
 
 class Measurements(NamedTuple):
@@ -46,6 +66,10 @@ class Gaussians(NamedTuple):
     vel_mps: np.ndarray  # (n,2)
     track_ids: np.ndarray  # (n,)
     age_s: np.ndarray  # (n,) time since the last measurement
+    vel_cov_m2ps2: np.ndarray  # (n,2,2) the velocity's covariance
+    pos_vel_cov_m2ps: (
+        np.ndarray
+    )  # (n,2,2) between the centre (the centroid's, the offset is independent) and velocity
 
 
 def same_owner_pairs(track_owner: np.ndarray, meas_owner: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -102,16 +126,26 @@ _COLUMNS = (
     "heading_rad",
     "heading_sigma_rad",
     "los_rad",
+    "nis_recent",
+    "nis_baseline",
+    "manoeuvre",
 )  # TrackTable's per-track arrays
 
 
 class TrackTable:
     """Every track of every AV as arrays, advanced by one vectorised step per sensor scan."""
 
-    def __init__(self, q_m2ps3: float, beam_step_rad: float = DEFAULT_BEAM_STEP_RAD):
+    def __init__(
+        self,
+        q_m2ps3: float,
+        beam_step_rad: float = DEFAULT_BEAM_STEP_RAD,
+        manoeuvre_q_m2ps3: float | None = None,
+    ):
         """`q_m2ps3`: process noise (ekf.process_noise_q_m2ps3 of the sensing period); `beam_step_rad`: the
-        LIDAR's angle between beams (how well a cluster's span is known, desim.perception.centre)."""
+        LIDAR's angle between beams (how well a cluster's span is known, desim.perception.centre);
+        `manoeuvre_q_m2ps3`: the noise of a manoeuvring track (module docstring), None: one level."""
         self.q_m2ps3, self.beam_step_rad = q_m2ps3, beam_step_rad
+        self.manoeuvre_q_m2ps3 = q_m2ps3 if manoeuvre_q_m2ps3 is None else manoeuvre_q_m2ps3
         self.t_s: float | None = None  # instant all tracks are predicted to
         self.owner = np.zeros(0, int)  # AV index
         self.track_id = np.zeros(0, int)
@@ -130,6 +164,9 @@ class TrackTable:
             0
         )  # the vehicle's heading, last read from a speed that shows it (NaN: not yet)
         self.heading_sigma_rad = np.zeros(0)
+        self.nis_recent = np.zeros(0)  # fading-memory averages of the NIS (module docstring)
+        self.nis_baseline = np.zeros(0)
+        self.manoeuvre = np.zeros(0, bool)  # predicted with the manoeuvre noise level
         self._next_id = 0
 
     @property
@@ -155,7 +192,7 @@ class TrackTable:
         self, dt_s: float, z: np.ndarray, m: Measurements, span_m: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """Predict, gate, assign, update, delete; the measurements assigned, and those near a missed track."""
-        self.x, self.P = ekf.predict(self.x, self.P, dt_s, self.q_m2ps3)
+        self.x, self.P = ekf.predict(self.x, self.P, dt_s, self._q(self.manoeuvre))
         self.age_s += dt_s
         pair_t, pair_m = same_owner_pairs(self.owner, m.owner)
         y, S = ekf.innovation(
@@ -165,6 +202,7 @@ class TrackTable:
         gated = d2 <= GATE_CHI2
         track, meas = greedy_assign(pair_t[gated], pair_m[gated], d2[gated])
         if len(track):
+            self._detect_manoeuvres(track, z[meas], m.R[meas], m.sensor_xy_m[meas])
             self.x[track], self.P[track] = ekf.update(
                 self.x[track], self.P[track], z[meas], m.R[meas], m.sensor_xy_m[meas]
             )
@@ -187,10 +225,10 @@ class TrackTable:
         x, P, age_s = self.x[sel], self.P[sel], self.age_s[sel]
         dt_s = 0.0 if at_s is None or self.t_s is None else at_s - self.t_s
         if dt_s > 0:
-            x, P = ekf.predict(x, P, dt_s, self.q_m2ps3)
+            x, P = ekf.predict(x, P, dt_s, self._q(self.manoeuvre[sel]))
             age_s = age_s + dt_s
         xy_m, cov_m2 = self.centres(sel, x, P)
-        return Gaussians(xy_m, cov_m2, x[:, 2:], self.track_id[sel], age_s)
+        return Gaussians(xy_m, cov_m2, x[:, 2:], self.track_id[sel], age_s, P[:, 2:, 2:], P[:, :2, 2:])
 
     def centres(self, sel, x: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Centre estimates (k, 2) and covariances of the tracks `sel` (a mask or rows) whose state is x, P
@@ -212,6 +250,27 @@ class TrackTable:
             self.size_m[rows],
         )
         self.offsets[rows] = centre.centre_offsets(views, self.beam_step_rad)
+
+    def _q(self, manoeuvre: np.ndarray) -> np.ndarray:
+        """Process noise per track: the manoeuvre level where `manoeuvre`, else the nominal one."""
+        return np.where(manoeuvre, self.manoeuvre_q_m2ps3, self.q_m2ps3)
+
+    def _detect_manoeuvres(
+        self, rows: np.ndarray, z: np.ndarray, R: np.ndarray, sensor_xy_m: np.ndarray
+    ) -> None:
+        """Fold the NIS of the measurements `z` assigned to the tracks `rows` (on the prior) into their
+        averages and switch their noise level (module docstring). The n-th NIS of a track weighs at least
+        1 / n, so the first ones are plain means."""
+        y, S = ekf.innovation(self.x[rows, :2], self.P[rows, :2, :2], z, R, sensor_xy_m)
+        nis = ekf.mahalanobis2(y, S)
+        first = 1.0 / self.hits[rows]  # hits so far, birth included: this is NIS number `hits`
+        for name, memory in (("nis_recent", NIS_MEMORY), ("nis_baseline", NIS_BASELINE_MEMORY)):
+            weight = np.maximum(1.0 - memory, first)
+            getattr(self, name)[rows] = (1.0 - weight) * getattr(self, name)[rows] + weight * nis
+        recent, baseline = self.nis_recent[rows], self.nis_baseline[rows]
+        self.manoeuvre[rows] = np.where(
+            self.manoeuvre[rows], recent > baseline, recent > MANOEUVRE_ENTER_RATIO * baseline
+        )
 
     def confirmed_rows(self, owner: int) -> np.ndarray:
         """Table rows of the confirmed tracks of AV `owner`, in the order `confirmed(owner)` gives them."""
@@ -255,6 +314,6 @@ class TrackTable:
             np.full(n, np.nan),
             np.full(n, np.nan),
         )
-        new += (z[:, 1],)
+        new += (z[:, 1], np.zeros(n), np.zeros(n), np.zeros(n, bool))
         for name, value in zip(_COLUMNS, new, strict=True):
             setattr(self, name, np.concatenate((getattr(self, name), value)))

@@ -20,6 +20,8 @@ def superframe(xy_m, vel_mps, age_s, t_s=5.0):
         xy_m=np.array(xy_m, float),
         vel_mps=np.array(vel_mps, float),
         cov_m2=np.tile(np.eye(2), (k, 1, 1)),
+        vel_cov_m2ps2=np.zeros((k, 2, 2)),
+        pos_vel_cov_m2ps=np.zeros((k, 2, 2)),
         age_s=np.array(age_s, float),
         obj_type=np.zeros(k, int),
     )

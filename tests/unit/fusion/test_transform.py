@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from desim.fusion import predict_to, to_local, to_range, vectors_to_local
+from desim.perception import ekf
 
 SENDER = (10.0, 0.0, np.pi / 2)  # at (10, 0), heading north
 NETWORK = (0.0, 0.0, 0.0)
@@ -40,18 +41,50 @@ def test_velocities_rotate_only():
     assert vectors_to_local([[5.0, 0.0]], SENDER, NETWORK) == pytest.approx(np.array([[0.0, 5.0]]))
 
 
+NO_VEL_COV = np.zeros((1, 2, 2))
+
+
 def test_constant_velocity_prediction():
     # 0.5 s at 10 m/s east: 5 m; variance + q dt^3 / 3 = 2 * 0.125 / 3 per axis.
-    xy, cov = predict_to([[0.0, 0.0]], [[10.0, 0.0]], [np.eye(2)], 0.5, q_m2ps3=2.0)
+    xy, cov = predict_to([[0.0, 0.0]], [[10.0, 0.0]], [np.eye(2)], NO_VEL_COV, NO_VEL_COV, 0.5, q_m2ps3=2.0)
     assert xy == pytest.approx(np.array([[5.0, 0.0]]))
     assert cov[0] == pytest.approx((1.0 + 2.0 * 0.125 / 3.0) * np.eye(2))
+    none = np.zeros((2, 2, 2))
     xy, cov = predict_to(
-        np.zeros((2, 2)), [[1.0, 0.0], [0.0, 2.0]], np.stack([np.eye(2)] * 2), [0.0, 1.0], 3.0
+        np.zeros((2, 2)), [[1.0, 0.0], [0.0, 2.0]], np.stack([np.eye(2)] * 2), none, none, [0.0, 1.0], 3.0
     )
     assert xy == pytest.approx(np.array([[0.0, 0.0], [0.0, 2.0]]))
     assert cov[:, 0, 0] == pytest.approx([1.0, 2.0])
     with pytest.raises(ValueError, match="age_s"):
-        predict_to([[0.0, 0.0]], [[1.0, 0.0]], [np.eye(2)], -0.1, 1.0)
+        predict_to([[0.0, 0.0]], [[1.0, 0.0]], [np.eye(2)], NO_VEL_COV, NO_VEL_COV, -0.1, 1.0)
+
+
+def random_state_covariances(n: int, rng) -> np.ndarray:
+    a = rng.normal(0.0, 1.0, (n, 4, 4))
+    return a @ a.transpose(0, 2, 1) + 0.1 * np.eye(4)
+
+
+def test_prediction_is_the_trackers_with_the_velocity_uncertainty():
+    # the position block of the EKF's own predict (desim.perception.ekf, block-wise F P F^T + Q)
+    rng = np.random.default_rng(3)
+    P = random_state_covariances(50, rng)
+    x = rng.normal(0.0, 10.0, (50, 4))
+    dt = rng.uniform(0.0, 1.5, 50)
+    xy, cov = predict_to(x[:, :2], x[:, 2:], P[:, :2, :2], P[:, 2:, 2:], P[:, :2, 2:], dt, 0.4)
+    x_ekf, P_ekf = ekf.predict(x, P, dt, 0.4)
+    np.testing.assert_allclose(xy, x_ekf[:, :2], atol=1e-12)
+    np.testing.assert_allclose(cov, P_ekf[:, :2, :2], rtol=1e-12, atol=1e-12)
+
+
+def test_prediction_covers_sampled_states():
+    # Monte Carlo: 40,000 states drawn from a correlated P and moved 1.2 s at their own velocity (q = 0)
+    rng = np.random.default_rng(11)
+    P = random_state_covariances(1, rng)[0]
+    states = rng.multivariate_normal(np.zeros(4), P, 40_000)
+    moved = states[:, :2] + 1.2 * states[:, 2:]
+    _, cov = predict_to([[0.0, 0.0]], [[0.0, 0.0]], [P[:2, :2]], [P[2:, 2:]], [P[:2, 2:]], 1.2, 0.0)
+    empirical = np.cov(moved.T)
+    np.testing.assert_allclose(empirical, cov[0], rtol=0.05, atol=0.05 * np.abs(cov[0]).max())
 
 
 def test_range_and_its_variance():

@@ -24,7 +24,8 @@ GEO = GeoReference()
 
 def superframe(k: int, seed: int = 0) -> Superframe:
     rng = np.random.default_rng(seed)
-    a = rng.normal(0.0, 1.5, size=(k, 2, 2))
+    a = rng.normal(0.0, 1.5, size=(k, 4, 4))
+    state_cov = a @ a.transpose(0, 2, 1)  # position and velocity, correlated
     return Superframe(
         sender_id=temporary_id("av_3"),
         t_s=125.4,
@@ -34,7 +35,9 @@ def superframe(k: int, seed: int = 0) -> Superframe:
         object_ids=np.arange(k) + 70000,
         xy_m=rng.uniform(-120.0, 120.0, size=(k, 2)) + (812.3, -95.7),
         vel_mps=rng.normal(0.0, 12.0, size=(k, 2)),
-        cov_m2=a @ a.transpose(0, 2, 1),
+        cov_m2=state_cov[:, :2, :2],
+        vel_cov_m2ps2=state_cov[:, 2:, 2:],
+        pos_vel_cov_m2ps=state_cov[:, :2, 2:],
         age_s=rng.uniform(0.0, 2.0, size=k),
         obj_type=rng.integers(0, 4, size=k),
         msg_count=130,
@@ -54,6 +57,37 @@ def test_round_trip_within_quantisation():
     np.testing.assert_allclose(got.vel_mps, sf.vel_mps, atol=0.01 + 1e-9)  # 0.02 m/s
     np.testing.assert_allclose(got.cov_m2, sf.cov_m2, atol=0.011)  # 0.01 m^2
     np.testing.assert_allclose(got.age_s, sf.age_s, atol=0.0005 + 1e-9)  # 1 ms
+    # velocity parts through the gain (0.001 /s) and the covariance left (0.01 m^2/s^2): within ~1 %
+    for name in ("vel_cov_m2ps2", "pos_vel_cov_m2ps"):
+        sent, decoded = getattr(sf, name), getattr(got, name)
+        scale = np.abs(sent).max(axis=(1, 2), keepdims=True)
+        assert np.all(np.abs(decoded - sent) <= 0.01 * scale + 0.02)
+
+
+def test_decoded_state_covariance_is_positive_semi_definite_whatever_was_sent():
+    # position-velocity covariances that are nearly singular, singular, saturated, unknown or zero
+    rng = np.random.default_rng(5)
+    a = rng.normal(0.0, 1.0, size=(200, 4, 2))  # rank 2: position and velocity fully correlated
+    P = a @ a.transpose(0, 2, 1)
+    P[0] = np.diag([1e-6, 1e-6, 4.0, 4.0])
+    P[1] = 0.0
+    P[2] = np.diag([2000.0, 2000.0, 900.0, 900.0])
+    P[3, 2, 2] = np.nan
+    k = len(P)
+    sf = Superframe(
+        1, 0.0, 0.0, 0.0, 0.0, range(k), np.zeros((k, 2)), np.zeros((k, 2)),
+        P[:, :2, :2], P[:, 2:, 2:], P[:, :2, 2:], np.zeros(k), [1] * k,
+    )  # fmt: skip
+    got = decode_superframe(encode_superframe(sf, GEO), GEO)
+    state = np.block(
+        [[got.cov_m2, got.pos_vel_cov_m2ps], [got.pos_vel_cov_m2ps.transpose(0, 2, 1), got.vel_cov_m2ps2]]
+    )
+    eig = np.linalg.eigvalsh(state)
+    assert np.all(eig >= -1e-9 * np.abs(eig).max(axis=1, keepdims=True))
+    assert got.vel_cov_m2ps2[3, 0, 0] >= VAR_SATURATED_M2  # unknown: at least the saturated variance
+    np.testing.assert_allclose(got.vel_cov_m2ps2[1], 0.0) and np.testing.assert_allclose(
+        got.pos_vel_cov_m2ps[1], 0.0
+    )
 
 
 def test_covariance_is_never_less_uncertain_and_stays_psd():
@@ -68,8 +102,21 @@ def test_covariance_is_never_less_uncertain_and_stays_psd():
         ]
     )
     k = len(cov)
+    none = np.zeros((k, 2, 2))
     sf = Superframe(
-        1, 0.0, 0.0, 0.0, 0.0, range(k), np.zeros((k, 2)), np.zeros((k, 2)), cov, np.zeros(k), [1] * k
+        1,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        range(k),
+        np.zeros((k, 2)),
+        np.zeros((k, 2)),
+        cov,
+        none,
+        none,
+        np.zeros(k),
+        [1] * k,
     )
     got = decode_superframe(encode_superframe(sf, GEO), GEO).cov_m2
     np.testing.assert_allclose(got[0], cov[0])
@@ -90,7 +137,7 @@ def test_size_grows_linearly_with_objects():
     sizes = [len(encode_superframe(superframe(k), GEO)) for k in (0, 1, 10, 50)]
     assert sizes == sorted(set(sizes))  # strictly increasing
     per_object = (sizes[3] - sizes[1]) / 49
-    assert per_object == pytest.approx(142 / 8, abs=0.1)  # 142 bits per DetectedObject
+    assert per_object == pytest.approx(254 / 8, abs=0.1)  # 142 + 7 x 16 bits per DetectedObject
     assert sizes[2] - sizes[1] == pytest.approx(9 * per_object, abs=1.5)
     assert sizes[0] == 18  # 4 + 7 + 16 + 31 + 32 + 15 bits of header, 8 of count, 1 extension bit
 
@@ -119,9 +166,11 @@ def test_encoder_rejects_what_it_cannot_send():
     with pytest.raises(ValueError, match="reference position"):
         encode_superframe(sf, GEO)
     with pytest.raises(ValueError, match="differ in length"):
+        none = np.zeros((2, 2, 2))
         Superframe(
-            1, 0.0, 0.0, 0.0, 0.0, [1, 2], np.zeros((1, 2)), np.zeros((2, 2)), np.eye(2)[None], [0, 0], [0, 0]
-        )
+            1, 0.0, 0.0, 0.0, 0.0, [1, 2], np.zeros((1, 2)), np.zeros((2, 2)), np.eye(2)[None], none, none,
+            [0, 0], [0, 0],
+        )  # fmt: skip
 
 
 def test_object_type_matches_the_asn1_enumeration():

@@ -1,6 +1,7 @@
 import numpy as np
 import pytest
 
+from desim.config import PerceptionSection
 from desim.perception import ekf, tracking
 from desim.perception.tracking import Measurements, TrackTable, greedy_assign, same_owner_pairs
 
@@ -222,3 +223,43 @@ def test_correct_velocity_labels_the_rows():
     assert table.label.tolist() == [-1, 77] and table.x[1, 2] > 0 and table.x[0, 2] == 0
     np.testing.assert_array_equal(table.size_m[1], [6.5, 2.16])  # the BSM's size, kept for the centre
     assert np.isnan(table.size_m[0]).all()
+
+
+def braking_runs(manoeuvre_q_m2ps3, n: int = 200, seed: int = 21):
+    """n independent AVs (one owner each) track a car 20 m aside that drives east at 15 m/s, brakes at
+    4.5 m/s^2 from 3 s to 5 s, then drives on; per scan (t_s (80,), and (n, 80) arrays): the velocity's
+    NEES, the manoeuvre flag, and whether the AV holds exactly one track (a lost track is reborn)."""
+    rng = np.random.default_rng(seed)
+    table = TrackTable(Q_M2PS3, manoeuvre_q_m2ps3=manoeuvre_q_m2ps3)
+    x_m, v_mps = np.tile([-40.0, 20.0], (n, 1)), 15.0
+    owners, sensors = np.arange(n), np.zeros((n, 2))
+    t_s = np.arange(80) * DT_S
+    nees, flag, single = np.full((n, 80), np.inf), np.zeros((n, 80), bool), np.zeros((n, 80), bool)
+    for k, now in enumerate(t_s):
+        a_mps2 = -4.5 if 3.0 <= now < 5.0 else 0.0
+        table.step(now, scan(rng, owners, sensors, x_m))
+        count = np.bincount(table.owner, minlength=n)
+        single[:, k] = count == 1
+        rows = np.flatnonzero(single[table.owner, k])
+        e = table.x[rows, 2:] - [v_mps, 0.0]
+        nees[table.owner[rows], k] = np.einsum("ki,kij,kj->k", e, np.linalg.inv(table.P[rows, 2:, 2:]), e)
+        flag[table.owner[rows], k] = table.manoeuvre[rows]
+        x_m = x_m + [v_mps * DT_S + 0.5 * a_mps2 * DT_S**2, 0.0]
+        v_mps += a_mps2 * DT_S
+    return t_s, nees, flag, single
+
+
+def test_a_braking_car_switches_its_track_to_the_manoeuvre_noise():
+    # Monte Carlo, 200 AVs with honest measurement noise: the detector's 95 % test on steady driving fires on
+    # about 5 % of scans; with the manoeuvre level a braking car's track is kept through the braking far more
+    # often and its velocity ellipse holds the truth more often (measured: 5.5 % of steady scans; 109 vs 26
+    # of 200 tracks kept throughout; 39 % vs 32 % covered while braking at 4.5 m/s^2, 1.3 sigma of the level)
+    q_man = ekf.process_noise_q_m2ps3(DT_S, PerceptionSection().manoeuvre_accel_sigma_mps2)
+    t_s, nees, flag, single = braking_runs(q_man)
+    _, nees_one, _, single_one = braking_runs(None)
+    steady, braking = (t_s >= 1.0) & (t_s < 3.0), (t_s >= 3.0) & (t_s < 5.0)
+    held, held_one = single.all(axis=1), single_one.all(axis=1)
+    assert 0.01 <= flag[held][:, steady].mean() <= 0.09
+    assert held.sum() >= 3 * held_one.sum()
+    assert (nees[held][:, braking] <= 5.99).mean() > (nees_one[held_one][:, braking] <= 5.99).mean()
+    assert (nees[held][:, steady] <= 5.99).mean() >= 0.95  # steady tracks stay consistent

@@ -46,7 +46,10 @@ def boxes(w: World, ids: list[str]):
 def gaussians(xy) -> Gaussians:
     xy = np.array(xy, float).reshape(-1, 2)
     n = len(xy)
-    return Gaussians(xy, np.tile(0.25 * np.eye(2), (n, 1, 1)), np.zeros((n, 2)), np.arange(n), np.zeros(n))
+    none = np.zeros((n, 2, 2))
+    return Gaussians(
+        xy, np.tile(0.25 * np.eye(2), (n, 1, 1)), np.zeros((n, 2)), np.arange(n), np.zeros(n), none, none
+    )
 
 
 def grade(local_xy, fused_only_xy, seen_by_c: list[str]) -> tuple[FnGrading, Table]:
