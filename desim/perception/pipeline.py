@@ -38,10 +38,13 @@ BSM_MAX_AGE_S = 0.3
 """Design choice: a BSM labels tracks for three BSM periods (10 Hz, SAE J2945/1), two lost in a row."""
 LABEL_GATE_M = 1.0
 """Track to reported box: below the 1.4 m between 1.8 m wide cars in 3.2 m lanes (segmentation.Gates)."""
-SEND_MAX_SIGMA_V_MPS = 1.0
+SEND_MAX_SIGMA_V_MPS = 2.0
 """Design choice: a track goes into the superframe once its velocity sigma (largest axis) is at most
-1 m/s. Receivers predict objects up to fusion.window_s (1.5 s) ahead with the sent velocity and its
-covariance (superframe_subset.asn): 1 m/s keeps that prediction within about 1.5 m (one sigma)."""
+2 m/s (a newborn's is 17.9 m/s). Receivers predict objects up to fusion.window_s (1.5 s) ahead with the
+sent velocity and its covariance (superframe_subset.asn), so a less certain velocity is honest there;
+1 m/s, the gate before the covariance was sent, kept braking vehicles' tracks, whose noise level rises
+(desim.perception.tracking), out of the superframes: measured on the thesis-scale intersection setting 1
+(10 runs), FN events passed 22 -> 25 of 28, ghosts 15 -> 17."""
 
 
 class Perception:
