@@ -15,8 +15,8 @@ truth for 40-53 % of the sent tracks of vehicles accelerating by more than 1.5 m
 m/s^2), so receivers predicting them a second on put them metres off and took them for other objects.
 A track therefore switches to a manoeuvre noise level while its innovations grow (Bar-Shalom, Li &
 Kirubarajan 2001, 11.2: noise level switching on a fading-memory average of the normalised innovation
-squared, NIS). The recent average (memory 0.8, about five scans) is approximately a chi-square with
-2 (1 + 0.8) / (1 - 0.8) = 18 degrees of freedom over 18 times its mean; it is compared with the track's
+squared, NIS). The recent average (memory 0.8, about five scans) over its mean is approximately a
+chi-square with 2 (1 + 0.8) / (1 - 0.8) = 18 degrees of freedom over 18; it is compared with the track's
 own steady level (memory 0.98, about 50 scans) rather than with the NIS's nominal mean of 2, because a
 cluster's covariance holds where on the car its centroid may lie, which persists from scan to scan:
 steady tracks show NIS averages of 0.07-0.23 (median) in real runs, so the textbook thresholds never
@@ -67,9 +67,7 @@ class Gaussians(NamedTuple):
     track_ids: np.ndarray  # (n,)
     age_s: np.ndarray  # (n,) time since the last measurement
     vel_cov_m2ps2: np.ndarray  # (n,2,2) the velocity's covariance
-    pos_vel_cov_m2ps: (
-        np.ndarray
-    )  # (n,2,2) between the centre (the centroid's, the offset is independent) and velocity
+    pos_vel_cov_m2ps: np.ndarray  # (n,2,2) centre-velocity: the centroid's (the offset is independent)
 
 
 def same_owner_pairs(track_owner: np.ndarray, meas_owner: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
