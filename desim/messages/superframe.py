@@ -209,7 +209,7 @@ def _velocity_given_position_units(
     finite = np.isfinite(vel_pos).all(axis=(1, 2)) & np.isfinite(vel_cov_m2ps2).all(axis=(1, 2))
     gain_ps = np.zeros_like(vel_pos)
     if finite.any():
-        gain_ps[finite] = vel_pos[finite] @ np.linalg.pinv(sent_pos[finite], hermitian=True)
+        gain_ps[finite] = vel_pos[finite] @ _symmetric_inverse(sent_pos[finite])
     gain_units = quantise(gain_ps.reshape(-1, 4), 0.001, -32767, 32767, 0)
     gain_ps = gain_units.reshape(-1, 2, 2) * 0.001
     left = vel_cov_m2ps2 - gain_ps @ sent_pos @ gain_ps.transpose(0, 2, 1)
@@ -223,6 +223,19 @@ def _velocity_covariances(column: dict, pos_cov_m2: np.ndarray) -> tuple[np.ndar
     vel_pos = gain_ps @ pos_cov_m2
     left = _symmetric(column["velVarX"], column["velVarY"], column["velCovXY"]) * 0.01
     return left + vel_pos @ gain_ps.transpose(0, 2, 1), vel_pos.transpose(0, 2, 1)
+
+
+def _symmetric_inverse(m: np.ndarray) -> np.ndarray:
+    """(k, 2, 2) inverses of symmetric 2x2 matrices in closed form, pseudo-inverses where singular (an
+    SVD per matrix costs ~0.5 ms for a superframe's objects; the closed form a few microseconds)."""
+    a, b, c = m[:, 0, 0], m[:, 1, 1], m[:, 0, 1]
+    det = a * b - c * c
+    regular = det > 0
+    out = np.empty_like(m)
+    out[regular] = _symmetric(b[regular], a[regular], -c[regular]) / det[regular, None, None]
+    if not regular.all():
+        out[~regular] = np.linalg.pinv(m[~regular], hermitian=True)
+    return out
 
 
 def _symmetric(var_x: np.ndarray, var_y: np.ndarray, cov_xy: np.ndarray) -> np.ndarray:
