@@ -10,8 +10,8 @@ from desim.experiment.run import run_one
 @pytest.mark.parametrize(
     ("scenario", "most_pct"),
     [
-        ("lane_change/setting1", 98.0),  # measured 92.9 % (seed 1, 2026-12-17)
-        pytest.param("intersection/setting1", 98.0, marks=pytest.mark.slow),  # measured 96.6 %
+        ("lane_change/setting1", 98.0),  # measured 96.3 % (seed 1, 2026-12-17, manoeuvre noise level)
+        pytest.param("intersection/setting1", 98.0, marks=pytest.mark.slow),  # measured 97.6 %
     ],
 )
 def test_setting1_track_covariances_are_honest(tmp_path, scenario, most_pct):
