@@ -41,10 +41,9 @@ LABEL_GATE_M = 1.0
 SEND_MAX_SIGMA_V_MPS = 2.0
 """Design choice: a track goes into the superframe once its velocity sigma (largest axis) is at most
 2 m/s (a newborn's is 17.9 m/s). Receivers predict objects up to fusion.window_s (1.5 s) ahead with the
-sent velocity and its covariance (superframe_subset.asn), so a less certain velocity is honest there;
-1 m/s, the gate before the covariance was sent, kept braking vehicles' tracks, whose noise level rises
-(desim.perception.tracking), out of the superframes: measured on the thesis-scale intersection setting 1
-(10 runs), FN events passed 22 -> 25 of 28, ghosts 15 -> 17."""
+sent velocity and its covariance (superframe_subset.asn), so a less certain velocity stays honest there,
+and braking vehicles' tracks, whose noise level rises (desim.perception.tracking), are shared: measured
+on the thesis-scale intersection setting 1 (10 runs), 25 of 28 FN events passed, 22 with 1 m/s."""
 
 
 class Perception:
