@@ -85,9 +85,8 @@ def test_decoded_state_covariance_is_positive_semi_definite_whatever_was_sent():
     eig = np.linalg.eigvalsh(state)
     assert np.all(eig >= -1e-9 * np.abs(eig).max(axis=1, keepdims=True))
     assert got.vel_cov_m2ps2[3, 0, 0] >= VAR_SATURATED_M2  # unknown: at least the saturated variance
-    np.testing.assert_allclose(got.vel_cov_m2ps2[1], 0.0) and np.testing.assert_allclose(
-        got.pos_vel_cov_m2ps[1], 0.0
-    )
+    np.testing.assert_allclose(got.vel_cov_m2ps2[1], 0.0)  # all zero: exact velocity, uncorrelated
+    np.testing.assert_allclose(got.pos_vel_cov_m2ps[1], 0.0)
 
 
 def test_covariance_is_never_less_uncertain_and_stays_psd():
