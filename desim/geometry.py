@@ -33,6 +33,19 @@ def box_distance_pairs_m(points_xy, centers_xy, headings_rad, lengths_m, widths_
     return np.hypot(np.maximum(along, 0.0), np.maximum(across, 0.0))
 
 
+_ADJUGATE, _ADJUGATE_SIGN = np.array([3, 1, 2, 0]), np.array([1.0, -1.0, -1.0, 1.0])  # of a flattened 2x2
+
+
+def inv2(m: np.ndarray) -> np.ndarray:
+    """Inverses of 2x2 matrices (..., 2, 2) by the adjugate (LAPACK's per-matrix call costs more); singular
+    ones come out inf/nan."""
+    s = m.reshape(-1, 4)  # [m00, m01, m10, m11]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return (s[:, _ADJUGATE] * _ADJUGATE_SIGN / (s[:, 0] * s[:, 3] - s[:, 1] * s[:, 2])[:, None]).reshape(
+            m.shape
+        )
+
+
 def largest_sigma_m(cov_m2) -> np.ndarray:
     """Square root of the largest eigenvalue of each 2x2 covariance (n, 2, 2) -> (n,)."""
     cov = np.asarray(cov_m2, float).reshape(-1, 2, 2)

@@ -14,6 +14,8 @@ precision (no member, or all weights 0) comes out with infinite variance and a n
 
 import numpy as np
 
+from desim.geometry import inv2
+
 
 def _labels(n: int, group, n_groups: int | None) -> tuple[np.ndarray, int]:
     """Group labels (n,) and group count; one group when `group` is None."""
@@ -60,14 +62,6 @@ def fuse_1d(mean, var, group=None, n_groups: int | None = None, weight=None):
     return (mean_fused[0], var_fused[0]) if group is None else (mean_fused, var_fused)
 
 
-def _inv2(p: np.ndarray) -> np.ndarray:
-    """Inverses of 2x2 matrices (..., 2, 2) by the adjugate; singular ones come out inf/nan."""
-    a, b, c, d = p[..., 0, 0], p[..., 0, 1], p[..., 1, 0], p[..., 1, 1]
-    adj = np.stack((np.stack((d, -b), axis=-1), np.stack((-c, a), axis=-1)), axis=-2)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return adj / (a * d - b * c)[..., None, None]
-
-
 def fuse_2d(mean_xy, cov, group=None, n_groups: int | None = None, weight=None):
     """Fused (mean (.., 2), cov (.., 2, 2)) per group in information form: Y = sum w_i P_i^-1, m = Y^-1 y.
 
@@ -80,9 +74,9 @@ def fuse_2d(mean_xy, cov, group=None, n_groups: int | None = None, weight=None):
     if len(p) != len(m) or not np.all((p[:, 0, 0] > 0) & (det > 0)):
         raise ValueError("mean_xy (n, 2) and cov (n, 2, 2) must match and cov be positive definite")
     labels, count = _labels(len(m), group, n_groups)
-    info = _weights(len(m), weight)[:, None, None] * _inv2(p)
+    info = _weights(len(m), weight)[:, None, None] * inv2(p)
     info_sum = _group_sum(info, labels, count)
     info_mean_sum = _group_sum(np.einsum("nij,nj->ni", info, m), labels, count)
-    cov_fused = _inv2(info_sum)
+    cov_fused = inv2(info_sum)
     mean_fused = np.einsum("gij,gj->gi", cov_fused, info_mean_sum)
     return (mean_fused[0], cov_fused[0]) if group is None else (mean_fused, cov_fused)

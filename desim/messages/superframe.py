@@ -6,6 +6,7 @@ from enum import IntEnum
 
 import numpy as np
 
+from desim.geometry import inv2
 from desim.messages.codec import SPEC, DecodeError, decode
 from desim.messages.geo import GeoReference
 from desim.messages.units import (
@@ -226,13 +227,11 @@ def _velocity_covariances(column: dict, pos_cov_m2: np.ndarray) -> tuple[np.ndar
 
 
 def _symmetric_inverse(m: np.ndarray) -> np.ndarray:
-    """(k, 2, 2) inverses of symmetric 2x2 matrices in closed form, pseudo-inverses where singular (an
-    SVD per matrix costs ~0.5 ms for a superframe's objects; the closed form a few microseconds)."""
-    a, b, c = m[:, 0, 0], m[:, 1, 1], m[:, 0, 1]
-    det = a * b - c * c
-    regular = det > 0
+    """(k, 2, 2) inverses of symmetric 2x2 matrices, pseudo-inverses where singular (an SVD for every
+    matrix costs ~0.5 ms for a superframe's objects, the closed form a few microseconds)."""
+    regular = m[:, 0, 0] * m[:, 1, 1] - m[:, 0, 1] ** 2 > 0
     out = np.empty_like(m)
-    out[regular] = _symmetric(b[regular], a[regular], -c[regular]) / det[regular, None, None]
+    out[regular] = inv2(m[regular])
     if not regular.all():
         out[~regular] = np.linalg.pinv(m[~regular], hermitian=True)
     return out

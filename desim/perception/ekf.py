@@ -17,7 +17,7 @@ Section numbers of Bar-Shalom et al. are from memory, not checked against the bo
 import numpy as np
 
 from desim.config import PerceptionSection
-from desim.geometry import wrap_rad
+from desim.geometry import inv2, wrap_rad
 
 SIGMA_ACCEL_MPS2 = PerceptionSection().accel_sigma_mps2
 """For direct callers: the scenario default (perception.accel_sigma_mps2, with its source)."""
@@ -37,7 +37,6 @@ _Q_TERMS = np.stack(
     ]
 )
 _MINUS_PLUS = np.array([-1.0, 1.0])
-_ADJUGATE, _ADJUGATE_SIGN = np.array([3, 1, 2, 0]), np.array([1.0, -1.0, -1.0, 1.0])  # of a flattened 2x2
 
 
 def predict(
@@ -72,13 +71,6 @@ def measure(xy_m: np.ndarray, sensor_xy_m: np.ndarray) -> tuple[np.ndarray, np.n
 def transposed(A: np.ndarray) -> np.ndarray:
     """Transposes of stacked matrices, contiguous (matmul on a transposed view is several times slower)."""
     return np.ascontiguousarray(A.transpose(0, 2, 1))
-
-
-def inv2(S: np.ndarray) -> np.ndarray:
-    """Inverses of 2x2 matrices (k,2,2) in closed form (LAPACK's per-matrix call costs more)."""
-    s = S.reshape(-1, 4)  # [s00, s01, s10, s11]
-    det = s[:, 0] * s[:, 3] - s[:, 1] * s[:, 2]
-    return (s[:, _ADJUGATE] * _ADJUGATE_SIGN / det[:, None]).reshape(-1, 2, 2)
 
 
 def residual(z: np.ndarray, h: np.ndarray) -> np.ndarray:
