@@ -198,9 +198,13 @@ class TrackTable:
         )
         d2 = ekf.mahalanobis2(y, S)
         gated = d2 <= GATE_CHI2
-        track, meas = greedy_assign(pair_t[gated], pair_m[gated], d2[gated])
+        gated_t, gated_m, gated_d2 = pair_t[gated], pair_m[gated], d2[gated]
+        track, meas = greedy_assign(gated_t, gated_m, gated_d2)
         if len(track):
-            self._detect_manoeuvres(track, z[meas], m.R[meas], m.sensor_xy_m[meas])
+            keys = gated_t * len(z) + gated_m  # each (track, measurement) pair once: the winners' NIS by key
+            order = np.argsort(keys)
+            nis = gated_d2[order[np.searchsorted(keys[order], track * len(z) + meas)]]
+            self._detect_manoeuvres(track, nis)
             self.x[track], self.P[track] = ekf.update(
                 self.x[track], self.P[track], z[meas], m.R[meas], m.sensor_xy_m[meas]
             )
@@ -253,14 +257,10 @@ class TrackTable:
         """Process noise per track: the manoeuvre level where `manoeuvre`, else the nominal one."""
         return np.where(manoeuvre, self.manoeuvre_q_m2ps3, self.q_m2ps3)
 
-    def _detect_manoeuvres(
-        self, rows: np.ndarray, z: np.ndarray, R: np.ndarray, sensor_xy_m: np.ndarray
-    ) -> None:
-        """Fold the NIS of the measurements `z` assigned to the tracks `rows` (on the prior) into their
-        averages and switch their noise level (module docstring). The n-th NIS of a track weighs at least
-        1 / n, so the first ones are plain means."""
-        y, S = ekf.innovation(self.x[rows, :2], self.P[rows, :2, :2], z, R, sensor_xy_m)
-        nis = ekf.mahalanobis2(y, S)
+    def _detect_manoeuvres(self, rows: np.ndarray, nis: np.ndarray) -> None:
+        """Fold the NIS of the measurements assigned to the tracks `rows` (on the prior: their gating
+        distances) into their averages and switch their noise level (module docstring). The n-th NIS of a
+        track weighs at least 1 / n, so the first ones are plain means."""
         first = 1.0 / self.hits[rows]  # hits so far, birth included: this is NIS number `hits`
         for name, memory in (("nis_recent", NIS_MEMORY), ("nis_baseline", NIS_BASELINE_MEMORY)):
             weight = np.maximum(1.0 - memory, first)
