@@ -4,8 +4,8 @@ A device senses its channel busy while it transmits, while a frame whose own pow
 preamble-detect threshold is on the air, or while the sum of the powers of every frame on the air at
 it reaches the energy-detect threshold [IEEE 802.11-2016 17.3.10.6]. The medium calls `on_start(tx)`
 and `on_end(tx, failed)`; the listener of the channel (its MAC) hears `on_busy(devices, t_s)` and
-`on_idle(devices, t_s)` with the devices whose sensed state changed. The work per frame is array
-code over the frame's candidate receivers and its sender, never a loop over devices.
+`on_idle(devices, t_s)` with the devices whose sensed state changed. The work per frame is one compiled
+pass over the frame's candidate receivers and its sender (desim.net.cca_core), never over all devices.
 
 A device whose last locked reception failed (error-rate reception) counts its AIFS from EIFS_EXTRA_US
 after that reception's end, until it decodes a frame again (`aifs_from_s`) [IEEE 802.11-2016
@@ -14,6 +14,7 @@ after that reception's end, until it decodes a frame again (`aifs_from_s`) [IEEE
 
 import numpy as np
 
+from desim.net import cca_core
 from desim.net.frames import DELIVERED
 from radio_models.mac80211p import EIFS_EXTRA_US
 from radio_models.phy80211p import dbm_to_mw
@@ -90,47 +91,24 @@ class ChannelSense:
 
     def change(self, tx, sign: int, t_s: float) -> None:
         """Add (sign 1, at its start) or remove (sign -1, at its end) a frame, then report changes. The
-        state of the frame's tracked candidates is gathered once, updated and scattered back."""
-        cand, sender = tx.candidates, tx.frame.device
+        state of the frame's tracked candidates is updated in one compiled pass (desim.net.cca_core)."""
+        sender = tx.frame.device
         if len(tx.power_mw) > len(self.busy) or sender >= len(self.busy):
             self.ensure(max(len(tx.power_mw), sender + 1))
-        self.sending[sender] += sign
+        state = (self.power_mw, self.on_air, self.detected, self.sending, self.busy)
         if sign > 0:
-            power = tx.power_mw[cand]
-            keep = power >= self.track_mw
-            cand, power = cand[keep], power[keep]
-            strong = power >= self.preamble_mw
+            cand, power, strong, changed = cca_core.add_frame(
+                *state, tx.candidates, tx.power_mw, sender, self.track_mw, self.preamble_mw, self.energy_mw
+            )
             self._frames[tx.tx_id] = cand, power, strong
-            power_mw = self.power_mw[cand] + power
-            on_air = self.on_air[cand] + 1
-            detected = self.detected[cand] + strong
+            if len(changed):
+                self.busy_since_s[changed] = t_s
+                self.listener.on_busy(changed, t_s)
         else:
-            cand, power, strong = self._frames.pop(tx.tx_id)
-            power_mw = self.power_mw[cand] - power
-            on_air = self.on_air[cand] - 1
-            power_mw[on_air == 0] = 0.0  # no residue of float sums
-            detected = self.detected[cand] - strong
-        self.power_mw[cand], self.on_air[cand], self.detected[cand] = power_mw, on_air, detected
-        sensed = (detected > 0) | (power_mw >= self.energy_mw)
-        was_busy = self.busy[cand]
-        if sign > 0:  # only idle -> busy: the candidates sensing it now
-            changed = cand[sensed & ~was_busy]
-        else:  # only busy -> idle
-            changed = cand[was_busy & ~(sensed | (self.sending[cand] > 0))]
-        sender_busy = (
-            self.sending[sender] > 0 or self.detected[sender] > 0 or self.power_mw[sender] >= self.energy_mw
-        )
-        if sender_busy != self.busy[sender]:
-            changed = np.concatenate((changed, [sender]))
-        if not len(changed):
-            return
-        self.busy[changed] = sign > 0
-        if sign > 0:
-            self.busy_since_s[changed] = t_s
-            self.listener.on_busy(changed, t_s)
-        else:
-            self.idle_since_s[changed] = t_s
-            self.listener.on_idle(changed, t_s)
+            changed = cca_core.remove_frame(*state, *self._frames.pop(tx.tx_id), sender, self.energy_mw)
+            if len(changed):
+                self.idle_since_s[changed] = t_s
+                self.listener.on_idle(changed, t_s)
 
 
 class Cca:

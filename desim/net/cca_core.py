@@ -1,0 +1,71 @@
+"""The per-frame update of a channel's CCA state, compiled (numba): one pass over a frame's candidates.
+
+Array code on the 60-200 candidates of a frame costs about 1 us per numpy call, and the update takes
+a few tens of them (35 us a frame); one compiled pass takes about 2 us (measured, issue 13). The
+arithmetic is the same element by element (sums and differences of float64 in the same order), so the
+results are identical to the array code's. State arrays are over device indices (desim.net.cca).
+"""
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def add_frame(
+    power_mw, on_air, detected, sending, busy, candidates, frame_mw, sender, track_mw, preamble_mw, energy_mw
+):
+    """A frame starts: its candidates whose power reaches track_mw add it to their sums. Returns those
+    candidates, their power and whether it reaches preamble_mw (kept for its end), and the devices that
+    went idle -> busy (marked busy here)."""
+    sending[sender] += 1
+    n = len(candidates)
+    kept = np.empty(n, np.int64)
+    power = np.empty(n)
+    strong = np.empty(n, np.bool_)
+    changed = np.empty(n + 1, np.int64)
+    k = 0
+    m = 0
+    for i in range(n):
+        d = candidates[i]
+        p = frame_mw[d]
+        if p < track_mw:
+            continue
+        s = p >= preamble_mw
+        kept[k], power[k], strong[k] = d, p, s
+        k += 1
+        power_mw[d] += p
+        on_air[d] += 1
+        detected[d] += s
+        if not busy[d] and (detected[d] > 0 or power_mw[d] >= energy_mw):
+            changed[m] = d
+            m += 1
+    if not busy[sender]:  # a device sending senses its medium busy
+        changed[m] = sender
+        m += 1
+    for j in range(m):
+        busy[changed[j]] = True
+    return kept[:k].copy(), power[:k].copy(), strong[:k].copy(), changed[:m].copy()
+
+
+@numba.njit(cache=True)
+def remove_frame(power_mw, on_air, detected, sending, busy, candidates, power, strong, sender, energy_mw):
+    """A frame ends: its kept candidates take it off their sums (a sum with no frame left is reset to 0,
+    no float residue). Returns the devices that went busy -> idle (marked idle here)."""
+    sending[sender] -= 1
+    n = len(candidates)
+    changed = np.empty(n + 1, np.int64)
+    m = 0
+    for i in range(n):
+        d = candidates[i]
+        on_air[d] -= 1
+        power_mw[d] = 0.0 if on_air[d] == 0 else power_mw[d] - power[i]
+        detected[d] -= strong[i]
+        if busy[d] and not (detected[d] > 0 or power_mw[d] >= energy_mw or sending[d] > 0):
+            changed[m] = d
+            m += 1
+    if busy[sender] and not (sending[sender] > 0 or detected[sender] > 0 or power_mw[sender] >= energy_mw):
+        changed[m] = sender
+        m += 1
+    for j in range(m):
+        busy[changed[j]] = False
+    return changed[:m].copy()
