@@ -128,24 +128,37 @@ def _chunked(
     channel, tx, overlapping: list, locked: np.ndarray, data_bits: int
 ) -> tuple[np.ndarray, np.ndarray]:
     """Success probability of the locked candidates over the chunks of constant SINR, and every
-    candidate's lowest chunk SINR (dB)."""
+    candidate's lowest chunk SINR (dB). The chunks are the rows of one matrix (each row's interference
+    summed frame by frame in the order of `overlapping`, its success multiplied in time order)."""
     cand, model, rate = tx.candidates, channel.reception, channel.cfg.rate_mbps
     signal_s, data_s = tx.t_start_s + SIGNAL_START_S, tx.t_start_s + HEADER_S
-    edges = sorted(
-        {tx.t_start_s, tx.t_end_s, signal_s, data_s}
-        | {t for o in overlapping for t in (o.t_start_s, o.t_end_s) if tx.t_start_s < t < tx.t_end_s}
+    edges = np.array(
+        sorted(
+            {tx.t_start_s, tx.t_end_s, signal_s, data_s}
+            | {t for o in overlapping for t in (o.t_start_s, o.t_end_s) if tx.t_start_s < t < tx.t_end_s}
+        )
     )
+    lo, hi = edges[:-1], edges[1:]
+    interference = np.zeros((len(lo), len(cand)))
+    for o in overlapping:
+        active = (o.t_start_s < hi) & (o.t_end_s > lo)
+        inside = cand < len(o.power_mw)
+        if inside.all():
+            interference[active] += o.power_mw[cand]
+        else:
+            interference[np.ix_(active, inside)] += o.power_mw[cand[inside]]
     rx_mw = np.power(10.0, tx.rx_dbm / 10.0)
+    sinr_db = 10.0 * np.log10(rx_mw / (channel.noise_mw + interference))
+    worst_db = np.minimum.reduce(sinr_db, axis=0, initial=np.inf)
     data_bits_per_s = data_bits / max(tx.t_end_s - data_s, 1e-12)
-    success, worst_db = np.ones(len(locked)), np.full(len(cand), np.inf)
-    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
-        active = [o for o in overlapping if o.t_start_s < hi and o.t_end_s > lo]
-        sinr_db = 10.0 * np.log10(rx_mw / (channel.noise_mw + interference_mw(cand, active)))
-        if lo >= data_s:
-            success *= model.chunk_success(sinr_db[locked], data_bits_per_s * (hi - lo), rate)
-        elif lo >= signal_s:
-            success *= model.chunk_success(
-                sinr_db[locked], SIGNAL_BITS * (hi - lo) / (data_s - signal_s), RATES_MBPS[0]
-            )
-        np.minimum(worst_db, sinr_db, out=worst_db)
+    signal, data = (lo >= signal_s) & (lo < data_s), lo >= data_s
+    factors = np.empty((len(lo), len(locked)))
+    locked_sinr = sinr_db[:, locked]
+    factors[signal] = model.chunk_success(
+        locked_sinr[signal], (SIGNAL_BITS * (hi - lo) / (data_s - signal_s))[signal, None], RATES_MBPS[0]
+    )
+    factors[data] = model.chunk_success(locked_sinr[data], (data_bits_per_s * (hi - lo))[data, None], rate)
+    success = np.ones(len(locked))
+    for row in np.flatnonzero(signal | data).tolist():  # in time order, as the chunks follow each other
+        success *= factors[row]
     return success, worst_db
