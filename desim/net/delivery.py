@@ -7,6 +7,7 @@ per message) only if an application subscribes to its class; one that fails is `
 Accepted deliveries go to the RSU relay when the receiver is an RSU, else to the subscriptions.
 """
 
+import numba
 import numpy as np
 
 from desim.net.batches import Delivered
@@ -88,18 +89,35 @@ class StaleFilter:
         self, cls: str, sender: int, receivers: np.ndarray, t_gen_s: float, resolution: str
     ) -> np.ndarray:
         """Boolean per receiver (device indices): accepted (and remembered) or stale."""
+        delivered = np.full(len(receivers), DELIVERED, np.int8)
+        receivers = np.asarray(receivers, dtype=np.int64)
+        return self.mark_stale(delivered, cls, sender, receivers, t_gen_s, resolution) == DELIVERED
+
+    def mark_stale(
+        self,
+        outcome: np.ndarray,
+        cls: str,
+        sender: int,
+        receivers: np.ndarray,
+        t_gen_s: float,
+        resolution: str,
+    ) -> np.ndarray:
+        """`accept` applied to the delivered ones of `outcome` (per receiver of `receivers`): a copy with the
+        stale ones marked, in one compiled pass over the receptions."""
+        sender_t, sender_r, slots = self._rows(cls, sender, receivers[outcome == DELIVERED])
+        if len(slots) == 0:
+            return outcome
+        return _mark_stale(outcome, slots, sender_t, sender_r, t_gen_s, RESOLUTION_CODE[resolution])
+
+    def _rows(
+        self, cls: str, sender: int, receivers: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The sender's rows of the class's matrices (views) and the receivers' slots (given if new)."""
         slot = self._slot_of[sender] if sender < len(self._slot_of) else -1
         sender = int(slot) if slot >= 0 else int(self._slots(np.array([sender]))[0])
-        receivers = self._slots(np.asarray(receivers, dtype=np.int64))
+        receivers = self._slots(receivers)
         self._grow(cls, max(sender, int(receivers.max(initial=0))) + 1)
-        sender_t, sender_r = self._t_gen[cls][sender], self._res[cls][sender]  # views of the sender's row
-        last_t, last_r = sender_t[receivers], sender_r[receivers]
-        code = RESOLUTION_CODE[resolution]
-        ok = (t_gen_s > last_t) | ((t_gen_s == last_t) & (code > last_r))
-        accepted = receivers[ok]
-        sender_t[accepted] = t_gen_s
-        sender_r[accepted] = code
-        return ok
+        return self._t_gen[cls][sender], self._res[cls][sender], receivers
 
     def accept_keyed(self, key: str, receivers: np.ndarray, t_gen_s: float, resolution: str) -> np.ndarray:
         """`accept` for a sender named by a key (a simulated BSM's tracked vehicle)."""
@@ -124,6 +142,25 @@ class StaleFilter:
         old = [key for key, newest_s in self._keyed_newest_s.items() if newest_s < t_s - FORGET_AFTER_S]
         for key in old:
             del self._keyed[key], self._keyed_newest_s[key]
+
+
+@numba.njit(cache=True)
+def _mark_stale(outcome, slots, sender_t, sender_r, t_gen_s, code):
+    """A copy of `outcome` whose delivered receptions (in order; their receivers' slots `slots`) older than
+    the last accepted of the sender at their receiver become STALE; the accepted ones are remembered."""
+    out = outcome.copy()
+    j = 0
+    for i in range(len(out)):
+        if out[i] != DELIVERED:
+            continue
+        s = slots[j]
+        j += 1
+        if t_gen_s > sender_t[s] or (t_gen_s == sender_t[s] and code > sender_r[s]):
+            sender_t[s] = t_gen_s
+            sender_r[s] = code
+        else:
+            out[i] = STALE
+    return out
 
 
 def decode_once(message: Message, decoder) -> bool:
@@ -152,15 +189,15 @@ def filter_delivered(
     delivered = outcome == DELIVERED
     if not delivered.any():
         return outcome
-    outcome = outcome.copy()
     if decoder is not None and not decode_once(message, decoder):
+        outcome = outcome.copy()
         outcome[delivered] = DECODE_ERROR
         return outcome
+    if not message.simulated:
+        return stale.mark_stale(outcome, message.cls, sender, receivers, message.t_gen_s, message.resolution)
+    outcome = outcome.copy()
     idx = np.flatnonzero(delivered)
-    if message.simulated:
-        ok = stale.accept_keyed(message.simulated_for, receivers[idx], message.t_gen_s, message.resolution)
-    else:
-        ok = stale.accept(message.cls, sender, receivers[idx], message.t_gen_s, message.resolution)
+    ok = stale.accept_keyed(message.simulated_for, receivers[idx], message.t_gen_s, message.resolution)
     outcome[idx[~ok]] = STALE
     return outcome
 
