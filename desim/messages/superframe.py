@@ -7,7 +7,8 @@ from enum import IntEnum
 import numpy as np
 
 from desim.geometry import inv2
-from desim.messages.codec import SPEC, DecodeError, decode
+from desim.messages import superframe_uper
+from desim.messages.codec import DecodeError, decode
 from desim.messages.geo import GeoReference
 from desim.messages.units import (
     MSG_COUNT_MODULUS,
@@ -20,27 +21,9 @@ from desim.messages.units import (
     send_time_s,
 )
 
-MAX_OBJECTS = 255  # superframe_subset.asn: SEQUENCE (SIZE(0..255)) OF DetectedObject
+MAX_OBJECTS = superframe_uper.MAX_OBJECTS  # superframe_subset.asn: SEQUENCE (SIZE(0..255)) OF DetectedObject
 VAR_SATURATED_M2 = 655.35  # varX/varY 65535 x 0.01 m^2: read as "at least this uncertain"
-_OBJECT_MEMBERS = (
-    "objectId",
-    "objType",
-    "offsetX",
-    "offsetY",
-    "velX",
-    "velY",
-    "varX",
-    "varY",
-    "covXY",
-    "ageMs",
-    "gainXX",
-    "gainXY",
-    "gainYX",
-    "gainYY",
-    "velVarX",
-    "velVarY",
-    "velCovXY",
-)
+_OBJECT_MEMBERS = tuple(name for name, _, _ in superframe_uper.OBJECT_LAYOUT)
 _GAIN = ("gainXX", "gainXY", "gainYX", "gainYY")
 _COLUMN = {name: i for i, name in enumerate(_OBJECT_MEMBERS)}
 _PER_OBJECT = (
@@ -119,30 +102,34 @@ def encode_superframe(sf: Superframe, geo: GeoReference) -> bytes:
             *_velocity_given_position_units(pos_units, sf.vel_cov_m2ps2, sf.pos_vel_cov_m2ps),
         ]
     )
-    return SPEC.encode(
-        "Superframe",
-        {
-            "id": sf.sender_id.to_bytes(4, "big"),
-            "msgCnt": sf.msg_count % MSG_COUNT_MODULUS,
-            "secMark": int(sec_mark_ms(sf.t_s)),
-            "refLat": int(ref_lat),
-            "refLong": int(ref_lon),
-            "refHeading": int(heading_units(sf.ref_heading_rad)),
-            "objects": [dict(zip(_OBJECT_MEMBERS, row, strict=True)) for row in table.tolist()],
-        },
-    )
+    if not 0 <= sf.sender_id < 2**32:
+        raise ValueError(f"sender_id {sf.sender_id} is not a 4-octet TemporaryID (0..2^32-1)")
+    header = {
+        "id": sf.sender_id,
+        "msgCnt": sf.msg_count % MSG_COUNT_MODULUS,
+        "secMark": int(sec_mark_ms(sf.t_s)),
+        "refLat": int(ref_lat),
+        "refLong": int(ref_lon),
+        "refHeading": int(heading_units(sf.ref_heading_rad)),
+    }
+    return superframe_uper.pack(header, table.astype(np.int64))
 
 
 def decode_superframe(data: bytes, geo: GeoReference, now_s: float | None = None) -> Superframe:
     """A received Superframe in network metres; `t_s` as in `decode_bsm`. Malformed data -> DecodeError."""
-    message = decode("Superframe", data)
+    plain = superframe_uper.unpack(bytes(data)) if isinstance(data, bytes | bytearray | memoryview) else None
+    if plain is None:  # anything but a plain in-range message: asn1tools reads it (or says why not)
+        message = decode("Superframe", data)
+        message["id"] = int.from_bytes(message["id"], "big")
+        table = np.array(
+            [[obj[name] for name in _OBJECT_MEMBERS] for obj in message["objects"]], dtype=np.int64
+        ).reshape(-1, len(_OBJECT_MEMBERS))
+    else:
+        message, table = plain
     ref_lat_deg, ref_lon_deg = position_deg(message["refLat"], message["refLong"])
     if np.isnan(ref_lat_deg) or np.isnan(ref_lon_deg):
         raise DecodeError("malformed", "reference position unavailable")
     ref_x_m, ref_y_m = geo.to_xy(ref_lat_deg, ref_lon_deg)
-    table = np.array(
-        [[obj[name] for name in _OBJECT_MEMBERS] for obj in message["objects"]], dtype=np.int64
-    ).reshape(-1, len(_OBJECT_MEMBERS))
     column = {name: table[:, i] for name, i in _COLUMN.items()}
     if np.any(column["covXY"] ** 2 > column["varX"] * column["varY"]):
         raise DecodeError("out_of_range", "covariance not positive semi-definite")
@@ -151,7 +138,7 @@ def decode_superframe(data: bytes, geo: GeoReference, now_s: float | None = None
         raise DecodeError("out_of_range", "velocity covariance not positive semi-definite")
     vel_cov, pos_vel_cov = _velocity_covariances(column, cov_m2)
     return Superframe(
-        sender_id=int.from_bytes(message["id"], "big"),
+        sender_id=message["id"],
         t_s=float(send_time_s(message["secMark"], now_s)),
         ref_x_m=float(ref_x_m),
         ref_y_m=float(ref_y_m),
