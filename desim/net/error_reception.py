@@ -25,6 +25,7 @@ because of other frames, its lock taken by a stronger frame, or lost in decoding
 have let it through); fading (lost at the SNR of its faded power); else delivered.
 """
 
+import numba
 import numpy as np
 
 from desim.net.frames import COLLISION, DELIVERED, FADING, RECEIVER_BUSY
@@ -108,7 +109,7 @@ def decode_at_end(channel, tx, overlapping: list) -> tuple[np.ndarray, np.ndarra
     """(outcome code, lowest chunk SINR dB, below sensitivity) per candidate of an ended frame; the medium
     applies the receivers' state (channel interval, half duplex) and then below sensitivity over it.
     Only the locked candidates are decoded (one draw each)."""
-    cand, model, rate = tx.candidates, channel.reception, channel.cfg.rate_mbps
+    model, rate = channel.reception, channel.cfg.rate_mbps
     locked = tx.locked.nonzero()[0]
     snr_db = tx.rx_dbm - channel.noise_dbm
     data_bits = 8 * tx.frame.mpdu_bytes + SERVICE_BITS + TAIL_BITS  # [IEEE 802.11-2016 17.3.5]
@@ -117,10 +118,7 @@ def decode_at_end(channel, tx, overlapping: list) -> tuple[np.ndarray, np.ndarra
         success, worst_db = _chunked(channel, tx, overlapping, locked, data_bits)
     else:
         success, worst_db = alone, snr_db
-    draw = channel.rng.random(len(locked))
-    outcome = np.full(len(cand), COLLISION, np.int8)
-    outcome[tx.busy] = RECEIVER_BUSY
-    outcome[locked] = np.where(draw < success, DELIVERED, np.where(draw < alone, COLLISION, FADING))
+    outcome = _outcomes(tx.busy, locked, channel.rng.random(len(locked)), success, alone)
     return outcome, worst_db, ~model.detected(tx.rx_dbm, snr_db)  # not detectable even without others
 
 
@@ -128,8 +126,8 @@ def _chunked(
     channel, tx, overlapping: list, locked: np.ndarray, data_bits: int
 ) -> tuple[np.ndarray, np.ndarray]:
     """Success probability of the locked candidates over the chunks of constant SINR, and every
-    candidate's lowest chunk SINR (dB). The chunks are the rows of one matrix (each row's interference
-    summed frame by frame in the order of `overlapping`, its success multiplied in time order)."""
+    candidate's lowest chunk SINR (dB). The chunks are the rows of one matrix (`_chunk_sinr_db`), their
+    success multiplied in time order."""
     cand, model, rate = tx.candidates, channel.reception, channel.cfg.rate_mbps
     signal_s, data_s = tx.t_start_s + SIGNAL_START_S, tx.t_start_s + HEADER_S
     edges = np.array(
@@ -139,17 +137,14 @@ def _chunked(
         )
     )
     lo, hi = edges[:-1], edges[1:]
-    interference = np.zeros((len(lo), len(cand)))
-    for o in overlapping:
-        active = (o.t_start_s < hi) & (o.t_end_s > lo)
+    starts = np.array([o.t_start_s for o in overlapping])
+    ends = np.array([o.t_end_s for o in overlapping])
+    powers = np.zeros((len(overlapping), len(cand)))  # each frame's power at the candidates (0: none)
+    for row, o in enumerate(overlapping):
         inside = cand < len(o.power_mw)
-        if inside.all():
-            interference[active] += o.power_mw[cand]
-        else:
-            interference[np.ix_(active, inside)] += o.power_mw[cand[inside]]
+        powers[row, inside] = o.power_mw[cand[inside]]
     rx_mw = np.power(10.0, tx.rx_dbm / 10.0)
-    sinr_db = 10.0 * np.log10(rx_mw / (channel.noise_mw + interference))
-    worst_db = np.minimum.reduce(sinr_db, axis=0, initial=np.inf)
+    sinr_db, worst_db = _chunk_sinr_db(lo, hi, starts, ends, powers, rx_mw, channel.noise_mw)
     data_bits_per_s = data_bits / max(tx.t_end_s - data_s, 1e-12)
     signal, data = (lo >= signal_s) & (lo < data_s), lo >= data_s
     factors = np.empty((len(lo), len(locked)))
@@ -162,3 +157,40 @@ def _chunked(
     for row in np.flatnonzero(signal | data).tolist():  # in time order, as the chunks follow each other
         success *= factors[row]
     return success, worst_db
+
+
+@numba.njit(cache=True)
+def _chunk_sinr_db(lo, hi, starts, ends, powers, rx_mw, noise_mw):
+    """(chunks, candidates) SINR in dB of chunks [lo, hi) against the frames (start, end, power at each
+    candidate) on the air in them, summed frame by frame in their order; and each candidate's lowest."""
+    n_chunks, n = len(lo), len(rx_mw)
+    sinr_db = np.empty((n_chunks, n))
+    worst_db = np.full(n, np.inf)
+    interference = np.empty(n)
+    for c in range(n_chunks):
+        interference[:] = 0.0
+        for f in range(len(starts)):
+            if starts[f] < hi[c] and ends[f] > lo[c]:
+                for i in range(n):
+                    interference[i] += powers[f, i]
+        for i in range(n):
+            v = 10.0 * np.log10(rx_mw[i] / (noise_mw + interference[i]))
+            sinr_db[c, i] = v
+            if v < worst_db[i]:
+                worst_db[i] = v
+    return sinr_db, worst_db
+
+
+@numba.njit(cache=True)
+def _outcomes(busy, locked, draw, success, alone):
+    """Outcome code per candidate: the locked ones (indices `locked`) delivered if their draw is below the
+    success probability, else a collision if noise alone would have let it through (`alone`), else
+    fading; the unlocked ones receiver_busy where `busy`, else a collision."""
+    outcome = np.full(len(busy), COLLISION, np.int8)
+    for i in range(len(busy)):
+        if busy[i]:
+            outcome[i] = RECEIVER_BUSY
+    for j in range(len(locked)):
+        d = draw[j]
+        outcome[locked[j]] = DELIVERED if d < success[j] else (COLLISION if d < alone[j] else FADING)
+    return outcome
