@@ -224,6 +224,7 @@ def _fusion(core: Core, perception: Perception, radio: Radio, visibility: Visibi
         radio.subscribe("superframe", fusion.on_superframe)
         core.schedules.superframe.subscribe(visibility.on_superframe_instant)
         core.schedules.superframe.subscribe(fusion.on_superframe_instant)
+        core.schedules.sensing.subscribe(fusion.on_frame)
     return fusion, grading, case_c
 
 

@@ -25,7 +25,6 @@ from desim.fusion.decisions import decide_combinatorial
 from desim.fusion.received import OwnBoxes, Received, received_objects
 from desim.fusion.records import Contributor, Correction, Evaluation
 from desim.kernel.env import Kernel, Priority
-from desim.roles import Role
 from desim.world import World
 
 
@@ -73,11 +72,15 @@ class CooperativeFusion:
                     del held[sender]
             self._inbox_pruned_s = t_s
 
+    def on_frame(self, now_s: float, rows: np.ndarray) -> None:
+        """Sensing schedule handler: remember the boxes of the AVs whose LIDAR frame it is (the self gate
+        looks the receiver up at the instants its senders measured it)."""
+        self.own_boxes.remember(now_s, self.world, rows)
+
     def on_superframe_instant(self, now_s: float, rows: np.ndarray) -> None:
-        """Schedule handler: remember the AVs' boxes now; evaluate them evaluation_delay_s later (rows are
-        found again then)."""
+        """Superframe schedule handler: evaluate the AVs whose instant it is evaluation_delay_s later (rows
+        are found again then)."""
         ids = [self.world.ids[r] for r in rows]
-        self.own_boxes.remember(now_s, self.world, self.world.rows_with_role(Role.AV).nonzero()[0])
 
         def run(_event):
             t_s = self.kernel.now
@@ -98,10 +101,10 @@ class CooperativeFusion:
             if now_s - t_s <= self.cfg.window_s and sender in self.world.index
         ]
         received = received_objects(
-            [(sender, sf, self.own_boxes.at(vehicle_id, sf.t_s)) for sender, sf in fresh],
+            fresh,
             now_s,
             q_m2ps3=self.q_m2ps3,
-            own_box_now=own_box_now,
+            own_boxes_at=self.own_boxes.at(vehicle_id, own_box_now, now_s),
             self_gate_m=self.cfg.self_gate_m,
         )
         contributors = tuple(Contributor(s, sf.t_s, (sf.ref_x_m, sf.ref_y_m)) for s, sf in fresh)
