@@ -103,7 +103,8 @@ class StaleFilter:
         resolution: str,
     ) -> np.ndarray:
         """`accept` applied to the delivered ones of `outcome` (per receiver of `receivers`): a copy with the
-        stale ones marked, in one compiled pass over the receptions."""
+        stale ones marked, in one compiled pass over the receptions (`outcome` itself if none was
+        delivered)."""
         sender_t, sender_r, slots = self._rows(cls, sender, receivers[outcome == DELIVERED])
         if len(slots) == 0:
             return outcome
