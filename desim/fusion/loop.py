@@ -105,6 +105,7 @@ class CooperativeFusion:
             now_s,
             q_m2ps3=self.q_m2ps3,
             own_boxes_at=self.own_boxes.at(vehicle_id, own_box_now, now_s),
+            own_box_now=own_box_now,
             self_gate_m=self.cfg.self_gate_m,
         )
         contributors = tuple(Contributor(s, sf.t_s, (sf.ref_x_m, sf.ref_y_m)) for s, sf in fresh)

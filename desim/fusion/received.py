@@ -39,7 +39,7 @@ class Received:
 
 
 def received_objects(
-    superframes: list, now_s: float, *, q_m2ps3: float, own_boxes_at, self_gate_m: float
+    superframes: list, now_s: float, *, q_m2ps3: float, own_boxes_at, own_box_now, self_gate_m: float
 ) -> Received:
     """The objects of received superframes, each predicted from its superframe's time t_s to now_s, and
     whether each is the receiver itself: at either of the object's two instants where the sender knew it
@@ -48,8 +48,8 @@ def received_objects(
     the sender's prediction added). A turning receiver seen with a lagging velocity is off by metres at t_s
     but not at its measurement. `own_boxes_at(t_s (k,))` gives the receiver's boxes then (xy (k, 2),
     heading, length, width, known (k,) bool); where neither is known, the predicted position is gated
-    against the box now (the last row of own_boxes_at(now_s)). `superframes`: (sender id, superframe),
-    all evaluated in one set of array operations."""
+    against `own_box_now` (xy (1,2), heading, length, width). `superframes`: (sender id, superframe), all
+    evaluated in one set of array operations."""
     if not superframes:
         return Received.concatenate([])
     n = np.array([len(sf.xy_m) for _, sf in superframes])
@@ -63,14 +63,13 @@ def received_objects(
     measured_age_s = np.concatenate([sf.age_s for _, sf in superframes])
     xy_m, cov_m2 = predict_to(sent_xy, vel, cov, vel_cov, pos_vel_cov, now_s - t_sent_s, q_m2ps3)
     m = len(sent_xy)
-    instants_s = np.concatenate((t_sent_s, t_sent_s - measured_age_s, [now_s]))
-    points = np.concatenate((sent_xy, sent_xy - vel * measured_age_s[:, None], np.zeros((1, 2))))
+    instants_s = np.concatenate((t_sent_s, t_sent_s - measured_age_s))
+    points = np.concatenate((sent_xy, sent_xy - vel * measured_age_s[:, None]))
     centre, heading, length, width, known = own_boxes_at(instants_s)
-    gap_m = box_distance_pairs_m(points, centre, heading, length, width)
-    near = known & (gap_m <= self_gate_m)
-    neither = ~known[:m] & ~known[m : 2 * m]
-    now_gap_m = box_distance_pairs_m(xy_m, centre[-1], heading[-1], length[-1], width[-1])
-    itself = near[:m] | near[m : 2 * m] | (neither & (now_gap_m <= self_gate_m))
+    near = known & (box_distance_pairs_m(points, centre, heading, length, width) <= self_gate_m)
+    neither = ~known[:m] & ~known[m:]
+    near_now = box_distance_pairs_m(xy_m, *own_box_now) <= self_gate_m
+    itself = near[:m] | near[m:] | (neither & near_now)
     sensors = np.repeat([[sf.ref_x_m, sf.ref_y_m] for _, sf in superframes], n, axis=0)
     senders = np.repeat(np.array([sender for sender, _ in superframes], dtype=object), n)
     return Received(xy_m, vel, cov_m2, sensors, senders, itself)

@@ -35,8 +35,9 @@ def box(x_m, y_m, heading_rad=0.0):
     return np.array([[x_m, y_m]]), np.array([heading_rad]), np.array([4.5]), np.array([1.8])
 
 
-def boxes_at(now_s: float, now_box: tuple, then: dict[float, tuple] | None = None):
-    """own_boxes_at of a receiver whose box is known at the instants of `then` (exactly) and now."""
+def boxes_at(now_s: float, now_box: tuple, then: dict[float, tuple] | None = None) -> dict:
+    """received_objects' own_boxes_at and own_box_now of a receiver whose box is known at the instants of
+    `then` (exactly) and now."""
     table = {**(then or {}), now_s: now_box}
 
     def at(t_s: np.ndarray):
@@ -49,14 +50,14 @@ def boxes_at(now_s: float, now_box: tuple, then: dict[float, tuple] | None = Non
             known,
         )
 
-    return at
+    return {"own_boxes_at": at, "own_box_now": now_box}
 
 
 def test_objects_are_predicted_from_the_superframe_time_whatever_their_age():
     # a track coasting for 0.4 s at 20 m/s was already predicted to t_s by its sender: now - t_s = 0.3 s more
     sf = superframe([[10.0, 0.0], [50.0, 3.0]], [[20.0, 0.0], [0.0, -10.0]], [0.4, 0.0])
     r = received_objects(
-        [("av1", sf)], 5.3, q_m2ps3=Q_M2PS3, own_boxes_at=boxes_at(5.3, box(-100.0, 0.0)), self_gate_m=2.5
+        [("av1", sf)], 5.3, q_m2ps3=Q_M2PS3, **boxes_at(5.3, box(-100.0, 0.0)), self_gate_m=2.5
     )
     xy_m, cov_m2 = r.xy_m, r.cov_m2
     np.testing.assert_allclose(xy_m, [[16.0, 0.0], [50.0, 0.0]], atol=1e-12)
@@ -69,11 +70,11 @@ def test_the_receiver_is_recognised_by_where_it_was_when_the_superframe_was_sent
     sf = superframe([[0.5, 0.2], [0.5, 5.0]], [[40.0, 0.0], [30.0, 0.0]], [0.0, 0.0])
     then, now = box(0.0, 0.0), box(30.0, 0.0)
     itself = received_objects(
-        [("av1", sf)], 6.0, q_m2ps3=Q_M2PS3, own_boxes_at=boxes_at(6.0, now, {5.0: then}), self_gate_m=2.5
+        [("av1", sf)], 6.0, q_m2ps3=Q_M2PS3, **boxes_at(6.0, now, {5.0: then}), self_gate_m=2.5
     ).itself
     assert itself.tolist() == [True, False]  # the second is 4.1 m to the side of the box then: another car
     itself_without_pose = received_objects(
-        [("av1", sf)], 6.0, q_m2ps3=Q_M2PS3, own_boxes_at=boxes_at(6.0, now), self_gate_m=2.5
+        [("av1", sf)], 6.0, q_m2ps3=Q_M2PS3, **boxes_at(6.0, now), self_gate_m=2.5
     ).itself
     assert itself_without_pose.tolist() == [False, False]  # 8.25 m ahead of the box now; 4.1 m aside
 
@@ -85,14 +86,14 @@ def test_a_turning_receiver_is_recognised_where_its_sender_last_measured_it():
     sf = superframe([[0.0, 4.5], [5.0, 4.5]], [[0.0, 15.0], [0.0, 15.0]], [0.3, 0.3])
     then = {5.0: box(4.5, 0.0), 4.7: box(0.0, 0.0, np.pi / 2)}
     itself = received_objects(
-        [("av1", sf)], 5.5, q_m2ps3=Q_M2PS3, own_boxes_at=boxes_at(5.5, box(12.0, 0.0), then), self_gate_m=2.5
+        [("av1", sf)], 5.5, q_m2ps3=Q_M2PS3, **boxes_at(5.5, box(12.0, 0.0), then), self_gate_m=2.5
     ).itself
     assert itself.tolist() == [True, False]  # the second was 5 m to the side of it when measured
     at_send_only = received_objects(
         [("av1", sf)],
         5.5,
         q_m2ps3=Q_M2PS3,
-        own_boxes_at=boxes_at(5.5, box(12.0, 0.0), {5.0: then[5.0]}),
+        **boxes_at(5.5, box(12.0, 0.0), {5.0: then[5.0]}),
         self_gate_m=2.5,
     ).itself
     assert at_send_only.tolist() == [False, False]
@@ -105,9 +106,9 @@ def test_several_superframes_give_the_objects_of_each_as_if_received_alone():
         [[20.0, 0.0], [80.0, -3.0], [5.0, 5.0]], [[20.0, 0.0], [-5.0, 0.0], [0.0, 0.0]], [0, 0, 0], 5.5
     )
     at = boxes_at(6.0, box(30.0, 0.0), {5.0: box(0.0, 0.0)})
-    both = received_objects([("a", a), ("b", b)], 6.0, q_m2ps3=Q_M2PS3, own_boxes_at=at, self_gate_m=2.5)
+    both = received_objects([("a", a), ("b", b)], 6.0, q_m2ps3=Q_M2PS3, **at, self_gate_m=2.5)
     alone = [
-        received_objects([(s, sf)], 6.0, q_m2ps3=Q_M2PS3, own_boxes_at=at, self_gate_m=2.5)
+        received_objects([(s, sf)], 6.0, q_m2ps3=Q_M2PS3, **at, self_gate_m=2.5)
         for s, sf in (("a", a), ("b", b))
     ]
     for field in ("xy_m", "vel_mps", "cov_m2", "sensor_xy_m", "sender", "itself"):
