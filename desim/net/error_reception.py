@@ -126,59 +126,97 @@ def _chunked(
     channel, tx, overlapping: list, locked: np.ndarray, data_bits: int
 ) -> tuple[np.ndarray, np.ndarray]:
     """Success probability of the locked candidates over the chunks of constant SINR, and every
-    candidate's lowest chunk SINR (dB). The chunks are the rows of one matrix (`_chunk_sinr_db`), their
-    success multiplied in time order."""
-    cand, model, rate = tx.candidates, channel.reception, channel.cfg.rate_mbps
+    candidate's lowest chunk SINR (dB). The chunks of each field are the rows of one matrix
+    (`_field_chunks`), their success multiplied in time order (`_product`)."""
+    cand, model = tx.candidates, channel.reception
     signal_s, data_s = tx.t_start_s + SIGNAL_START_S, tx.t_start_s + HEADER_S
-    edges = np.array(
-        sorted(
-            {tx.t_start_s, tx.t_end_s, signal_s, data_s}
-            | {t for o in overlapping for t in (o.t_start_s, o.t_end_s) if tx.t_start_s < t < tx.t_end_s}
-        )
-    )
-    lo, hi = edges[:-1], edges[1:]
-    starts = np.array([o.t_start_s for o in overlapping])
-    ends = np.array([o.t_end_s for o in overlapping])
+    times = np.array([(o.t_start_s, o.t_end_s) for o in overlapping])
     powers = np.zeros((len(overlapping), len(cand)))  # each frame's power at the candidates (0: none)
     for row, o in enumerate(overlapping):
-        inside = cand < len(o.power_mw)
-        powers[row, inside] = o.power_mw[cand[inside]]
+        if not len(cand) or len(o.power_mw) > cand[-1]:
+            np.take(o.power_mw, cand, out=powers[row])
+        else:
+            inside = cand < len(o.power_mw)
+            powers[row, inside] = o.power_mw[cand[inside]]
     rx_mw = np.power(10.0, tx.rx_dbm / 10.0)
-    sinr_db, worst_db = _chunk_sinr_db(lo, hi, starts, ends, powers, rx_mw, channel.noise_mw)
-    data_bits_per_s = data_bits / max(tx.t_end_s - data_s, 1e-12)
-    signal, data = (lo >= signal_s) & (lo < data_s), lo >= data_s
-    factors = np.empty((len(lo), len(locked)))
-    locked_sinr = sinr_db[:, locked]
-    factors[signal] = model.chunk_success(
-        locked_sinr[signal], (SIGNAL_BITS * (hi - lo) / (data_s - signal_s))[signal, None], RATES_MBPS[0]
-    )
-    factors[data] = model.chunk_success(locked_sinr[data], (data_bits_per_s * (hi - lo))[data, None], rate)
-    success = np.ones(len(locked))
-    for row in np.flatnonzero(signal | data).tolist():  # in time order, as the chunks follow each other
-        success *= factors[row]
-    return success, worst_db
+    signal_db, signal_bits, data_db, data_bits_c, worst_db = _field_chunks(
+        tx.t_start_s, tx.t_end_s, signal_s, data_s, float(SIGNAL_BITS), float(data_bits),
+        times[:, 0].copy(), times[:, 1].copy(), powers, rx_mw, channel.noise_mw, locked,
+    )  # fmt: skip
+    signal = model.chunk_success(signal_db, signal_bits[:, None], RATES_MBPS[0])
+    data = model.chunk_success(data_db, data_bits_c[:, None], channel.cfg.rate_mbps)
+    return _product(signal, data), worst_db
 
 
 @numba.njit(cache=True)
-def _chunk_sinr_db(lo, hi, starts, ends, powers, rx_mw, noise_mw):
-    """(chunks, candidates) SINR in dB of chunks [lo, hi) against the frames (start, end, power at each
-    candidate) on the air in them, summed frame by frame in their order; and each candidate's lowest."""
-    n_chunks, n = len(lo), len(rx_mw)
-    sinr_db = np.empty((n_chunks, n))
-    worst_db = np.full(n, np.inf)
-    interference = np.empty(n)
+def _field_chunks(t_start_s, t_end_s, signal_s, data_s, signal_bits, data_bits, starts, ends, powers, rx_mw,
+                  noise_mw, locked):  # fmt: skip
+    """The frame's chunks of constant SINR: between its start, its SIGNAL field's start, its data's start,
+    its end and every start or end of an overlapping frame (`starts`, `ends`; power `powers` at each
+    candidate) inside it. Returns the SINR (dB) of the locked candidates in the SIGNAL field's chunks and
+    in the data's (rows in time order) and the bits of each chunk (its share of its field's), and every
+    candidate's lowest SINR over all chunks (the preamble's too). Interference is summed frame by frame in
+    their order."""
+    edges = [t_start_s, t_end_s, signal_s, data_s]
+    for f in range(len(starts)):
+        for t in (starts[f], ends[f]):
+            if t > t_start_s and t < t_end_s:
+                edges.append(t)
+    edges = np.unique(np.array(edges))
+    n_chunks, n, n_locked = len(edges) - 1, len(rx_mw), len(locked)
+    n_signal = 0
     for c in range(n_chunks):
+        if edges[c] >= signal_s and edges[c] < data_s:
+            n_signal += 1
+    n_data = 0
+    for c in range(n_chunks):
+        if edges[c] >= data_s:
+            n_data += 1
+    signal_db = np.empty((n_signal, n_locked))
+    data_db = np.empty((n_data, n_locked))
+    signal_c = np.empty(n_signal)
+    data_c = np.empty(n_data)
+    worst_db = np.full(n, np.inf)
+    sinr_db = np.empty(n)
+    interference = np.empty(n)
+    data_bits_per_s = data_bits / max(t_end_s - data_s, 1e-12)
+    k_signal = 0
+    k_data = 0
+    for c in range(n_chunks):
+        lo, hi = edges[c], edges[c + 1]
         interference[:] = 0.0
         for f in range(len(starts)):
-            if starts[f] < hi[c] and ends[f] > lo[c]:
+            if starts[f] < hi and ends[f] > lo:
                 for i in range(n):
                     interference[i] += powers[f, i]
         for i in range(n):
             v = 10.0 * np.log10(rx_mw[i] / (noise_mw + interference[i]))
-            sinr_db[c, i] = v
+            sinr_db[i] = v
             if v < worst_db[i]:
                 worst_db[i] = v
-    return sinr_db, worst_db
+        if lo >= data_s:
+            for j in range(n_locked):
+                data_db[k_data, j] = sinr_db[locked[j]]
+            data_c[k_data] = data_bits_per_s * (hi - lo)
+            k_data += 1
+        elif lo >= signal_s:
+            for j in range(n_locked):
+                signal_db[k_signal, j] = sinr_db[locked[j]]
+            signal_c[k_signal] = signal_bits * (hi - lo) / (data_s - signal_s)
+            k_signal += 1
+    return signal_db, signal_c, data_db, data_c, worst_db
+
+
+@numba.njit(cache=True)
+def _product(signal, data):
+    """The product over the rows of `signal` then of `data` (the chunks in time order), per column."""
+    n = signal.shape[1]
+    success = np.ones(n)
+    for rows in (signal, data):
+        for r in range(rows.shape[0]):
+            for j in range(n):
+                success[j] *= rows[r, j]
+    return success
 
 
 @numba.njit(cache=True)
