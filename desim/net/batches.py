@@ -1,7 +1,8 @@
 """Typed records that the radio's elements hand each other (DESIGN step 4).
 
 sender -> Outgoing -> router -> DsrcSend / CellularSend -> DSRC or cellular path -> Delivered ->
-RSU relay or subscribed applications. The recording tap observes Transmitted, Receptions and Hops.
+RSU relay or subscribed applications. The recording tap observes Transmitted, Receptions and Hops, and
+a DsrcFrame for each ended DSRC frame (which stands for one of each: it is expanded at the tap's drain).
 Named tuples: thousands are made per simulated second, and they are the cheapest typed record to build.
 """
 
@@ -127,3 +128,66 @@ class Hops(NamedTuple):
     """DSRC channel number, 0 for cellular (keys the latency histograms)."""
     relay: str = ""
     """The RSU that rebroadcast it, else ""."""
+
+
+class DsrcFrame(NamedTuple):
+    """An ended DSRC frame for the recording tap: its transmission, its candidate receptions and its hops,
+    one record put per frame (the Transmitted, Receptions and Hops it stands for are built when the tap
+    writes its block)."""
+
+    aired: Aired
+    outcome: np.ndarray
+    """(n,) outcome codes after decoding and the stale filter."""
+    delivered: np.ndarray
+    """Indices into aired.candidates of the accepted receptions."""
+    host_s: np.ndarray
+    """(len(delivered),) OBU -> host latency of the accepted receptions, s."""
+    ids: list[str]
+    """Device ids by device index (DeviceTable.ids)."""
+    relay: str = ""
+    """The RSU that sent it (a rebroadcast), else ""."""
+
+    @property
+    def message(self) -> Message:
+        return self.aired.frame.message
+
+    def transmitted(self) -> Transmitted:
+        a = self.aired
+        n_bytes = len(a.frame.message.payload)
+        return Transmitted(
+            a.frame.message, "dsrc", a.channel, a.t_start_s, n_bytes, a.frame.mpdu_bytes, relay=self.relay
+        )
+
+    def receptions(self) -> Receptions:
+        """Every candidate reception; host arrival where accepted, else the frame's end at the receiver."""
+        a = self.aired
+        arrival_s = a.arrival_s.copy()
+        arrival_s[self.delivered] += self.host_s
+        return Receptions(
+            a.frame.message,
+            "dsrc",
+            a.channel,
+            a.t_start_s,
+            Coded(a.candidates, self.ids),
+            self.outcome,
+            arrival_s,
+            len(a.frame.message.payload),
+            a.frame.mpdu_bytes,
+            a.distance_m,
+            a.rx_power_dbm,
+            a.sinr_db,
+            relay=self.relay,
+        )
+
+    def shared_hops(self) -> "Hops":
+        """The hops before the receivers part: access (queued -> on the air) and airtime."""
+        a = self.aired
+        hops = {"access": a.t_start_s - a.frame.t_enqueue_s, "airtime": a.t_end_s - a.t_start_s}
+        return Hops(a.frame.message, "dsrc", "", hops, a.channel, self.relay)
+
+    def receiver_hops(self) -> "Hops":
+        """Propagation and host hop of each accepted reception."""
+        a = self.aired
+        hops = {"propagation": a.arrival_s[self.delivered] - a.t_end_s, "host": self.host_s}
+        receivers = Coded(a.candidates[self.delivered], self.ids)
+        return Hops(a.frame.message, "dsrc", receivers, hops, a.channel, self.relay)

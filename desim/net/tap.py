@@ -26,7 +26,7 @@ receptions, then read from its latency histogram (bounded memory; error within o
 import numpy as np
 import pyarrow as pa
 
-from desim.net.batches import Hops, Receptions, Transmitted
+from desim.net.batches import DsrcFrame, Hops, Receptions, Transmitted
 from desim.net.frames import DELIVERED, OUTCOMES, QUEUE_DROP
 from desim.net.reception_stats import (
     END_TO_END,
@@ -36,6 +36,7 @@ from desim.net.reception_stats import (
     ReceptionCounts,
 )
 from desim.net.record_level import RecordLevel
+from desim.net.tap_dsrc import DsrcRun
 from desim.net.tap_rows import Vocabulary, latency_rows, message_rows
 
 MESSAGES_SCHEMA = {
@@ -67,9 +68,9 @@ LATENCY_SCHEMA = {
     "hop": pa.string(),
     "latency_s": pa.float64(),
 }
-BLOCK_RECORDS = 4096
+BLOCK_RECORDS = 1024
 """Records put before their rows are written and their receptions counted, together (our choice: about
-a second of a dense 200-vehicle road, a few MB)."""
+half a second of a dense 200-vehicle road, a few MB; a DsrcFrame is one record)."""
 ALL = RecordLevel(level="all")
 EXACT_LATENCIES = 2_000_000
 """Delivered latencies kept per counting class for exact summary quantiles (16 MB; our choice)."""
@@ -98,13 +99,8 @@ class RecordingTap:
         """Delivered latencies per counting class while at most EXACT_LATENCIES, then None."""
         self._n_latencies = dict.fromkeys(self.tx, 0)
         self.outcome_counts = np.zeros(len(OUTCOMES), dtype=np.int64)
-        self._writers = {Transmitted: self._transmission, Receptions: self._receptions, Hops: self._hops}
-        self._rows: list[Transmitted | Receptions] = []
-        """Records whose `messages` rows are written at the next drain, in order."""
-        self._rx: list[Receptions] = []
-        """Receptions counted at the next drain."""
-        self._hop_records: list[Hops] = []
-        """Records whose `latency` rows are written at the next drain, in order."""
+        self._block: list[Transmitted | Receptions | Hops | DsrcFrame] = []
+        """Records put since the last drain, in order: counted and written together at the next drain."""
         self._vocabulary = Vocabulary()
 
     def add_class(self, cls: str) -> None:
@@ -118,68 +114,110 @@ class RecordingTap:
             self.latencies_s.setdefault(key, [])
             self._n_latencies.setdefault(key, 0)
 
-    def put(self, record: Transmitted | Receptions | Hops) -> None:
-        self._writers[type(record)](record)
-        if len(self._rows) + len(self._rx) + len(self._hop_records) >= BLOCK_RECORDS:
+    def put(self, record: Transmitted | Receptions | Hops | DsrcFrame) -> None:
+        self._block.append(record)
+        if len(self._block) >= BLOCK_RECORDS:
             self.drain()
 
-    def _transmission(self, t: Transmitted) -> None:
+    def drain(self) -> None:
+        """Count and write the records put since the last drain, in order. Consecutive DsrcFrames are one
+        run (desim.net.tap_dsrc), its rows and counts built at once; other records one by one."""
+        block, self._block = self._block, []
+        start = 0
+        for i in range(len(block) + 1):
+            if i == len(block) or (type(block[i]) is DsrcFrame) != (type(block[start]) is DsrcFrame):
+                if i > start:
+                    segment = block[start:i]
+                    (self._dsrc_run if type(segment[0]) is DsrcFrame else self._records)(segment)
+                start = i
+
+    def _dsrc_run(self, frames: list[DsrcFrame]) -> None:
+        keeps = self.level.keeps
+        run = DsrcRun(frames, np.fromiter((keeps(f.message.msg_id) for f in frames), bool, len(frames)))
+        for m, f in zip(run.messages, frames, strict=True):
+            if not f.relay:
+                self.tx[(kind_of(m), "dsrc")] += 1
+        for stream, hops in run.hop_values().items():
+            for hop, values in hops.items():
+                self.histograms.add(stream, hop, values)
+        counted = np.flatnonzero(run.n_candidates).tolist()
+        if counted:
+            with_rx = [frames[i] for i in counted]
+            streams = run.streams()
+            self._count(
+                [streams[i] for i in counted],
+                run.n_candidates[counted],
+                np.concatenate([f.outcome for f in with_rx]),
+                np.array([run.messages[i].t_gen_s for i in counted]),
+                np.concatenate(run.arrival_s(with_rx)),
+                np.concatenate([f.aired.distance_m for f in with_rx]),
+            )
+        self.messages.extend(**run.message_rows(self._vocabulary))
+        self.latency.extend(**run.latency_rows(self._vocabulary))
+
+    def _records(self, block: list[Transmitted | Receptions | Hops]) -> None:
+        rows: list[Transmitted | Receptions] = []
+        """Records whose `messages` rows are written, in order."""
+        rx: list[Receptions] = []
+        """Candidate receptions to count."""
+        hops: list[Hops] = []
+        """Records whose `latency` rows are written, in order."""
+        keeps = self.level.keeps
+        for r in block:
+            kind = type(r)
+            if kind is Transmitted:
+                self._transmission(r, rows)
+            elif kind is Receptions:
+                if len(r.receivers):
+                    rx.append(r)
+                    if keeps(r.message.msg_id):
+                        rows.append(r)
+            else:
+                self._hops(
+                    r, hops, (isinstance(r.receiver, str) and r.receiver == "") or keeps(r.message.msg_id)
+                )
+        if rx:
+            self._count(
+                [_stream(r) for r in rx],
+                np.fromiter((len(r.outcome) for r in rx), np.int64, len(rx)),
+                np.concatenate([r.outcome for r in rx]),
+                np.fromiter((r.message.t_gen_s for r in rx), float, len(rx)),
+                np.concatenate([r.arrival_s for r in rx]),
+                np.concatenate([_distance(r) for r in rx]),
+            )
+        if rows:
+            self.messages.extend(**message_rows(rows, self._vocabulary))
+        if hops:
+            self.latency.extend(**latency_rows(hops, self._vocabulary))
+
+    def _transmission(self, t: Transmitted, rows: list) -> None:
         """One transmission (a relayed one is recorded but not counted); a queue drop is also the fate of
         the frame (outcome count queue_drop)."""
         if not t.relay:
             self.tx[(kind_of(t.message), t.path)] += 1
         if t.outcome == "queue_drop":
             self.outcome_counts[QUEUE_DROP] += 1
-        self._rows.append(t)
+        rows.append(t)
 
-    def _receptions(self, r: Receptions) -> None:
-        """Candidate receptions of one transmission: counted at the next drain; their rows are written if
-        the record level keeps the message."""
-        if len(r.receivers):
-            self._rx.append(r)
-            if self.level.keeps(r.message.msg_id):
-                self._rows.append(r)
-
-    def _hops(self, h: Hops) -> None:
+    def _hops(self, h: Hops, rows: list, write: bool) -> None:
         """Latency hops: per receiver (arrays aligned with a receiver list), or one value each; every hop
-        goes into the histograms, the rows with a receiver only if the record level keeps the message."""
-        message, stream = h.message, _stream(h)
+        goes into the histograms, its rows only if `write` (the record level keeps the per-receiver ones
+        of the message)."""
+        stream = _stream(h)
         for hop, latency_s in h.hops.items():
             self.histograms.add(stream, hop, latency_s)
-        if (not isinstance(h.receiver, str) or h.receiver != "") and not self.level.keeps(message.msg_id):
-            return
-        self._hop_records.append(h)
+        if write:
+            rows.append(h)
 
-    def drain(self) -> None:
-        """Count the receptions and write the rows of the records put since the last drain."""
-        if self._rx:
-            self._count(self._rx)
-        if self._rows:
-            self.messages.extend(**message_rows(self._rows, self._vocabulary))
-        if self._hop_records:
-            self.latency.extend(**latency_rows(self._hop_records, self._vocabulary))
-        self._rows, self._rx, self._hop_records = [], [], []
-
-    def _count(self, block: list[Receptions]) -> None:
-        """The counters and online aggregates of a block of Receptions, per stream."""
-        outcome = np.concatenate([r.outcome for r in block])
+    def _count(self, streams: list[tuple], n: np.ndarray, outcome, t_gen_s, arrival_s, distance_m) -> None:
+        """The counters and online aggregates of candidate receptions, per stream: `streams` and `n` per
+        record (its stream and its number of receptions), `t_gen_s` its generation time; `outcome`,
+        `arrival_s` (host arrival where delivered) and `distance_m` per reception, records in order."""
         self.outcome_counts += np.bincount(outcome, minlength=len(OUTCOMES))
-        n = np.fromiter((len(r.outcome) for r in block), np.int64, len(block))
         groups: dict[tuple, int] = {}
-        group = np.fromiter(
-            (
-                groups.setdefault(
-                    (r.message.cls, r.message.simulated, r.path, r.channel, r.relay), len(groups)
-                )
-                for r in block
-            ),
-            np.int64,
-            len(block),
-        )
+        group = np.fromiter((groups.setdefault(s, len(groups)) for s in streams), np.int64, len(streams))
         row_group = np.repeat(group, n)
-        t_gen_s = np.repeat(np.fromiter((r.message.t_gen_s for r in block), float, len(block)), n)
-        arrival_s = np.concatenate([r.arrival_s for r in block])
-        distance_m = np.concatenate([_distance(r) for r in block])
+        t_gen_s = np.repeat(t_gen_s, n)
         delivered = outcome == DELIVERED
         latency_s = np.where(delivered, arrival_s - t_gen_s, np.nan)
         for stream, g in groups.items():
