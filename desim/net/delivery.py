@@ -104,11 +104,20 @@ class StaleFilter:
     ) -> np.ndarray:
         """`accept` applied to the delivered ones of `outcome` (per receiver of `receivers`): a copy with the
         stale ones marked, in one compiled pass over the receptions (`outcome` itself if none was
-        delivered)."""
+        delivered). Senders and receivers that have slots already take one compiled call."""
+        code = RESOLUTION_CODE[resolution]
+        t = self._t_gen.get(cls)
+        slot = self._slot_of[sender] if sender < len(self._slot_of) else -1
+        if t is not None and 0 <= slot < len(t):
+            out, known = _mark_stale_known(
+                outcome, receivers, self._slot_of, t[slot], self._res[cls][slot], t_gen_s, code
+            )
+            if known:
+                return out
         sender_t, sender_r, slots = self._rows(cls, sender, receivers[outcome == DELIVERED])
         if len(slots) == 0:
             return outcome
-        return _mark_stale(outcome, slots, sender_t, sender_r, t_gen_s, RESOLUTION_CODE[resolution])
+        return _mark_stale(outcome, slots, sender_t, sender_r, t_gen_s, code)
 
     def _rows(
         self, cls: str, sender: int, receivers: np.ndarray
@@ -164,6 +173,24 @@ def _mark_stale(outcome, slots, sender_t, sender_r, t_gen_s, code):
     return out
 
 
+@numba.njit(cache=True)
+def _mark_stale_known(outcome, receivers, slot_of, sender_t, sender_r, t_gen_s, code):
+    """`_mark_stale` when every delivered reception's receiver has a slot within the sender's row
+    (`slot_of`: device -> slot): (the outcomes, True); else (`outcome`, False) and nothing changed."""
+    slots = np.empty(len(outcome), np.int64)
+    k = 0
+    for i in range(len(outcome)):
+        if outcome[i] == DELIVERED:
+            d = receivers[i]
+            if d >= len(slot_of) or slot_of[d] < 0 or slot_of[d] >= len(sender_t):
+                return outcome, False
+            slots[k] = slot_of[d]
+            k += 1
+    if k == 0:
+        return outcome, True
+    return _mark_stale(outcome, slots[:k], sender_t, sender_r, t_gen_s, code), True
+
+
 def decode_once(message: Message, decoder) -> bool:
     """Decode a message's payload the first time it is delivered; False if it is malformed."""
     if message.decoded is None and not message.decode_failed:
@@ -187,6 +214,8 @@ def filter_delivered(
 
     With a `decoder` the payload is decoded first (once per message); without, it is not decoded.
     """
+    if decoder is None and not message.simulated:  # mark_stale returns `outcome` if none was delivered
+        return stale.mark_stale(outcome, message.cls, sender, receivers, message.t_gen_s, message.resolution)
     delivered = outcome == DELIVERED
     if not delivered.any():
         return outcome
