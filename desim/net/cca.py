@@ -84,10 +84,12 @@ class ChannelSense:
         """The instant a device's AIFS counts from, for an idle period that began at idle_s (EIFS)."""
         return max(idle_s, float(self.eifs_until_s[device])) if device < len(self.eifs_until_s) else idle_s
 
-    def received(self, decoded: np.ndarray, failed: np.ndarray, t_s: float) -> None:
-        """Locked receptions ended at t_s: `decoded` devices clear their EIFS, `failed` ones start one."""
-        self.eifs_until_s[decoded] = 0.0
-        self.eifs_until_s[failed] = t_s + EIFS_EXTRA_US / 1e6
+    def received(self, candidates: np.ndarray, locked: np.ndarray, outcome: np.ndarray, t_s: float) -> None:
+        """A frame's locked receptions (`locked` per candidate) ended at t_s: those that decoded it clear
+        their EIFS, the others start one."""
+        cca_core.received(
+            self.eifs_until_s, candidates, locked, outcome, DELIVERED, t_s + EIFS_EXTRA_US / 1e6
+        )
 
     def change(self, tx, sign: int, t_s: float) -> None:
         """Add (sign 1, at its start) or remove (sign -1, at its end) a frame, then report changes. The
@@ -137,9 +139,7 @@ class Cca:
         sense = self.sense[tx.channel.kind]
         if tx.locked is not None:
             sense.ensure(len(tx.power_mw))
-            locked = tx.candidates[tx.locked]
-            ok = outcome[tx.locked] == DELIVERED
-            sense.received(locked[ok], locked[~ok], self.now())
+            sense.received(tx.candidates, tx.locked, outcome, self.now())
         sense.change(tx, -1, self.now())
 
 

@@ -69,3 +69,12 @@ def remove_frame(power_mw, on_air, detected, sending, busy, candidates, power, s
     for j in range(m):
         busy[changed[j]] = False
     return changed[:m].copy()
+
+
+@numba.njit(cache=True)
+def received(eifs_until_s, candidates, locked, outcome, delivered, eifs_s):
+    """A frame's locked receptions ended: the candidates that decoded it (outcome `delivered`) clear their
+    EIFS, the others wait until eifs_s."""
+    for i in range(len(candidates)):
+        if locked[i]:
+            eifs_until_s[candidates[i]] = 0.0 if outcome[i] == delivered else eifs_s
