@@ -50,29 +50,45 @@ def interference_mw(candidates: np.ndarray, frames) -> np.ndarray:
 
 
 def lock_at_start(channel, tx, on_air: list) -> None:
-    """Detection and lock of a frame starting now: sets tx.locked and tx.busy (bool per candidate), the
-    locks it takes from frames on the air (their `locked`) and the channel's per-device lock."""
+    """Detection and lock of a frame starting now: sets tx.detectable, tx.locked and tx.busy (bool per
+    candidate), the locks it takes from frames on the air (their `locked`) and the channel's per-device
+    lock."""
     cand, model = tx.candidates, channel.reception
+    tx.detectable = model.detected(tx.rx_dbm, tx.rx_dbm - channel.noise_dbm)
     if not on_air:  # nothing else on the air: no interference, no receiver locked or sending
-        tx.locked = model.detected(tx.rx_dbm, tx.rx_dbm - channel.noise_dbm)
-        tx.busy = np.zeros(len(cand), bool)
-    else:  # the work on the candidates that may detect it or hold a lock (the others are unaffected)
-        tx.locked, tx.busy = np.zeros(len(cand), bool), np.zeros(len(cand), bool)
-        holding = channel.locked_until_s[cand] > tx.t_start_s
-        at = np.flatnonzero((tx.rx_dbm >= model.detect_dbm) | holding)
-        rx_dbm, dev, held = tx.rx_dbm[at], cand[at], holding[at]
-        snr_db = rx_dbm - 10.0 * np.log10(channel.noise_mw + interference_mw(dev, on_air))
-        detected = model.detected(rx_dbm, snr_db)
-        sending = np.zeros(len(dev), bool)
-        for o in on_air:  # a few frames at most
-            sending |= dev == o.frame.device
-        released, competed = _release(channel, tx, at, held, on_air) if held.any() else (held, held)
-        tx.locked[at] = detected & ~sending & (~held | released)
-        tx.busy[at] = held & ~released & ~competed
-        freed = dev[released & ~tx.locked[at]]
-        channel.locked_until_s[freed], channel.lock_tx[freed] = tx.t_start_s, -1
+        tx.locked, tx.busy = _lock_alone(
+            tx.detectable, cand, channel.locked_until_s, channel.lock_tx, tx.t_end_s, tx.tx_id
+        )
+        return
+    # the work on the candidates that may detect it or hold a lock (the others are unaffected)
+    tx.locked, tx.busy = np.zeros(len(cand), bool), np.zeros(len(cand), bool)
+    holding = channel.locked_until_s[cand] > tx.t_start_s
+    at = np.flatnonzero((tx.rx_dbm >= model.detect_dbm) | holding)
+    rx_dbm, dev, held = tx.rx_dbm[at], cand[at], holding[at]
+    snr_db = rx_dbm - 10.0 * np.log10(channel.noise_mw + interference_mw(dev, on_air))
+    detected = model.detected(rx_dbm, snr_db)
+    sending = np.zeros(len(dev), bool)
+    for o in on_air:  # a few frames at most
+        sending |= dev == o.frame.device
+    released, competed = _release(channel, tx, at, held, on_air) if held.any() else (held, held)
+    tx.locked[at] = detected & ~sending & (~held | released)
+    tx.busy[at] = held & ~released & ~competed
+    freed = dev[released & ~tx.locked[at]]
+    channel.locked_until_s[freed], channel.lock_tx[freed] = tx.t_start_s, -1
     taken = cand[tx.locked]
     channel.locked_until_s[taken], channel.lock_tx[taken] = tx.t_end_s, tx.tx_id
+
+
+@numba.njit(cache=True)
+def _lock_alone(detectable, candidates, locked_until_s, lock_tx, t_end_s, tx_id):
+    """A frame alone on the air: the candidates that detect it lock on it (until t_end_s); none is busy.
+    Returns (locked, busy) per candidate."""
+    locked = detectable.copy()
+    for i in range(len(candidates)):
+        if locked[i]:
+            locked_until_s[candidates[i]] = t_end_s
+            lock_tx[candidates[i]] = tx_id
+    return locked, np.zeros(len(candidates), np.bool_)
 
 
 def _release(channel, tx, at: np.ndarray, held: np.ndarray, on_air: list) -> tuple[np.ndarray, np.ndarray]:
@@ -119,7 +135,7 @@ def decode_at_end(channel, tx, overlapping: list) -> tuple[np.ndarray, np.ndarra
     else:
         success, worst_db = alone, snr_db
     outcome = _outcomes(tx.busy, locked, channel.rng.random(len(locked)), success, alone)
-    return outcome, worst_db, ~model.detected(tx.rx_dbm, snr_db)  # not detectable even without others
+    return outcome, worst_db, ~tx.detectable  # not detectable even without others
 
 
 def _chunked(

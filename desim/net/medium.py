@@ -70,6 +70,7 @@ class Transmission:
     end_event: object = None  # the kernel event at t_end_s
     locked: np.ndarray | None = None  # error-rate reception: candidates locked on this frame
     busy: np.ndarray | None = None  # error-rate reception: candidates locked on another frame at its start
+    detectable: np.ndarray | None = None  # error-rate reception: candidates that detect it without others
 
 
 def _faded_dbm(channel: "Channel", distance_m: np.ndarray, mean_rx_dbm: np.ndarray) -> np.ndarray:

@@ -3,7 +3,8 @@
 A DsrcFrame stands for a Transmitted, a Receptions and two Hops; putting the frames, or the records they
 stand for, must give the same `messages` and `latency` rows in the same order, the same counters and
 the same online aggregates, at every record level, with other records (cellular, queue drops) between
-the frames. Random frames: candidates, outcomes, hosts, relays, frames with no candidate or no delivery.
+the frames. Random frames: candidates, outcomes, hosts, relays, simulated BSMs, frames with no
+candidate or no delivery.
 """
 
 import numpy as np
@@ -24,6 +25,8 @@ def _frames(rng: np.random.Generator, n: int) -> list:
     for k in range(n):
         cls = ("bsm", "superframe")[k % 3 == 0]
         message = Message(k, cls, IDS[k % 7], 0.1 * k, bytes(40 + k % 5), ("full", "low")[k % 4 == 1])
+        if cls == "bsm" and k % 10 == 7:
+            message.simulated_for = f"{IDS[k % 7]}/track{k}"  # a simulated BSM (counted apart)
         sender = k % 7
         n_cand = 0 if k % 11 == 5 else int(rng.integers(1, 30))
         cand = np.sort(rng.choice(np.arange(7, 40), n_cand, replace=False))
@@ -109,5 +112,6 @@ def test_block_path_writes_what_the_records_would(level):
     for name, table in tables.items():
         assert table.schema == expected_tables[name].schema, name
         assert repr(table.to_pylist()) == repr(expected_tables[name].to_pylist()), name  # NaN == NaN here
+    assert summary["simulated_bsm_tx"] > 0 and summary["bsm_tx"] > 0 and summary["superframe_tx"] > 0
     if level.level != "none":
         assert (tables["messages"].column("event").to_pylist().count("rx")) > 0
