@@ -6,7 +6,9 @@ time a table's buffer holds `flush_rows` rows they are written out as one Parque
 stays bounded whatever the simulated duration (DESIGN: bounded memory), and the file's bytes depend on
 the rows only, not on how they were added; `close()` writes what is left. A table that never reached
 `flush_rows` is written in one piece at close, as `pyarrow.parquet.write_table` would (same bytes as
-an in-memory write).
+an in-memory write). Only string columns are dictionary-encoded (`parquet_options`): floats and ids
+rarely repeat, and trying a dictionary on them before falling back doubled the write time of `messages`
+and made it ~15 % larger (measured on 64 Ki rows, pyarrow 23).
 
 Buffers keep what they are given, not one Python object per value: a numpy array stays one array
 (copied: the caller may reuse it), an Arrow array stays as it is (for columns with nulls built in
@@ -26,6 +28,12 @@ import pyarrow.parquet as pq
 FLUSH_ROWS = 65_536
 """Rows buffered per table before a row group is written (our choice: 64 Ki rows of the widest table,
 `messages`, take ~10 MB in buffers and make row groups big enough for fast reads)."""
+
+
+def parquet_options(schema: pa.Schema) -> dict[str, object]:
+    """Parquet writer options of a table: a dictionary for its string columns only (module docstring)."""
+    return {"use_dictionary": [f.name for f in schema if pa.types.is_string(f.type)]}
+
 
 _SCALAR_TYPES = frozenset((str, bytes, int, float, bool, type(None), np.float64, np.int64, np.bool_))
 """Types that are always a value repeated down the rows (checked by identity: the common case)."""
@@ -245,7 +253,7 @@ class Table:
         """Write row groups of exactly `flush_rows` rows while the buffer holds that many; the rest
         stays in the buffer (as Arrow arrays)."""
         if self._writer is None:
-            self._writer = pq.ParquetWriter(self.path, self.schema)
+            self._writer = pq.ParquetWriter(self.path, self.schema, **parquet_options(self.schema))
         table, at = self.to_arrow(), 0
         while self.buffered - at >= self.flush_rows:
             self._writer.write_table(table.slice(at, self.flush_rows))
@@ -261,7 +269,7 @@ class Table:
         """Write what is left: in one piece if nothing was flushed (an empty table too), else the last
         row group, then close the file."""
         if self._writer is None:
-            pq.write_table(self.to_arrow(), self.path)
+            pq.write_table(self.to_arrow(), self.path, **parquet_options(self.schema))
         else:
             if self.buffered:
                 self._writer.write_table(self.to_arrow())
@@ -310,7 +318,9 @@ class Recorder:
     def write(self, folder: Path) -> None:
         """Write every table as `<folder>/<name>.parquet` in one piece (an in-memory recorder)."""
         for name, table in self.tables.items():
-            pq.write_table(table.to_arrow(), Path(folder) / f"{name}.parquet")
+            pq.write_table(
+                table.to_arrow(), Path(folder) / f"{name}.parquet", **parquet_options(table.schema)
+            )
 
 
 def write_summary(folder: Path, summary: dict[str, object]) -> None:
