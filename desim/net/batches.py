@@ -131,9 +131,10 @@ class Hops(NamedTuple):
 
 
 class DsrcFrame(NamedTuple):
-    """An ended DSRC frame for the recording tap: its transmission, its candidate receptions and its hops,
-    one record put per frame (the Transmitted, Receptions and Hops it stands for are built when the tap
-    writes its block)."""
+    """An ended DSRC frame for the recording tap, one record per frame: it stands for a Transmitted (path
+    "dsrc"), a Receptions of every candidate (arrival at the host where accepted) and two Hops (access and
+    airtime; propagation and host of each accepted reception), whose rows the tap builds for a block of
+    frames at once (desim.net.tap_dsrc)."""
 
     aired: Aired
     outcome: np.ndarray
@@ -150,44 +151,3 @@ class DsrcFrame(NamedTuple):
     @property
     def message(self) -> Message:
         return self.aired.frame.message
-
-    def transmitted(self) -> Transmitted:
-        a = self.aired
-        n_bytes = len(a.frame.message.payload)
-        return Transmitted(
-            a.frame.message, "dsrc", a.channel, a.t_start_s, n_bytes, a.frame.mpdu_bytes, relay=self.relay
-        )
-
-    def receptions(self) -> Receptions:
-        """Every candidate reception; host arrival where accepted, else the frame's end at the receiver."""
-        a = self.aired
-        arrival_s = a.arrival_s.copy()
-        arrival_s[self.delivered] += self.host_s
-        return Receptions(
-            a.frame.message,
-            "dsrc",
-            a.channel,
-            a.t_start_s,
-            Coded(a.candidates, self.ids),
-            self.outcome,
-            arrival_s,
-            len(a.frame.message.payload),
-            a.frame.mpdu_bytes,
-            a.distance_m,
-            a.rx_power_dbm,
-            a.sinr_db,
-            relay=self.relay,
-        )
-
-    def shared_hops(self) -> "Hops":
-        """The hops before the receivers part: access (queued -> on the air) and airtime."""
-        a = self.aired
-        hops = {"access": a.t_start_s - a.frame.t_enqueue_s, "airtime": a.t_end_s - a.t_start_s}
-        return Hops(a.frame.message, "dsrc", "", hops, a.channel, self.relay)
-
-    def receiver_hops(self) -> "Hops":
-        """Propagation and host hop of each accepted reception."""
-        a = self.aired
-        hops = {"propagation": a.arrival_s[self.delivered] - a.t_end_s, "host": self.host_s}
-        receivers = Coded(a.candidates[self.delivered], self.ids)
-        return Hops(a.frame.message, "dsrc", receivers, hops, a.channel, self.relay)

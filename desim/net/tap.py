@@ -1,7 +1,8 @@
 """The recording tap of the radio: the `messages` and `latency` tables and the radio keys of summary.json.
 
 Every element of the radio pipeline puts what it did into the tap (Transmitted, Receptions, Hops from
-desim.net.batches); the tap alone writes rows and keeps the counters.
+desim.net.batches; the DSRC reception one DsrcFrame per ended frame, which stands for one of each); the
+tap alone writes rows and keeps the counters.
 
 messages: one row per transmission (event "tx") and per candidate reception (event "rx"):
 msg_id, cls, path (dsrc/cellular), channel (178, 172... or 0 for cellular), event, sender,
@@ -132,6 +133,7 @@ class RecordingTap:
                 start = i
 
     def _dsrc_run(self, frames: list[DsrcFrame]) -> None:
+        """Count and write consecutive DsrcFrames by array operations over them (desim.net.tap_dsrc)."""
         keeps = self.level.keeps
         run = DsrcRun(frames, np.fromiter((keeps(f.message.msg_id) for f in frames), bool, len(frames)))
         for m, f in zip(run.messages, frames, strict=True):
@@ -156,6 +158,7 @@ class RecordingTap:
         self.latency.extend(**run.latency_rows(self._vocabulary))
 
     def _records(self, block: list[Transmitted | Receptions | Hops]) -> None:
+        """Count and write other records one by one (cellular, queue drops)."""
         rows: list[Transmitted | Receptions] = []
         """Records whose `messages` rows are written, in order."""
         rx: list[Receptions] = []

@@ -14,7 +14,7 @@ from desim.net.batches import Aired, DsrcFrame, Hops, Receptions, Transmitted
 from desim.net.frames import DELIVERED, OUTCOMES, Frame, Message
 from desim.net.record_level import RecordLevel
 from desim.net.tap import RecordingTap
-from desim.recorder import Recorder
+from desim.recorder import Coded, Recorder
 
 IDS = [f"v{i}" for i in range(40)]
 
@@ -78,15 +78,40 @@ def _frames(rng: np.random.Generator, n: int) -> list:
 
 
 def _expanded(records: list) -> list:
-    """The records a DsrcFrame stands for, in its order."""
+    """The records a DsrcFrame stands for (desim.net.batches.DsrcFrame), in its order."""
     out = []
     for r in records:
-        if type(r) is DsrcFrame:
-            out += [r.transmitted(), r.receptions(), r.shared_hops()]
-            if len(r.delivered):
-                out.append(r.receiver_hops())
-        else:
+        if type(r) is not DsrcFrame:
             out.append(r)
+            continue
+        a, message, n_bytes = r.aired, r.aired.frame.message, len(r.aired.frame.message.payload)
+        arrival_s = a.arrival_s.copy()
+        arrival_s[r.delivered] += r.host_s
+        mpdu = a.frame.mpdu_bytes
+        out.append(Transmitted(message, "dsrc", a.channel, a.t_start_s, n_bytes, mpdu, relay=r.relay))
+        out.append(
+            Receptions(
+                message,
+                "dsrc",
+                a.channel,
+                a.t_start_s,
+                Coded(a.candidates, r.ids),
+                r.outcome,
+                arrival_s,
+                n_bytes,
+                mpdu,
+                a.distance_m,
+                a.rx_power_dbm,
+                a.sinr_db,
+                relay=r.relay,
+            )  # fmt: skip
+        )
+        shared = {"access": a.t_start_s - a.frame.t_enqueue_s, "airtime": a.t_end_s - a.t_start_s}
+        out.append(Hops(message, "dsrc", "", shared, a.channel, r.relay))
+        if len(r.delivered):
+            hops = {"propagation": a.arrival_s[r.delivered] - a.t_end_s, "host": r.host_s}
+            receivers = Coded(a.candidates[r.delivered], r.ids)
+            out.append(Hops(message, "dsrc", receivers, hops, a.channel, r.relay))
     return out
 
 
