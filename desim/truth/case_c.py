@@ -19,7 +19,7 @@ from desim.fusion.records import Evaluation
 from desim.fusion.transform import to_range
 from desim.geometry import box_distance_m
 from desim.truth.fn_events import percent
-from desim.truth.grading import TOLERANCE_M
+from desim.truth.grading import TOLERANCE_M, Neighbours, boxes
 
 TRUTHS = ("local_right", "fused_right", "both_right", "neither_right")
 DECISIONS = {
@@ -59,15 +59,14 @@ class CaseCGrading:
         code = ev.decisions.code
         tested = np.flatnonzero(np.isin(code, list(DECISIONS)))
         w = self.world
-        others = np.flatnonzero(np.arange(w.n) != ev.row)
-        if not len(tested) or not len(others):
+        if not len(tested) or w.n < 2:
             return
-        boxes = (
-            np.column_stack((w.x_m, w.y_m))[others],
-            *(a[others] for a in (w.heading_rad, w.length_m, w.width_m)),
-        )
-        local_d = box_distance_m(ev.local.xy_m[tested], *boxes)
-        fused_d = box_distance_m(ev.fused_xy_m[tested], *boxes)
+        local_xy, fused_xy = ev.local.xy_m[tested], ev.fused_xy_m[tested]
+        others, clear_m = Neighbours.of(w, ev.row, ev.own_xy_m, np.vstack((local_xy, fused_xy)), 0.0)
+        local_d, fused_d = (box_distance_m(xy, *boxes(w, others)) for xy in (local_xy, fused_xy))
+        if (np.minimum(local_d, fused_d).min(axis=1, initial=np.inf) > clear_m).any():
+            others = np.flatnonzero(np.arange(w.n) != ev.row)  # the nearest may be one left out: all
+            local_d, fused_d = (box_distance_m(xy, *boxes(w, others)) for xy in (local_xy, fused_xy))
         vehicle = np.argmin(np.minimum(local_d, fused_d), axis=1)
         k = np.arange(len(tested))
         truth = truth_class(local_d[k, vehicle] <= TOLERANCE_M, fused_d[k, vehicle] <= TOLERANCE_M)

@@ -23,7 +23,15 @@ import pyarrow as pa
 from desim.fusion.decisions import Decision
 from desim.fusion.records import Evaluation
 from desim.geometry import box_distance_m, largest_sigma_m
-from desim.truth.grading import SIGMA_TOLERANCE_M, TOLERANCE_M, Assignment, assign, reported
+from desim.truth.grading import (
+    SIGMA_TOLERANCE_M,
+    TOLERANCE_M,
+    Assignment,
+    Neighbours,
+    assign,
+    boxes,
+    reported,
+)
 from desim.truth.visibility import Visibility
 
 DETECTIONS_SCHEMA = {
@@ -90,16 +98,16 @@ class FnGrading:
         """Grade one evaluation: its local and final maps each assigned against every other vehicle, the
         local misses within range recorded and counted."""
         w = self.world
-        others = np.flatnonzero(np.arange(w.n) != ev.row)
-        boxes = (
-            np.column_stack((w.x_m, w.y_m))[others],
-            *(a[others] for a in (w.heading_rad, w.length_m, w.width_m)),
+        neighbours = Neighbours.of(
+            w, ev.row, ev.own_xy_m, np.vstack((ev.local.xy_m, ev.final_xy_m)), self.range_m
         )
-        local_dist = box_distance_m(ev.local.xy_m, *boxes)
-        final_dist = box_distance_m(ev.final_xy_m, *boxes)
+        others = neighbours.rows  # the others beyond are beyond every estimate's gate: they take no pair
+        near_boxes = boxes(w, others)
+        local_dist = box_distance_m(ev.local.xy_m, *near_boxes)
+        final_dist = box_distance_m(ev.final_xy_m, *near_boxes)
         local_sigma, final_sigma = largest_sigma_m(ev.local.cov_m2), largest_sigma_m(ev.final_cov_m2)
         local, final = assign(local_dist, local_sigma), assign(final_dist, final_sigma)
-        self._count_ghosts(ev, final, final_dist)
+        self._count_ghosts(ev, final, final_dist, neighbours.clear_m)
         dist = np.hypot(w.x_m[others] - ev.own_xy_m[0], w.y_m[others] - ev.own_xy_m[1])
         near = np.flatnonzero(dist <= self.range_m)
         missed = local.estimate[near] < 0
@@ -144,7 +152,9 @@ class FnGrading:
         gap_m = np.hypot(w.x_m[rows][:, None] - refs[None, :, 0], w.y_m[rows][:, None] - refs[None, :, 1])
         return [sum(t in s for s in seen) for t in targets], (gap_m <= self.range_m).sum(axis=1)
 
-    def _count_ghosts(self, ev: Evaluation, final: Assignment, final_dist: np.ndarray) -> None:
+    def _count_ghosts(
+        self, ev: Evaluation, final: Assignment, final_dist: np.ndarray, clear_m: float
+    ) -> None:
         """A ghost is an accepted object no vehicle takes in the one-to-one assignment of the AV's whole
         map against every other vehicle (also one whose centre is just beyond range). `ghosts_near_vehicle`:
         those within the gate of a vehicle that took another estimate (a duplicate of a tracked vehicle, a
@@ -152,6 +162,10 @@ class FnGrading:
         "no existence of any obstacle within the predicted distance")."""
         ghost = ev.accepted[~final.assigned[ev.accepted]]
         nearest_m = final_dist[ghost].min(axis=1, initial=np.inf)
+        far = nearest_m > clear_m  # a vehicle left out of final_dist may be nearer: measure them all
+        if far.any():
+            every = boxes(self.world, np.flatnonzero(np.arange(self.world.n) != ev.row))
+            nearest_m[far] = box_distance_m(ev.final_xy_m[ghost[far]], *every).min(axis=1, initial=np.inf)
         self.counts["ghosts"] += len(ghost)
         self.counts["ghosts_near"] += int((nearest_m <= TOLERANCE_M).sum())
         self.counts["accepted"] += len(ev.accepted)

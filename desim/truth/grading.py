@@ -24,7 +24,10 @@ two boxes are only 1.05-1.4 m apart, within the gate of each other.
   gate of a vehicle are also counted apart, the others are the thesis's ghosts, 5: "no existence of any
   obstacle within the predicted distance").
 Both maps are assigned against every other vehicle, not only those within range, so an estimate of a
-vehicle whose centre is just beyond `range_m` is not taken by one within it.
+vehicle whose centre is just beyond `range_m` is not taken by one within it. Only the vehicles that can
+matter are measured (`Neighbours`: those within range or near enough to an estimate; every other one is
+provably beyond the gate of every estimate), so grading an evaluation costs the vehicles around the AV,
+not all of the run's: the pairs, misses and nearest vehicles are those of the whole World.
 """
 
 from typing import NamedTuple
@@ -37,6 +40,39 @@ TOLERANCE_M = 1.5
 (about half a 3.2 m lane)."""
 SIGMA_TOLERANCE_M = 2.0
 """Design choice: a position sigma above 2 m (largest axis) is too uncertain to count as seen."""
+
+
+class Neighbours(NamedTuple):
+    """The other vehicles an evaluation's grading needs (World rows, in World order); every vehicle left out
+    has its box farther than `clear_m` from every point the neighbours were found for."""
+
+    rows: np.ndarray
+    clear_m: float
+
+    @classmethod
+    def of(cls, world, row: int, own_xy_m, points_xy_m: np.ndarray, range_m: float) -> "Neighbours":
+        """Vehicles other than `row` whose centre is within R of the AV at own_xy_m: R covers range_m and
+        reaches TOLERANCE_M + 1 m past the boxes of vehicles at the farthest point. A vehicle left out is
+        farther from a point than R - (the point's distance from the AV) - (the half diagonal of the
+        largest box): a box lies within its half diagonal of its centre. Points not finite: every vehicle."""
+        points = np.asarray(points_xy_m, float).reshape(-1, 2)
+        if not np.isfinite(points).all():
+            return cls(np.flatnonzero(np.arange(world.n) != row), np.inf)
+        gap_m = np.hypot(world.x_m - own_xy_m[0], world.y_m - own_xy_m[1])
+        half_diagonal_m = float(np.hypot(world.length_m, world.width_m).max(initial=0.0)) / 2
+        farthest_m = float(np.hypot(*(points - own_xy_m).T).max(initial=0.0))
+        reach_m = max(range_m, farthest_m + TOLERANCE_M + 1.0 + half_diagonal_m)
+        inside = gap_m <= reach_m
+        inside[row] = False
+        return cls(np.flatnonzero(inside), reach_m - farthest_m - half_diagonal_m)
+
+
+def boxes(world, rows: np.ndarray) -> tuple:
+    """Centres, headings, lengths and widths of the vehicles at World rows `rows` (box_distance_m's boxes)."""
+    return (
+        np.column_stack((world.x_m[rows], world.y_m[rows])),
+        *(a[rows] for a in (world.heading_rad, world.length_m, world.width_m)),
+    )
 
 
 class Assignment(NamedTuple):

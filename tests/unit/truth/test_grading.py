@@ -11,7 +11,7 @@ from desim.perception.records import LidarFrame
 from desim.perception.tracking import Gaussians
 from desim.recorder import Table
 from desim.truth.fn_events import DETECTIONS_SCHEMA, GHOSTS_SCHEMA, HEALTH_SCHEMA, FnGrading
-from desim.truth.grading import TOLERANCE_M, assign
+from desim.truth.grading import TOLERANCE_M, Neighbours, assign
 from desim.truth.visibility import Visibility
 from desim.world import VehicleStates, World
 
@@ -185,3 +185,31 @@ def test_a_local_miss_is_an_fn_event_only_when_another_av_saw_the_vehicle():
     assert (s["fn_events"], s["fn_events_all"], s["fn_passed_all"]) == (1, 2, 0)
     assert s["success_pct"] == 0.0 and s["interaction_sensitivity"] == {"0": 0.0, "1": 0.0}
     assert s["fn_events_bad_sensor"] == 1 and s["ghosts"] == 0 and s["overestimate_pct"] is None
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_neighbours_leave_out_only_vehicles_beyond_every_points_gate(seed):
+    """Random roads of 300 vehicles of the four classes' sizes and any heading: every vehicle Neighbours
+    leaves out is farther than clear_m (> the gate) from every point (brute force over all boxes), and every
+    vehicle within range is kept."""
+    rng = np.random.default_rng(seed)
+    w, n = World(), 300
+    sizes = rng.choice([(5.0, 1.8), (6.5, 2.16), (7.1, 2.4), (12.0, 2.5)], n)
+    ids = [f"v{i}" for i in range(n)]
+    for vid, (length, width) in zip(ids, sizes, strict=True):
+        w.depart(vid, length_m=length, width_m=width)
+    xy = np.column_stack((rng.uniform(0, 3000, n), rng.uniform(-20, 20, n)))
+    zeros = np.zeros(n)
+    w.update(VehicleStates(T_S, ids, xy, rng.uniform(0, 360, n), zeros, zeros, zeros, ["e_0"] * n, zeros))
+    row = int(rng.integers(n))
+    own = np.array([w.x_m[row], w.y_m[row]])
+    points = own + rng.normal(0.0, 60.0, (40, 2))
+    nb = Neighbours.of(w, row, own, points, RANGE_M)
+    assert nb.clear_m > TOLERANCE_M and row not in nb.rows
+    out = np.setdiff1d(np.flatnonzero(np.arange(n) != row), nb.rows)
+    assert len(out) > 200  # most of the road is left out
+    centres = np.column_stack((w.x_m, w.y_m))
+    d = box_distance_m(points, centres[out], w.heading_rad[out], w.length_m[out], w.width_m[out])
+    assert d.min() > nb.clear_m
+    within = np.flatnonzero(np.hypot(*(centres - own).T) <= RANGE_M)
+    assert set(within) - {row} <= set(nb.rows.tolist())
