@@ -54,14 +54,16 @@ class Neighbours(NamedTuple):
         """Vehicles other than `row` whose centre is within R of the AV at own_xy_m: R covers range_m and
         reaches TOLERANCE_M + 1 m past the boxes of vehicles at the farthest point. A vehicle left out is
         farther from a point than R - (the point's distance from the AV) - (the half diagonal of the
-        largest box): a box lies within its half diagonal of its centre. Points not finite: every vehicle."""
+        largest box): a box lies within its half diagonal of its centre. A point or size not finite: every
+        vehicle."""
         points = np.asarray(points_xy_m, float).reshape(-1, 2)
-        if not np.isfinite(points).all():
-            return cls(np.flatnonzero(np.arange(world.n) != row), np.inf)
-        gap_m = np.hypot(world.x_m - own_xy_m[0], world.y_m - own_xy_m[1])
         half_diagonal_m = float(np.hypot(world.length_m, world.width_m).max(initial=0.0)) / 2
         farthest_m = float(np.hypot(*(points - own_xy_m).T).max(initial=0.0))
-        reach_m = max(range_m, farthest_m + TOLERANCE_M + 1.0 + half_diagonal_m)
+        reach_m = farthest_m + TOLERANCE_M + 1.0 + half_diagonal_m
+        if not np.isfinite(reach_m):  # a point or a size not finite
+            return cls(np.flatnonzero(np.arange(world.n) != row), np.inf)
+        reach_m = max(range_m, reach_m)
+        gap_m = np.hypot(world.x_m - own_xy_m[0], world.y_m - own_xy_m[1])
         inside = gap_m <= reach_m
         inside[row] = False
         return cls(np.flatnonzero(inside), reach_m - farthest_m - half_diagonal_m)

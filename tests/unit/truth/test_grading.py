@@ -213,3 +213,9 @@ def test_neighbours_leave_out_only_vehicles_beyond_every_points_gate(seed):
     assert d.min() > nb.clear_m
     within = np.flatnonzero(np.hypot(*(centres - own).T) <= RANGE_M)
     assert set(within) - {row} <= set(nb.rows.tolist())
+
+
+def test_neighbours_of_a_point_not_finite_are_every_other_vehicle():
+    w = world()
+    nb = Neighbours.of(w, 0, np.zeros(2), np.array([[1.0, 0.0], [np.nan, 0.0]]), RANGE_M)
+    assert nb.rows.tolist() == [1, 2, 3] and nb.clear_m == np.inf
