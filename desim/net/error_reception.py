@@ -43,9 +43,13 @@ CAPTURE_WINDOW_S = PREAMBLE_US / 1e6
 def interference_mw(candidates: np.ndarray, frames) -> np.ndarray:
     """Summed power (mW) of `frames` at each candidate device (0 where a frame began before the device)."""
     total = np.zeros(len(candidates))
+    top = candidates.max(initial=-1)
     for o in frames:
-        inside = candidates < len(o.power_mw)
-        total[inside] += o.power_mw[candidates[inside]]
+        if top < len(o.power_mw):  # every candidate was a device when the frame began
+            total += o.power_mw.take(candidates)
+        else:
+            inside = candidates < len(o.power_mw)
+            total[inside] += o.power_mw[candidates[inside]]
     return total
 
 
@@ -150,7 +154,7 @@ def _chunked(
     powers = np.zeros((len(overlapping), len(cand)))  # each frame's power at the candidates (0: none)
     for row, o in enumerate(overlapping):
         if not len(cand) or len(o.power_mw) > cand[-1]:
-            np.take(o.power_mw, cand, out=powers[row])
+            o.power_mw.take(cand, out=powers[row])
         else:
             inside = cand < len(o.power_mw)
             powers[row, inside] = o.power_mw[cand[inside]]
