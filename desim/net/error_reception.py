@@ -133,21 +133,23 @@ def decode_at_end(channel, tx, overlapping: list) -> tuple[np.ndarray, np.ndarra
     locked = tx.locked.nonzero()[0]
     snr_db = tx.rx_dbm - channel.noise_dbm
     data_bits = 8 * tx.frame.mpdu_bytes + SERVICE_BITS + TAIL_BITS  # [IEEE 802.11-2016 17.3.5]
-    alone = model.frame_success(snr_db[locked], data_bits, rate)
     if overlapping:
-        success, worst_db = _chunked(channel, tx, overlapping, locked, data_bits)
+        success, alone, worst_db = _chunked(channel, tx, overlapping, locked, data_bits, snr_db[locked])
     else:
+        alone = model.frame_success(snr_db[locked], data_bits, rate)
         success, worst_db = alone, snr_db
     outcome = _outcomes(tx.busy, locked, channel.rng.random(len(locked)), success, alone)
     return outcome, worst_db, ~tx.detectable  # not detectable even without others
 
 
 def _chunked(
-    channel, tx, overlapping: list, locked: np.ndarray, data_bits: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """Success probability of the locked candidates over the chunks of constant SINR, and every
-    candidate's lowest chunk SINR (dB). The chunks of each field are the rows of one matrix
-    (`_field_chunks`), their success multiplied in time order (`_product`)."""
+    channel, tx, overlapping: list, locked: np.ndarray, data_bits: int, alone_db: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Success probability of the locked candidates over the chunks of constant SINR, the same at their
+    SNR `alone_db` without interference (ErrorRateModel.frame_success), and every candidate's lowest chunk
+    SINR (dB). The chunks of each field are the rows of one matrix (`_field_chunks`), with the field at
+    alone_db as its last row, so that the model is called once per field; the chunks' success is
+    multiplied in time order (`_product`)."""
     cand, model = tx.candidates, channel.reception
     signal_s, data_s = tx.t_start_s + SIGNAL_START_S, tx.t_start_s + HEADER_S
     times = np.array([(o.t_start_s, o.t_end_s) for o in overlapping])
@@ -161,22 +163,22 @@ def _chunked(
     rx_mw = np.power(10.0, tx.rx_dbm / 10.0)
     signal_db, signal_bits, data_db, data_bits_c, worst_db = _field_chunks(
         tx.t_start_s, tx.t_end_s, signal_s, data_s, float(SIGNAL_BITS), float(data_bits),
-        times[:, 0].copy(), times[:, 1].copy(), powers, rx_mw, channel.noise_mw, locked,
+        times[:, 0].copy(), times[:, 1].copy(), powers, rx_mw, channel.noise_mw, locked, alone_db,
     )  # fmt: skip
     signal = model.chunk_success(signal_db, signal_bits[:, None], RATES_MBPS[0])
     data = model.chunk_success(data_db, data_bits_c[:, None], channel.cfg.rate_mbps)
-    return _product(signal, data), worst_db
+    return _product(signal[:-1], data[:-1]), signal[-1] * data[-1], worst_db
 
 
 @numba.njit(cache=True)
 def _field_chunks(t_start_s, t_end_s, signal_s, data_s, signal_bits, data_bits, starts, ends, powers, rx_mw,
-                  noise_mw, locked):  # fmt: skip
+                  noise_mw, locked, alone_db):  # fmt: skip
     """The frame's chunks of constant SINR: between its start, its SIGNAL field's start, its data's start,
     its end and every start or end of an overlapping frame (`starts`, `ends`; power `powers` at each
     candidate) inside it. Returns the SINR (dB) of the locked candidates in the SIGNAL field's chunks and
-    in the data's (rows in time order) and the bits of each chunk (its share of its field's), and every
-    candidate's lowest SINR over all chunks (the preamble's too). Interference is summed frame by frame in
-    their order."""
+    in the data's (rows in time order, then one row of `alone_db` with the whole field's bits) and the bits
+    of each row (a chunk's share of its field's), and every candidate's lowest SINR over all chunks (the
+    preamble's too). Interference is summed frame by frame in their order."""
     edges = [t_start_s, t_end_s, signal_s, data_s]
     for f in range(len(starts)):
         for t in (starts[f], ends[f]):
@@ -192,10 +194,12 @@ def _field_chunks(t_start_s, t_end_s, signal_s, data_s, signal_bits, data_bits, 
     for c in range(n_chunks):
         if edges[c] >= data_s:
             n_data += 1
-    signal_db = np.empty((n_signal, n_locked))
-    data_db = np.empty((n_data, n_locked))
-    signal_c = np.empty(n_signal)
-    data_c = np.empty(n_data)
+    signal_db = np.empty((n_signal + 1, n_locked))
+    data_db = np.empty((n_data + 1, n_locked))
+    signal_c = np.empty(n_signal + 1)
+    data_c = np.empty(n_data + 1)
+    signal_db[n_signal], signal_c[n_signal] = alone_db, signal_bits
+    data_db[n_data], data_c[n_data] = alone_db, data_bits
     worst_db = np.full(n, np.inf)
     sinr_db = np.empty(n)
     interference = np.empty(n)
