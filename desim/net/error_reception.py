@@ -40,16 +40,25 @@ CAPTURE_WINDOW_S = PREAMBLE_US / 1e6
 """Frame capture switches to a frame that starts within the locked frame's preamble (10 MHz: 32 us)."""
 
 
-def interference_mw(candidates: np.ndarray, frames) -> np.ndarray:
-    """Summed power (mW) of `frames` at each candidate device (0 where a frame began before the device)."""
-    total = np.zeros(len(candidates))
+def powers_mw(candidates: np.ndarray, frames) -> np.ndarray:
+    """(frames, candidates) power (mW) of each frame at each candidate device (0 where a frame began
+    before the device): one gather per frame when every candidate was a device at its start."""
+    out = np.zeros((len(frames), len(candidates)))
     top = candidates.max(initial=-1)
-    for o in frames:
-        if top < len(o.power_mw):  # every candidate was a device when the frame began
-            total += o.power_mw.take(candidates)
+    for row, o in enumerate(frames):
+        if top < len(o.power_mw):
+            o.power_mw.take(candidates, out=out[row])
         else:
             inside = candidates < len(o.power_mw)
-            total[inside] += o.power_mw[candidates[inside]]
+            out[row, inside] = o.power_mw[candidates[inside]]
+    return out
+
+
+def interference_mw(candidates: np.ndarray, frames) -> np.ndarray:
+    """Summed power (mW) of `frames` at each candidate device, added frame by frame in their order."""
+    total = np.zeros(len(candidates))
+    for row in powers_mw(candidates, frames):
+        total += row
     return total
 
 
@@ -153,13 +162,7 @@ def _chunked(
     cand, model = tx.candidates, channel.reception
     signal_s, data_s = tx.t_start_s + SIGNAL_START_S, tx.t_start_s + HEADER_S
     times = np.array([(o.t_start_s, o.t_end_s) for o in overlapping])
-    powers = np.zeros((len(overlapping), len(cand)))  # each frame's power at the candidates (0: none)
-    for row, o in enumerate(overlapping):
-        if not len(cand) or len(o.power_mw) > cand[-1]:
-            o.power_mw.take(cand, out=powers[row])
-        else:
-            inside = cand < len(o.power_mw)
-            powers[row, inside] = o.power_mw[cand[inside]]
+    powers = powers_mw(cand, overlapping)
     rx_mw = np.power(10.0, tx.rx_dbm / 10.0)
     signal_db, signal_bits, data_db, data_bits_c, worst_db = _field_chunks(
         tx.t_start_s, tx.t_end_s, signal_s, data_s, float(SIGNAL_BITS), float(data_bits),

@@ -145,9 +145,8 @@ class RecordingTap:
         counted = np.flatnonzero(run.n_candidates).tolist()
         if counted:
             with_rx = [frames[i] for i in counted]
-            streams = run.streams()
             self._count(
-                [streams[i] for i in counted],
+                [run.streams[i] for i in counted],
                 run.n_candidates[counted],
                 np.concatenate([f.outcome for f in with_rx]),
                 np.array([run.messages[i].t_gen_s for i in counted]),

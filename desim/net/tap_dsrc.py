@@ -27,13 +27,11 @@ class DsrcRun:
         self.messages = [a.frame.message for a in aired]
         self.n_candidates = np.fromiter((len(a.candidates) for a in aired), np.int64, len(frames))
         self.n_delivered = np.fromiter((len(f.delivered) for f in frames), np.int64, len(frames))
-
-    def streams(self) -> list[tuple]:
-        """Each frame's key in the online aggregates: (cls, simulated, path, channel, relay)."""
-        return [
+        self.streams = [
             (m.cls, m.simulated, "dsrc", f.aired.channel, f.relay)
-            for m, f in zip(self.messages, self.frames, strict=True)
+            for m, f in zip(self.messages, frames, strict=True)
         ]
+        """Each frame's key in the online aggregates: (cls, simulated, path, channel, relay)."""
 
     def arrival_s(self, frames: list[DsrcFrame]) -> list[np.ndarray]:
         """Each frame's arrival per candidate: at the host where accepted, else the frame's end there."""
@@ -48,7 +46,7 @@ class DsrcRun:
         """stream -> hop -> the run's latencies of that hop (access and airtime per frame; propagation
         and host per accepted reception), for the latency histograms."""
         by_stream: dict[tuple, list[int]] = {}
-        for i, stream in enumerate(self.streams()):
+        for i, stream in enumerate(self.streams):
             by_stream.setdefault(stream, []).append(i)
         out = {}
         for stream, idx in by_stream.items():
