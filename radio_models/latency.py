@@ -4,8 +4,7 @@ Defaults are illustrative (unverified) and meet the 3GPP TS 22.186 budget of 25 
 """
 
 import numpy as np
-from scipy.special import ndtri
-from scipy.stats import gamma
+from scipy.special import gammaincinv, ndtri
 
 from radio_models.registry import model
 from radio_models.validate import Model, check_real, real
@@ -71,7 +70,7 @@ class ShiftedGamma(Model):
         return self.shift_s + rng.gamma(self.shape, self.scale_s, size=n)
 
     def quantile_s(self, q) -> np.ndarray:
-        return self.shift_s + gamma.ppf(_q(q), self.shape, scale=self.scale_s)
+        return self.shift_s + gammaincinv(self.shape, _q(q)) * self.scale_s  # Gamma's quantile
 
 
 @model("latency", "empirical")

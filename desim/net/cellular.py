@@ -10,7 +10,7 @@ a coverage hole reaches nobody (outcome dead_zone). desim.net.cellular_path send
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.stats
+from scipy.special import gammaincinv
 
 from desim.config import CellularSection, ModelSpec
 from desim.net.frames import CELLULAR_LOSS, DEAD_ZONE, DELIVERED
@@ -31,7 +31,7 @@ def table5_model(hop: str) -> ModelSpec:
     """
     max_s = TABLE5_MAX_S[hop]
     shape = 9.0
-    scale_s = 0.8 * max_s / scipy.stats.gamma.ppf(1.0 - 1.0 / INTERACTIONS, shape)
+    scale_s = 0.8 * max_s / gammaincinv(shape, 1.0 - 1.0 / INTERACTIONS)  # unit Gamma's quantile
     return ModelSpec(type="shifted_gamma", shift_s=0.2 * max_s, shape=shape, scale_s=scale_s)
 
 
