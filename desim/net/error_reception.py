@@ -65,52 +65,76 @@ def interference_mw(candidates: np.ndarray, frames) -> np.ndarray:
 def lock_at_start(channel, tx, on_air: list) -> None:
     """Detection and lock of a frame starting now: sets tx.detectable, tx.locked and tx.busy (bool per
     candidate), the locks it takes from frames on the air (their `locked`) and the channel's per-device
-    lock."""
+    lock. The per-candidate work is one compiled pass (`_lock`); only a lock that may be given up to it
+    (a frame on the air within the preamble-detection or capture window) goes through `_release`."""
     cand, model = tx.candidates, channel.reception
-    tx.detectable = model.detected(tx.rx_dbm, tx.rx_dbm - channel.noise_dbm)
-    if not on_air:  # nothing else on the air: no interference, no receiver locked or sending
-        tx.locked, tx.busy = _lock_alone(
-            tx.detectable, cand, channel.locked_until_s, channel.lock_tx, tx.t_end_s, tx.tx_id
-        )
-        return
-    # the work on the candidates that may detect it or hold a lock (the others are unaffected)
-    tx.locked, tx.busy = np.zeros(len(cand), bool), np.zeros(len(cand), bool)
-    holding = channel.locked_until_s[cand] > tx.t_start_s
-    at = np.flatnonzero((tx.rx_dbm >= model.detect_dbm) | holding)
-    rx_dbm, dev, held = tx.rx_dbm[at], cand[at], holding[at]
-    snr_db = rx_dbm - 10.0 * np.log10(channel.noise_mw + interference_mw(dev, on_air))
-    detected = model.detected(rx_dbm, snr_db)
-    sending = np.zeros(len(dev), bool)
-    for o in on_air:  # a few frames at most
-        sending |= dev == o.frame.device
-    released, competed = _release(channel, tx, at, held, on_air) if held.any() else (held, held)
-    tx.locked[at] = detected & ~sending & (~held | released)
-    tx.busy[at] = held & ~released & ~competed
-    freed = dev[released & ~tx.locked[at]]
-    channel.locked_until_s[freed], channel.lock_tx[freed] = tx.t_start_s, -1
-    taken = cand[tx.locked]
-    channel.locked_until_s[taken], channel.lock_tx[taken] = tx.t_end_s, tx.tx_id
+    released = competed = None
+    if on_air:
+        margin_db = model.capture_margin_db
+        window_s = PREAMBLE_DETECTION_S if margin_db is None else max(PREAMBLE_DETECTION_S, CAPTURE_WINDOW_S)
+        if any(tx.t_start_s - o.t_start_s <= window_s for o in on_air):
+            held = channel.locked_until_s[cand] > tx.t_start_s
+            if held.any():
+                released, competed = _release(channel, tx, held, on_air)
+    if released is None:
+        released = competed = np.zeros(len(cand), bool)
+    tx.detectable, tx.locked, tx.busy = _lock(
+        tx.rx_dbm, cand, channel.noise_dbm, channel.noise_mw, model.detect_dbm, model.detect_snr_db,
+        powers_mw(cand, on_air), np.array([o.frame.device for o in on_air], np.int64), released, competed,
+        channel.locked_until_s, channel.lock_tx, tx.t_start_s, tx.t_end_s, tx.tx_id,
+    )  # fmt: skip
 
 
 @numba.njit(cache=True)
-def _lock_alone(detectable, candidates, locked_until_s, lock_tx, t_end_s, tx_id):
-    """A frame alone on the air: the candidates that detect it lock on it (until t_end_s); none is busy.
-    Returns (locked, busy) per candidate."""
-    locked = detectable.copy()
-    for i in range(len(candidates)):
+def _lock(rx_dbm, candidates, noise_dbm, noise_mw, detect_dbm, detect_snr_db, on_air_mw, on_air_senders,
+          released, competed, locked_until_s, lock_tx, t_start_s, t_end_s, tx_id):  # fmt: skip
+    """Per candidate: whether it detects the frame without others (power and SNR against noise, the
+    ErrorRateModel thresholds), whether it locks on it and whether it is busy (locked on another frame it
+    keeps); the channel's locks updated. With frames on the air (their power `on_air_mw` at each candidate,
+    summed in their order, and their senders), a candidate may lock if it detects the frame against noise
+    and them, does not send, and holds no lock or had it `released`; one that holds a lock it keeps is busy
+    unless its frame `competed` for it (a collision). Alone on the air, every candidate that detects it
+    locks and none is busy."""
+    n = len(candidates)
+    detectable = np.empty(n, np.bool_)
+    for i in range(n):
+        detectable[i] = rx_dbm[i] >= detect_dbm and rx_dbm[i] - noise_dbm >= detect_snr_db
+    if on_air_mw.shape[0] == 0:
+        locked = detectable.copy()
+        busy = np.zeros(n, np.bool_)
+    else:
+        locked = np.zeros(n, np.bool_)
+        busy = np.zeros(n, np.bool_)
+        for i in range(n):
+            d = candidates[i]
+            held = locked_until_s[d] > t_start_s
+            if not (rx_dbm[i] >= detect_dbm or held):
+                continue
+            others = 0.0
+            for f in range(on_air_mw.shape[0]):
+                others += on_air_mw[f, i]
+            snr_db = rx_dbm[i] - 10.0 * np.log10(noise_mw + others)
+            sending = False
+            for f in range(len(on_air_senders)):
+                sending |= on_air_senders[f] == d
+            detected = rx_dbm[i] >= detect_dbm and snr_db >= detect_snr_db
+            locked[i] = detected and not sending and (not held or released[i])
+            busy[i] = held and not released[i] and not competed[i]
+            if released[i] and not locked[i]:
+                locked_until_s[d], lock_tx[d] = t_start_s, -1
+    for i in range(n):
         if locked[i]:
-            locked_until_s[candidates[i]] = t_end_s
-            lock_tx[candidates[i]] = tx_id
-    return locked, np.zeros(len(candidates), np.bool_)
+            locked_until_s[candidates[i]], lock_tx[candidates[i]] = t_end_s, tx_id
+    return detectable, locked, busy
 
 
-def _release(channel, tx, at: np.ndarray, held: np.ndarray, on_air: list) -> tuple[np.ndarray, np.ndarray]:
-    """Per candidate of `at` (indices into tx.candidates): whether its lock on an earlier frame ends now
-    (module docstring: preamble detection and capture; those frames lose the candidate, their `locked` is
-    cleared), and whether this frame competed with that frame's preamble (lost to it: a collision, not a
+def _release(channel, tx, held: np.ndarray, on_air: list) -> tuple[np.ndarray, np.ndarray]:
+    """Per candidate (`held`: it is locked on a frame on the air): whether its lock on an earlier frame ends
+    now (module docstring: preamble detection and capture; those frames lose the candidate, their `locked`
+    is cleared), and whether this frame competed with that frame's preamble (lost to it: a collision, not a
     busy receiver)."""
-    cand, released = tx.candidates[at], np.zeros(len(at), bool)
-    competed = np.zeros(len(cand), bool)
+    cand = tx.candidates
+    released, competed = np.zeros(len(cand), bool), np.zeros(len(cand), bool)
     margin_db = channel.reception.capture_margin_db
     lock_tx = channel.lock_tx[cand]
     for o in on_air:

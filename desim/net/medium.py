@@ -25,6 +25,7 @@ import radio_models
 from desim.config import ChannelSection
 from desim.geometry import as_xy
 from desim.kernel.env import Kernel, Priority
+from desim.net import medium_core
 from desim.net.batches import Aired
 from desim.net.cca import NoCca
 from desim.net.devices import ALTERNATING, DeviceTable
@@ -45,7 +46,7 @@ from radio_models.phy80211p import dbm_to_mw, thermal_noise_dbm
 from radio_models.shadowing import count_blockers
 
 SPEED_OF_LIGHT_MPS = 299_792_458.0
-DB_TO_NEPER = constant(np.log(10.0) / 10.0)
+DB_TO_NEPER = float(np.log(10.0) / 10.0)
 """exp(P * ln 10 / 10) = 10^(P / 10): dBm to mW."""
 TEN = constant(10.0)
 MIN_GAIN = constant(1e-30)
@@ -217,12 +218,7 @@ class Medium:
             if channel.blockage is not None and len(cand):
                 mean_rx_dbm -= self._blockage_db(channel, sender, cand, tx_xy_n, rx_xy)
         rx_dbm = _faded_dbm(channel, distance_m, mean_rx_dbm)
-        rx_mw = np.multiply(rx_dbm, DB_TO_NEPER)
-        np.exp(rx_mw, rx_mw)  # 10^(P / 10) mW
-        if channel.floor_mw:
-            rx_mw[rx_mw < channel.floor_mw] = 0.0
-        power_mw = np.zeros(devices.n)
-        power_mw[cand] = rx_mw
+        power_mw = medium_core.start_powers(rx_dbm, cand, devices.n, DB_TO_NEPER, channel.floor_mw)
         t_end_s = now + duration_s
         tx = Transmission(
             self._next_tx_id,
@@ -241,7 +237,10 @@ class Medium:
         self.links_evaluated += len(cand)
         if channel.error_rate:
             lock_at_start(channel, tx, [o for o in channel.recent if o.t_end_s > now])
-        self._account_busy(channel, tx, (power_mw >= channel.cca_mw).nonzero()[0])
+        channel.air_until_s = medium_core.account_busy(
+            channel.busy_s, channel.busy_until_s, power_mw, cand, channel.cca_mw, frame.device, now, t_end_s,
+            channel.air_until_s,
+        )  # fmt: skip
         channel.keep_recent(tx, duration_s)
         self.cca.on_start(tx)
         tx.end_event = self.kernel.at(t_end_s, Priority.DELIVER, "dsrc.end")
@@ -283,27 +282,6 @@ class Medium:
             exclude_rx=rows[cand],
         )
         return channel.blockage.sample_db(tx_xy_n, rx_xy, channel.rng, blockers)
-
-    @staticmethod
-    def _account_busy(channel: Channel, tx: Transmission, sensed: np.ndarray) -> None:
-        """Channel busy time per device (exact union of sensed frames, in start order)."""
-        t_start_s, t_end_s = tx.t_start_s, tx.t_end_s
-        busy_until_s = channel.busy_until_s
-        if channel.air_until_s <= t_start_s:  # nothing else on the air: no device is busy past the start
-            channel.busy_s[sensed] += t_end_s - t_start_s
-            busy_until_s[sensed] = t_end_s
-        else:
-            until = busy_until_s[sensed]
-            later = np.maximum(until, t_end_s)
-            # newly busy: from max(start, until) to max(end, until) (0 if it was busy past the end)
-            channel.busy_s[sensed] += later - np.maximum(until, t_start_s)
-            busy_until_s[sensed] = later
-        sender = tx.frame.device  # the sender is busy too
-        until = busy_until_s[sender]
-        channel.busy_s[sender] += max(t_end_s - max(t_start_s, until), 0.0)
-        busy_until_s[sender] = max(until, t_end_s)
-        if t_end_s > channel.air_until_s:
-            channel.air_until_s = t_end_s
 
     def sensed_busy_until_s(self, device: int, channel_kind: str) -> float:
         """Latest end of a frame on the air that the device senses above its CCA threshold (or sends)."""
