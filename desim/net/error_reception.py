@@ -41,10 +41,12 @@ CAPTURE_WINDOW_S = PREAMBLE_US / 1e6
 
 
 def powers_mw(candidates: np.ndarray, frames) -> np.ndarray:
-    """(frames, candidates) power (mW) of each frame at each candidate device (0 where a frame began
-    before the device): one gather per frame when every candidate was a device at its start."""
+    """(frames, candidates) power (mW) of each frame at each candidate device (ascending indices; 0 where
+    a frame began before the device): one gather per frame when every candidate was a device at its start."""
     out = np.zeros((len(frames), len(candidates)))
-    top = candidates.max(initial=-1)
+    if not frames:
+        return out
+    top = candidates[-1] if len(candidates) else -1
     for row, o in enumerate(frames):
         if top < len(o.power_mw):
             o.power_mw.take(candidates, out=out[row])
