@@ -22,7 +22,7 @@ class DsrcReception:
     def put(self, aired: Aired) -> None:
         frame, message = aired.frame, aired.frame.message
         outcome = self.delivery.accept(message, aired.outcome, aired.candidates)
-        delivered = np.flatnonzero(outcome == DELIVERED)
+        delivered = (outcome == DELIVERED).nonzero()[0]
         host_s = np.asarray(self.delivery.host_latency_s(len(delivered)), dtype=float)
         ids = self.devices.ids
         relay = ids[frame.device] if self.devices.is_rsu[frame.device] else ""

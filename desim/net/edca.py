@@ -172,8 +172,12 @@ class EdcaMac(SenseListener):
                     self._count_from(b, _us(self.sense.aifs_from_s(device, t_s)))
 
     def _contending(self, devices: np.ndarray) -> list[int]:
-        inside = devices[devices < len(self.counting)]
-        return inside[self.counting[inside]].tolist()
+        """The devices (reported by the CCA, so within its arrays) with a backoff pending."""
+        if len(self.counting) < len(self.sense.busy):
+            self.counting = np.concatenate(
+                (self.counting, np.zeros(len(self.sense.busy) - len(self.counting), bool))
+            )
+        return devices[self.counting[devices]].tolist()
 
     def _draw(self, b: Backoff) -> None:
         """A new backoff counter, uniform in [0, CWmin] (broadcast), frozen until counted from an idle."""
