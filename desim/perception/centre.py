@@ -33,7 +33,10 @@ Checked against the ray caster (tests/unit/perception/test_centre.py) and on the
 (intersection), seed 1, 2026-12-17.
 """
 
+import hashlib
+import os
 from functools import cache
+from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
@@ -205,15 +208,38 @@ def _shown(length, width, theta, range_m, beam_step_rad: float) -> tuple[np.ndar
     return r_c * total, d - r_c, e
 
 
+TABLE_CACHE = Path(__file__).with_name("__pycache__")
+"""Where built class tables are kept (as numba keeps compiled code beside the sources); unwritable: none."""
+
+
 @cache
 def _class_table(beam_step_rad: float) -> np.ndarray:
     """(3, c * ranges * aspects) `_shown` (span, along and across offset) of every class at RANGE_NODES_M and
-    ASPECT_NODES aspects, flattened in that order: built at first use, per beam step (0.5 s of CPU)."""
+    ASPECT_NODES aspects, flattened in that order: built at first use per beam step (0.5 s of CPU) and kept
+    in TABLE_CACHE, keyed by this module's source, the segmentation's gates, the step and numpy's version."""
+    key = hashlib.sha256(
+        Path(__file__).read_bytes()
+        + repr((segmentation.GATES, float(beam_step_rad), np.__version__)).encode()
+    ).hexdigest()[:20]
+    path = TABLE_CACHE / f"centre_table_{key}.npy"
+    try:
+        return np.load(path)
+    except (OSError, ValueError, EOFError):  # none yet, or unreadable: built again
+        pass
     length = np.array([c.length_m for c in CLASSES])[None, :, None]
     width = np.array([c.width_m for c in CLASSES])[None, :, None]
     aspect = np.linspace(0.0, np.pi / 2, ASPECT_NODES)[None, None, :]
     table = np.stack(_shown(length, width, aspect, RANGE_NODES_M, beam_step_rad))  # (3, ranges, c, aspects)
-    return np.ascontiguousarray(table.transpose(0, 2, 1, 3)).reshape(3, -1)
+    table = np.ascontiguousarray(table.transpose(0, 2, 1, 3)).reshape(3, -1)
+    try:  # written whole, then renamed: concurrent runs never read a partial table
+        TABLE_CACHE.mkdir(exist_ok=True)
+        partial = path.with_name(f"{path.stem}.{os.getpid()}.partial")
+        with open(partial, "wb") as out:
+            np.save(out, table)
+        os.replace(partial, path)
+    except OSError:
+        pass
+    return table
 
 
 def _tabulated(theta, range_m, beam_step_rad: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

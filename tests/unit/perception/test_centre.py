@@ -132,3 +132,17 @@ def test_the_tabulated_geometry_moves_the_offsets_by_millimetres(moving, monkeyp
     monkeypatch.setattr(centre, "_tabulated", _direct)
     err = np.abs(tabulated - centre.centre_offsets(views, STEP_RAD))  # along, its sigma, across, its sigma
     assert err.mean(axis=0).max() < 0.02 and err.max() < 0.05  # measured 0.3 mm mean, 2.7 cm max (moving)
+
+
+def test_the_class_table_is_kept_on_disk_and_rebuilt_when_unreadable(tmp_path, monkeypatch):
+    monkeypatch.setattr(centre, "TABLE_CACHE", tmp_path / "cache")
+    step = STEP_RAD * 1.5  # a step no other test builds
+    centre._class_table.cache_clear()
+    built = centre._class_table(step)
+    (kept,) = (tmp_path / "cache").glob("centre_table_*.npy")
+    centre._class_table.cache_clear()
+    np.testing.assert_array_equal(centre._class_table(step), built)
+    kept.write_bytes(kept.read_bytes()[:1000])  # a partial file
+    centre._class_table.cache_clear()
+    np.testing.assert_array_equal(centre._class_table(step), built)
+    centre._class_table.cache_clear()
