@@ -94,6 +94,8 @@ class ErrorRateModel(Model):
     """Frame size of the no-interference decision `received` (the ns-3 reference's 236 B frame)."""
 
     def detected(self, rx_power_dbm, snr_db) -> np.ndarray:
+        """Preamble detection by the two thresholds (the medium's compiled lock pass applies the same ones,
+        desim.net.error_reception._lock: a model detecting otherwise must change both)."""
         return (np.asarray(rx_power_dbm) >= self.detect_dbm) & (np.asarray(snr_db) >= self.detect_snr_db)
 
     def chunk_success(self, sinr_db, bits, rate_mbps) -> np.ndarray:
