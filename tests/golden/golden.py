@@ -1,4 +1,4 @@
-"""Golden runs: the outputs of four fixed runs, compared with a saved reference.
+"""Golden runs: the outputs of five fixed runs, compared with a saved reference.
 
 A change that must not change what desim computes (a refactoring, a speed-up) keeps every Parquet
 table and summary.json (less its wall-clock keys) of these runs identical. The reference is a
@@ -57,9 +57,15 @@ CASES: dict[str, tuple[str, tuple[str, ...]]] = {
             "perception.bsm_labels=true",
         ),
     ),
+    "dense_channel": (
+        "benchmarks/dense_road/dense_road",
+        ("simulation.duration_s=3", "output.receptions='all'"),
+    ),
 }
 """name -> (scenario, --set overrides): the full pipeline on both experiments, a radio study with RSUs,
-cellular, split routing, coverage holes, alternating access and congestion control, and simulated BSMs."""
+cellular, split routing, coverage holes, alternating access and congestion control, simulated BSMs, and
+a congested channel (the dense road, 200 vehicles: overlapping frames, locks, EIFS, EDCA contention; every
+reception recorded)."""
 
 
 def run_case(name: str, folder: Path) -> Path:

@@ -1,4 +1,4 @@
-"""The four golden runs (tests/golden/golden.py) give the outputs of the saved reference."""
+"""The golden runs (tests/golden/golden.py) give the outputs of the saved reference."""
 
 import json
 
