@@ -74,6 +74,10 @@ class FusionSection(Section):
     tolerance: float = Field(0.05, gt=0.0, lt=1.0)  # thesis 3.2.4 example: "5 percent (deviation)"
     """MDT: allowed |difference| of a percentile value relative to the fused one; mdt_cdf: in CDF units."""
     threshold: float = Field(95.0, ge=0.0, le=100.0)  # thesis 3.2.4 example: 95
+    tolerance_sigmas: float = Field(0.0, ge=0.0, le=10.0)
+    """mdt only, a variant (design choice, not the thesis's): the allowance is at least this many combined
+    sigmas of the two readings; 0: the thesis's test; 2.5: honest readings converge at short range too
+    (desim.fusion.mdt.max_deviation_test)."""
     window_s: float = Field(1.5, gt=0.0, le=10.0)
     """Received superframes younger than this take part (superframes come every 1 s, thesis 4.1)."""
     health_weighted: bool = False
@@ -92,6 +96,12 @@ class FusionSection(Section):
     """An AV evaluates this long after its superframe instant (default: one LIDAR frame later, after
     that frame's SUMO step and tracking), so the superframes sent at that instant (on the air and at
     the host within a few ms) take part fresh, and truth and local map are of the same instant."""
+
+    @model_validator(mode="after")
+    def _sigma_floor_for_mdt(self):
+        if self.tolerance_sigmas and self.test != "mdt":
+            raise ValueError(f"tolerance_sigmas applies to test 'mdt' only; test is {self.test!r}")
+        return self
 
 
 class ControlSection(Section):

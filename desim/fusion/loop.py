@@ -166,6 +166,8 @@ class CooperativeFusion:
             if self.cfg.test in ("mdt", "mdt_cdf")
             else {}
         )
+        if self.cfg.tolerance_sigmas:
+            options["tolerance_sigmas"] = self.cfg.tolerance_sigmas
         if self.cfg.combinatorial:
             d, weight = decide_combinatorial(
                 assoc, readings, other_weight=weight, method=self.cfg.test, **options

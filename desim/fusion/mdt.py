@@ -122,7 +122,13 @@ def cdf_deviation_test(
 
 
 def max_deviation_test(
-    mean_local, sigma_local, mean_fused, sigma_fused, tolerance=MDT_TOLERANCE, threshold=MDT_THRESHOLD
+    mean_local,
+    sigma_local,
+    mean_fused,
+    sigma_fused,
+    tolerance=MDT_TOLERANCE,
+    threshold=MDT_THRESHOLD,
+    tolerance_sigmas=0.0,
 ):
     """Maximum Deviation Test of thesis §3.2.4: (score 0..100, converged = score >= threshold).
 
@@ -141,13 +147,23 @@ def max_deviation_test(
     linear in z (shift + z (sigma_l - sigma_f)) and the allowance too, so the agreeing percentiles form
     one run: a mean shift beyond the tolerance fails the median and at least half the percentiles.
     Not symmetric: the fused reading is the reference.
+
+    `tolerance_sigmas` > 0 is a variant, not the thesis's test (design choice): the allowance is at least
+    that many combined sigmas sqrt(sigma_l^2 + sigma_f^2), so that two honest readings closer than their
+    spread agree at short range too, where 5 % of the distance is below it (README, "The Maximum
+    Deviation Test": 2.5 makes 96 % of unbiased case-c pairs converge instead of 67 %, and a shift of one
+    combined sigma, as desim reads Fig. 11, then converges).
     """
     if not 0.0 <= tolerance <= 1.0:
         raise ValueError(f"tolerance is a relative deviation, 0..1; got {tolerance}")
+    if not 0.0 <= tolerance_sigmas < np.inf:
+        raise ValueError(f"tolerance_sigmas is a number of combined sigmas, >= 0; got {tolerance_sigmas}")
     m1, s1, m2, s2, shape = _pairs(mean_local, sigma_local, mean_fused, sigma_fused)
     z = _Z_PERCENTILES
     error = np.abs((m1 - m2)[:, None] + z * (s1 - s2)[:, None])
     allowed = tolerance * np.abs(m2[:, None] + z * s2[:, None])
+    if tolerance_sigmas:
+        allowed = np.maximum(allowed, tolerance_sigmas * np.hypot(s1, s2)[:, None])
     score = np.count_nonzero(error <= allowed, axis=1).reshape(shape)
     return score[()], (score >= threshold)[()]
 

@@ -108,3 +108,24 @@ def test_readings_further_apart_than_both_3_sigmas_and_the_tolerance_diverge():
     score, converged = max_deviation_test(m_l, s_l, m_f, s_f)
     assert 1 - converged.mean() >= 0.95
     assert np.all(score <= 50)  # the median and at least half the percentiles fail
+
+
+def test_the_sigma_floor_variant_lets_honest_readings_converge_and_still_splits_distant_ones():
+    # fusion.tolerance_sigmas (not the thesis's test): the allowance is at least 2.5 combined sigmas. The
+    # same 4,000 unbiased pairs as above converge in >= 90 % (measured 95.9 %; the thesis's test 67 %), the
+    # same far pairs still diverge (measured 100 %), and 0 is the thesis's test exactly.
+    _, m_l, s_l, m_f, s_f = _seen_pairs(4000, seed=1)
+    assert max_deviation_test(m_l, s_l, m_f, s_f, tolerance_sigmas=2.5)[1].mean() >= 0.90
+    np.testing.assert_array_equal(
+        max_deviation_test(m_l, s_l, m_f, s_f, tolerance_sigmas=0.0)[0],
+        max_deviation_test(m_l, s_l, m_f, s_f)[0],
+    )
+    rng, m_l, s_l, m_f, s_f = _seen_pairs(4000, seed=2)
+    gap = np.maximum(3 * np.hypot(s_l, s_f), 0.05 * m_f) * rng.uniform(1.0, 2.0, len(m_f))
+    m_l = m_f + rng.choice([-1.0, 1.0], len(m_f)) * gap
+    assert 1 - max_deviation_test(m_l, s_l, m_f, s_f, tolerance_sigmas=2.5)[1].mean() >= 0.95
+    # the trade-off: a shift of one combined sigma (desim's reading of Fig. 11) is consistent, so it
+    # converges under the floor while the thesis's test flags it
+    assert max_deviation_test(21.2, 1.5, 20.0, 1.0, tolerance_sigmas=2.5) == (100, True)
+    with pytest.raises(ValueError, match="tolerance_sigmas"):
+        max_deviation_test(20.0, 1.0, 20.0, 1.0, tolerance_sigmas=-1.0)
