@@ -151,8 +151,8 @@ def max_deviation_test(
     `tolerance_sigmas` > 0 is a variant, not the thesis's test (design choice): the allowance is at least
     that many combined sigmas sqrt(sigma_l^2 + sigma_f^2), so that two honest readings closer than their
     spread agree at short range too, where 5 % of the distance is below it (README, "The Maximum
-    Deviation Test": 2.5 makes 96 % of unbiased case-c pairs converge instead of 67 %, and a shift of one
-    combined sigma, as desim reads Fig. 11, then converges).
+    Deviation Test": 2.5 makes 96 % of unbiased case-c pairs converge instead of 67 %, and a shift of 0.7
+    combined sigmas, as desim reads Fig. 11, then converges).
     """
     if not 0.0 <= tolerance <= 1.0:
         raise ValueError(f"tolerance is a relative deviation, 0..1; got {tolerance}")

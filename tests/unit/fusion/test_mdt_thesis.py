@@ -124,7 +124,7 @@ def test_the_sigma_floor_variant_lets_honest_readings_converge_and_still_splits_
     gap = np.maximum(3 * np.hypot(s_l, s_f), 0.05 * m_f) * rng.uniform(1.0, 2.0, len(m_f))
     m_l = m_f + rng.choice([-1.0, 1.0], len(m_f)) * gap
     assert 1 - max_deviation_test(m_l, s_l, m_f, s_f, tolerance_sigmas=2.5)[1].mean() >= 0.95
-    # the trade-off: a shift of one combined sigma (desim's reading of Fig. 11) is consistent, so it
+    # the trade-off: a shift of 0.7 combined sigmas (desim's reading of Fig. 11) is consistent, so it
     # converges under the floor while the thesis's test flags it
     assert max_deviation_test(21.2, 1.5, 20.0, 1.0, tolerance_sigmas=2.5) == (100, True)
     with pytest.raises(ValueError, match="tolerance_sigmas"):
