@@ -43,9 +43,8 @@ SIGMA_V_BIRTH_MPS = V_MAX_MPS / 2  # design choice: a newborn's velocity is 0 wi
 NIS_MEMORY = 0.8  # design choice: the recent NIS average, about 1 / (1 - 0.8) = 5 scans
 NIS_BASELINE_MEMORY = 0.98  # design choice: the track's steady NIS level, about 50 scans
 _NIS_DOF = 2 * (1 + NIS_MEMORY) / (1 - NIS_MEMORY)  # 18: chi-square approximation of the recent average
-MANOEUVRE_ENTER_RATIO = float(
-    2 * gammaincinv(_NIS_DOF / 2, 0.95) / _NIS_DOF
-)  # 1.60: chi2 95 % quantile / mean
+# 1.60: its 95 % quantile over its mean (chi-square quantile 2 P^-1(dof / 2, 0.95))
+MANOEUVRE_ENTER_RATIO = float(2 * gammaincinv(_NIS_DOF / 2, 0.95) / _NIS_DOF)
 
 
 class Measurements(NamedTuple):
