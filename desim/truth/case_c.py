@@ -19,7 +19,7 @@ from desim.fusion.records import Evaluation
 from desim.fusion.transform import to_range
 from desim.geometry import box_distance_m
 from desim.truth.fn_events import percent
-from desim.truth.grading import TOLERANCE_M, Neighbours, boxes
+from desim.truth.grading import TOLERANCE_M, Neighbours, boxes, every_other
 
 TRUTHS = ("local_right", "fused_right", "both_right", "neither_right")
 DECISIONS = {
@@ -65,7 +65,7 @@ class CaseCGrading:
         others, clear_m = Neighbours.of(w, ev.row, ev.own_xy_m, np.vstack((local_xy, fused_xy)), 0.0)
         local_d, fused_d = (box_distance_m(xy, *boxes(w, others)) for xy in (local_xy, fused_xy))
         if (np.minimum(local_d, fused_d).min(axis=1, initial=np.inf) > clear_m).any():
-            others = np.flatnonzero(np.arange(w.n) != ev.row)  # the nearest may be one left out: all
+            others = every_other(w, ev.row)  # the nearest may be one left out: all
             local_d, fused_d = (box_distance_m(xy, *boxes(w, others)) for xy in (local_xy, fused_xy))
         vehicle = np.argmin(np.minimum(local_d, fused_d), axis=1)
         k = np.arange(len(tested))

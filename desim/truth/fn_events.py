@@ -30,6 +30,7 @@ from desim.truth.grading import (
     Neighbours,
     assign,
     boxes,
+    every_other,
     reported,
 )
 from desim.truth.visibility import Visibility
@@ -164,7 +165,7 @@ class FnGrading:
         nearest_m = final_dist[ghost].min(axis=1, initial=np.inf)
         far = nearest_m > clear_m  # a vehicle left out of final_dist may be nearer: measure them all
         if far.any():
-            every = boxes(self.world, np.flatnonzero(np.arange(self.world.n) != ev.row))
+            every = boxes(self.world, every_other(self.world, ev.row))
             nearest_m[far] = box_distance_m(ev.final_xy_m[ghost[far]], *every).min(axis=1, initial=np.inf)
         self.counts["ghosts"] += len(ghost)
         self.counts["ghosts_near"] += int((nearest_m <= TOLERANCE_M).sum())

@@ -61,12 +61,17 @@ class Neighbours(NamedTuple):
         farthest_m = float(np.hypot(*(points - own_xy_m).T).max(initial=0.0))
         reach_m = farthest_m + TOLERANCE_M + 1.0 + half_diagonal_m
         if not np.isfinite(reach_m):  # a point or a size not finite
-            return cls(np.flatnonzero(np.arange(world.n) != row), np.inf)
+            return cls(every_other(world, row), np.inf)
         reach_m = max(range_m, reach_m)
         gap_m = np.hypot(world.x_m - own_xy_m[0], world.y_m - own_xy_m[1])
         inside = gap_m <= reach_m
         inside[row] = False
         return cls(np.flatnonzero(inside), reach_m - farthest_m - half_diagonal_m)
+
+
+def every_other(world, row: int) -> np.ndarray:
+    """World rows of every vehicle but `row` (the AV graded), in World order."""
+    return np.flatnonzero(np.arange(world.n) != row)
 
 
 def boxes(world, rows: np.ndarray) -> tuple:
