@@ -7,7 +7,9 @@ oscillation below is physical); fading mean 1 (Monte Carlo, 4 standard errors); 
 in power and SINR; latency samples >= 0 and consistent with `quantile_s`; fading gains come in a new
 array (the medium writes into it). Optional declarations and fast paths agree with the general call:
 a path loss declared `finite` never gives inf, a shadowing model's `sample_links_db` draws what
-`sample_db` draws, a reception model's `min_power_dbm` decides as `received` without interference.
+`sample_db` draws, a reception model's `min_power_dbm` decides as `received` without interference,
+compiled forms (radio_models.compiled) give the general call's values bit for bit: a path loss's
+`compiled`, a fading model's `bands` and `band_gains` (the same draws from the same stream).
 """
 
 import inspect
@@ -15,6 +17,7 @@ import pickle
 
 import numpy as np
 
+from radio_models import compiled
 from radio_models.phy80211p import RATES_MBPS
 from radio_models.registry import create, kind_of
 
@@ -68,6 +71,10 @@ def _check_pathloss(model) -> None:
         d = d[d >= 4.0 * model.tx_height_m * model.rx_height_m / model.wavelength_m]
     loss = model.loss_db(d)
     _expect(np.all(loss[1:] >= loss[:-1]), f"{model.name}: loss_db decreases with distance")
+    if getattr(model, "compiled", None) is not None:
+        d = np.concatenate((DISTANCES_M.ravel(), np.random.default_rng(5).uniform(0.0, 3000.0, 5000)))
+        same = np.array_equal(compiled.loss_db(*model.compiled, d), model.loss_db(d))
+        _expect(same, f"{model.name}: its compiled form differs from loss_db")
 
 
 def _check_shadowing(model) -> None:
@@ -90,6 +97,12 @@ def _check_fading(model) -> None:
         g = model.sample_gain(np.full(N_MONTE_CARLO, d), rng)
         tolerance = 4.0 * g.std() / np.sqrt(N_MONTE_CARLO) + 1e-12
         _expect(abs(g.mean() - 1.0) <= tolerance, f"{model.name}: mean gain {g.mean():.4f} != 1 at {d} m")
+    if hasattr(model, "band_gains"):
+        for d in (DISTANCES_M.ravel(), DISTANCES_M[0, :3], np.zeros(0)):
+            band, counts = compiled.band_of(model.bands, d)
+            gains = compiled.scatter_bands(model.band_gains(counts, np.random.default_rng(2)), band, counts)
+            same = np.array_equal(gains, model.sample_gain(d, np.random.default_rng(2)))
+            _expect(same, f"{model.name}: band_gains differ from sample_gain")
 
 
 def _check_reception(model) -> None:

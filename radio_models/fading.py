@@ -1,4 +1,9 @@
-"""Small-scale fading: `sample_gain(distance_m, rng)` -> linear power gains of mean 1; `m(distance_m)`."""
+"""Small-scale fading: `sample_gain(distance_m, rng)` -> linear power gains of mean 1; `m(distance_m)`.
+
+`bands` (upper distance bounds of the bands of one law, nearest first) and `band_gains(counts, rng)` (the
+draws of `sample_gain` for that many elements per band, grouped by band) are its compiled form
+(radio_models.compiled.band_of / scatter_bands put them back in element order).
+"""
 
 from functools import cached_property
 
@@ -22,6 +27,11 @@ class NoFading(Model):
     def sample_gain(self, distance_m, rng: np.random.Generator) -> np.ndarray:
         return np.ones(np.shape(distance_m))
 
+    bands = np.zeros(0)
+
+    def band_gains(self, counts, rng: np.random.Generator) -> np.ndarray:
+        return np.ones(counts[0])
+
 
 @model("fading", "rayleigh")
 class Rayleigh(Model):
@@ -32,6 +42,11 @@ class Rayleigh(Model):
 
     def sample_gain(self, distance_m, rng: np.random.Generator) -> np.ndarray:
         return rng.exponential(1.0, size=np.shape(distance_m))
+
+    bands = np.zeros(0)
+
+    def band_gains(self, counts, rng: np.random.Generator) -> np.ndarray:
+        return rng.exponential(1.0, size=counts[0])
 
 
 @model("fading", "nakagami")
@@ -65,6 +80,20 @@ class Nakagami(Derived):
                 bounds.append(constant(bound))
                 shapes.append(float(shape))
         return tuple(bounds), tuple(shapes)
+
+    @cached_property
+    def bands(self) -> np.ndarray:
+        return np.array(self._bands[0], dtype=float)
+
+    def band_gains(self, counts, rng: np.random.Generator) -> np.ndarray:
+        """`sample_gain`'s draws for counts[b] elements in band b: one rng.gamma call per band with any."""
+        shapes, drawn = self._bands[1], np.flatnonzero(counts)
+        if len(drawn) <= 1:
+            m = shapes[int(drawn[0])] if len(drawn) else shapes[0]
+            return rng.gamma(m, 1.0 / m, int(counts.sum()))
+        return np.concatenate(
+            [rng.gamma(m, 1.0 / m, int(n)) for m, n in zip(shapes, counts, strict=True) if n]
+        )
 
     def sample_gain(self, distance_m, rng: np.random.Generator) -> np.ndarray:
         """Gamma(m, 1/m) draws, one `rng.gamma` call with a scalar shape per band of constant m (nearest

@@ -13,6 +13,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from radio_models import compiled
 from radio_models.derived import Derived, constant
 from radio_models.registry import model
 from radio_models.validate import real
@@ -66,6 +67,16 @@ class PathLoss(Derived):
     def _loss_db(self, d: np.ndarray) -> np.ndarray:
         raise NotImplementedError
 
+    @cached_property
+    def compiled(self) -> tuple[int, np.ndarray] | None:
+        """(code, params) of radio_models.compiled.loss_db giving loss_db's values, or None (no compiled
+        form: unequal antenna heights, or a model without one)."""
+        terms = None if self._height_gap_m is not None else self._compiled_terms()
+        return None if terms is None else (terms[0], np.array(terms[1:], dtype=float))
+
+    def _compiled_terms(self) -> tuple | None:
+        return None
+
 
 @model("pathloss", "unit_disk")
 class UnitDisk(PathLoss):
@@ -84,6 +95,9 @@ class FreeSpace(PathLoss):
 
     def _loss_db(self, d):
         return self._free_space_db(self._direct_m(d))
+
+    def _compiled_terms(self):
+        return compiled.FREE_SPACE, float(self._free_space_factor)
 
 
 @model("pathloss", "log_distance")
@@ -118,6 +132,12 @@ class LogDistance(PathLoss):
         first = slope * np.log10(np.minimum(d, self.breakpoint_m) / self.reference_m)
         second = slope2 * np.log10(np.maximum(d, self.breakpoint_m) / self.breakpoint_m)
         return reference_db + first + second
+
+    def _compiled_terms(self):
+        reference_db, slope, slope2 = map(float, self._terms)
+        if self.breakpoint_m is None:
+            return compiled.LOG_DISTANCE, reference_db, slope, self.reference_m
+        return compiled.LOG_DISTANCE_BREAK, reference_db, slope, slope2, self.reference_m, self.breakpoint_m
 
 
 @model("pathloss", "two_ray_interference")
@@ -168,6 +188,9 @@ class TwoRayInterference(PathLoss):
         loss = np.divide(np.multiply(d2, free_space2, d2), interference, d2)
         return np.multiply(np.log10(loss, loss), _TEN, loss)
 
+    def _compiled_terms(self):
+        return compiled.TWO_RAY, *map(float, self._terms[1:])
+
 
 @model("pathloss", "tgpp_highway_los")
 class TgppHighwayLos(PathLoss):
@@ -179,6 +202,9 @@ class TgppHighwayLos(PathLoss):
 
     def _loss_db(self, d):
         return self._intercept_db + 20.0 * np.log10(self._direct_m(d))
+
+    def _compiled_terms(self):
+        return compiled.LOG_SLOPE, float(self._intercept_db), 20.0
 
 
 @model("pathloss", "tgpp_urban")
@@ -202,6 +228,9 @@ class TgppUrban(PathLoss):
     def _loss_db(self, d):
         intercept_db, slope = self._terms
         return intercept_db + slope * np.log10(self._direct_m(d))
+
+    def _compiled_terms(self):
+        return compiled.LOG_SLOPE, *map(float, self._terms)
 
 
 @model("pathloss", "winner_b1")
@@ -239,3 +268,6 @@ class WinnerB1(PathLoss):
         far = 40.0 * log_d + far_db
         floor = 20.0 * log_d + floor_db
         return np.maximum(np.where(d <= breakpoint_m, near, far), floor)
+
+    def _compiled_terms(self):
+        return compiled.WINNER_B1, *map(float, self._terms)

@@ -20,13 +20,27 @@ us, 5,000 60 / 46 us (the strip costs with its ~340 candidates, the pass with al
 class Listeners:
     """The devices with a radio for one channel and their motion over the current World step."""
 
-    __slots__ = ("key", "index", "slot", "motion", "any_alternating", "_order", "_x0_m", "_reach")
+    __slots__ = (
+        "key",
+        "index",
+        "slot",
+        "motion",
+        "half_a",
+        "rows",
+        "any_alternating",
+        "_order",
+        "_x0_m",
+        "_reach",
+    )
 
     def __init__(self, key: tuple, devices: DeviceTable, index: np.ndarray):
         self.key, self.index = key, index
         self.slot = dict(zip(index.tolist(), range(len(index)), strict=True))
         """device index -> position in `index`."""
         self.motion = devices.motion(index)
+        self.half_a = np.zeros(len(index), complex) if self.motion.half_a is None else self.motion.half_a
+        """The motion's half acceleration (zeros when every listener keeps its speed)."""
+        self.rows = np.arange(len(index))
         self.any_alternating = bool((devices.access[index] == ALTERNATING).any())
         self._order: np.ndarray | None = None
         """Positions in `index` by x at the step's start (ascending)."""

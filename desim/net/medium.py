@@ -39,7 +39,7 @@ from desim.net.frames import (
 )
 from desim.net.listeners import INDEXED_LISTENERS, Listeners
 from desim.net.step_reception import decide_by_steps
-from radio_models import wave1609
+from radio_models import compiled, wave1609
 from radio_models.derived import constant
 from radio_models.error_rate import ErrorRateModel
 from radio_models.phy80211p import dbm_to_mw, thermal_noise_dbm
@@ -111,6 +111,14 @@ class Channel:
         self.floor_mw = 0.0 if floor is None else dbm_to_mw(floor)
         """Frames weaker than this at a receiver have no power there (not seen)."""
         self.blockage = radio_models.create("vehicle_blockage") if cfg.vehicle_blockage else None
+        self.compiled_links = (
+            getattr(self.pathloss, "compiled", None) is not None
+            and self.position_free_shadowing is not None
+            and self.blockage is None
+            and hasattr(self.fading, "band_gains")
+        )
+        """Whether a frame's links are evaluated in compiled passes (Medium._compiled_links): models with
+        compiled forms (radio_models.compiled), shadowing without positions, no blockage."""
         self.noise_dbm = thermal_noise_dbm(10e6, cfg.noise_figure_db)
         self.noise_mw = dbm_to_mw(self.noise_dbm)
         self.cca_mw = dbm_to_mw(cfg.cca_threshold_dbm)
@@ -196,29 +204,11 @@ class Medium:
         now, sender, devices = self.kernel.now, frame.device, self.devices
         channel.ensure_devices(devices.n)
         listening = self.listening(channel)
-        z, tx_z, rows = self._positions(listening, sender, now, channel.candidate_range_m)
-        distance_m = np.abs(np.subtract(z, tx_z, z))  # hypot; z now holds the offsets from the sender
-        near = (distance_m <= channel.candidate_range_m).nonzero()[0]
-        cand, distance_m = (
-            listening.index.take(near if rows is None else rows.take(near)),
-            distance_m.take(near),
-        )
         power_dbm = channel.device_power_dbm[sender]
         if power_dbm != power_dbm:  # NaN: the channel's configured power
             power_dbm = channel.cfg.tx_power_dbm
-        mean_rx_dbm = channel.pathloss.loss_db(distance_m)
-        np.subtract(power_dbm, mean_rx_dbm, mean_rx_dbm)
-        if channel.position_free_shadowing is not None and channel.blockage is None:
-            mean_rx_dbm -= channel.position_free_shadowing(len(cand), channel.rng)
-        else:
-            rx_xy = as_xy(np.add(z.take(near), tx_z))
-            tx_xy_n = np.empty_like(rx_xy)
-            tx_xy_n[:] = (tx_z.real, tx_z.imag)
-            mean_rx_dbm -= channel.shadowing.sample_db(tx_xy_n, rx_xy, channel.rng)
-            if channel.blockage is not None and len(cand):
-                mean_rx_dbm -= self._blockage_db(channel, sender, cand, tx_xy_n, rx_xy)
-        rx_dbm = _faded_dbm(channel, distance_m, mean_rx_dbm)
-        power_mw = medium_core.start_powers(rx_dbm, cand, devices.n, DB_TO_NEPER, channel.floor_mw)
+        links = self._compiled_links if channel.compiled_links else self._array_links
+        cand, distance_m, mean_rx_dbm, rx_dbm, power_mw = links(channel, listening, sender, now, power_dbm)
         t_end_s = now + duration_s
         tx = Transmission(
             self._next_tx_id,
@@ -246,6 +236,62 @@ class Medium:
         tx.end_event = self.kernel.at(t_end_s, Priority.DELIVER, "dsrc.end")
         tx.end_event.callbacks.append(lambda _e: self._end(tx))
         return tx
+
+    def _compiled_links(self, channel: Channel, listening: Listeners, sender: int, now: float, power_dbm):
+        """(candidates, distance, mean power, faded power, power (mW) at every device) of a frame starting
+        now, in compiled passes (desim.net.medium_core, radio_models.compiled) and one rng call per draw of
+        the models: the same values and draws as `_array_links`."""
+        motion, range_m = listening.motion, channel.candidate_range_m
+        slot = listening.slot.get(sender, -1)
+        tx_z = 0j if slot >= 0 else self.devices.motion(np.array([sender])).at(now)[0]
+        rows = listening.rows
+        if len(rows) >= INDEXED_LISTENERS:
+            if slot >= 0:
+                tx_z = motion.at_rows(now, np.array([slot]))[0]
+            rows = listening.near(tx_z, range_m, now)
+        cand, distance_m = medium_core.candidates(
+            motion.z0_m, motion.v, listening.half_a, motion.stop_s, max(now - motion.t0_s, 0.0), rows, slot,
+            tx_z, range_m, listening.index,
+        )  # fmt: skip
+        loss_db = compiled.loss_db(*channel.pathloss.compiled, distance_m)
+        shadow_db = channel.position_free_shadowing(len(cand), channel.rng)
+        fading = channel.fading
+        if len(fading.bands):
+            band, counts = compiled.band_of(fading.bands, distance_m)
+            gain = compiled.scatter_bands(fading.band_gains(counts, channel.rng), band, counts)
+        else:
+            gain = fading.band_gains(np.array([len(cand)]), channel.rng)
+        return (
+            cand,
+            distance_m,
+            *medium_core.link_powers(
+                power_dbm, loss_db, shadow_db, gain, cand, self.devices.n, DB_TO_NEPER, channel.floor_mw
+            ),
+        )
+
+    def _array_links(self, channel: Channel, listening: Listeners, sender: int, now: float, power_dbm):
+        """`_compiled_links` by array operations, for any models (positions for shadowing and blockage)."""
+        z, tx_z, rows = self._positions(listening, sender, now, channel.candidate_range_m)
+        distance_m = np.abs(np.subtract(z, tx_z, z))  # hypot; z now holds the offsets from the sender
+        near = (distance_m <= channel.candidate_range_m).nonzero()[0]
+        cand, distance_m = (
+            listening.index.take(near if rows is None else rows.take(near)),
+            distance_m.take(near),
+        )
+        mean_rx_dbm = channel.pathloss.loss_db(distance_m)
+        np.subtract(power_dbm, mean_rx_dbm, mean_rx_dbm)
+        if channel.position_free_shadowing is not None and channel.blockage is None:
+            mean_rx_dbm -= channel.position_free_shadowing(len(cand), channel.rng)
+        else:
+            rx_xy = as_xy(np.add(z.take(near), tx_z))
+            tx_xy_n = np.empty_like(rx_xy)
+            tx_xy_n[:] = (tx_z.real, tx_z.imag)
+            mean_rx_dbm -= channel.shadowing.sample_db(tx_xy_n, rx_xy, channel.rng)
+            if channel.blockage is not None and len(cand):
+                mean_rx_dbm -= self._blockage_db(channel, sender, cand, tx_xy_n, rx_xy)
+        rx_dbm = _faded_dbm(channel, distance_m, mean_rx_dbm)
+        power_mw = medium_core.start_powers(rx_dbm, cand, self.devices.n, DB_TO_NEPER, channel.floor_mw)
+        return cand, distance_m, mean_rx_dbm, rx_dbm, power_mw
 
     def _positions(self, listening: Listeners, sender: int, now: float, range_m: float):
         """Positions x + iy at `now` of the listeners that may be candidates, the sender's, and their

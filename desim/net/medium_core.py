@@ -1,13 +1,72 @@
-"""A frame's start on the medium, compiled (numba): its power at every device and the busy time it adds.
+"""A frame's start on the medium, compiled (numba): its candidates and their distances, its power at every
+device and the busy time it adds.
 
 One pass over the frame's candidates instead of a dozen numpy calls on them (each about 1 us on the 60-200
 candidates of a frame; issue 13). The float64 operations are those of the array code, element by element
-and in the same order, so the results are identical. State arrays are over device indices
-(desim.net.medium.Channel).
+and in the same order, so the results are identical (the complex modulus as numpy's SIMD loop computes
+it, with a fused multiply-add). State arrays are over device indices (desim.net.medium.Channel).
 """
+
+import math
 
 import numba
 import numpy as np
+
+MIN_GAIN = 1e-30
+"""Fading gains are floored here before taking dB (-300 dB)."""
+
+
+@numba.njit(cache=True, fastmath={"contract"})
+def _modulus(re, im):
+    """|re + i im| as numpy's complex absolute: larger * sqrt((smaller / larger)^2 + 1), the square and
+    the addition fused (numpy's SIMD loop on FMA machines; contraction gives the same fma elsewhere)."""
+    re, im = abs(re), abs(im)
+    if re == np.inf or im == np.inf:
+        return np.inf
+    if re != re or im != im:
+        return np.nan
+    larger, smaller = max(re, im), min(re, im)
+    ratio = 0.0 if larger == 0.0 or smaller == np.inf else smaller / larger
+    return math.sqrt(ratio * ratio + 1.0) * larger
+
+
+@numba.njit(cache=True)
+def candidates(z0_m, v, half_a, stop_s, dt_s, rows, slot, tx_z, range_m, index):
+    """A frame's candidate receivers and their distances: of the listeners' `rows` (their motion z0 + v tau
+    + half_a tau^2, tau = min(dt_s, stop_s), as desim.geometry.Motion), those other than the sender's row
+    `slot` (-1: the sender is not a listener, at tx_z) within range_m, as device indices (`index`)."""
+    if slot >= 0:
+        tau = min(dt_s, stop_s[slot])
+        tx_z = (half_a[slot] * tau + v[slot]) * tau + z0_m[slot]
+    n = len(rows)
+    cand = np.empty(n, np.int64)
+    distance_m = np.empty(n)
+    k = 0
+    for j in range(n):
+        r = rows[j]
+        if r == slot:
+            continue
+        tau = min(dt_s, stop_s[r])
+        re = (half_a[r].real * tau + v[r].real) * tau + z0_m[r].real - tx_z.real
+        im = (half_a[r].imag * tau + v[r].imag) * tau + z0_m[r].imag - tx_z.imag
+        d = _modulus(re, im)
+        if d <= range_m:
+            cand[k], distance_m[k] = index[r], d
+            k += 1
+    return cand[:k].copy(), distance_m[:k].copy()
+
+
+@numba.njit(cache=True)
+def link_powers(power_dbm, loss_db, shadow_db, gain, candidates, n_devices, db_to_neper, floor_mw):
+    """Mean received power (power - loss - shadowing), faded power (+ 10 log10 of the floored gain) per
+    candidate, and the frame's power (mW) at every device (`start_powers`)."""
+    n = len(candidates)
+    mean_rx_dbm = np.empty(n)
+    rx_dbm = np.empty(n)
+    for i in range(n):
+        mean_rx_dbm[i] = (power_dbm - loss_db[i]) - shadow_db[i]
+        rx_dbm[i] = np.log10(max(gain[i], MIN_GAIN)) * 10.0 + mean_rx_dbm[i]
+    return mean_rx_dbm, rx_dbm, start_powers(rx_dbm, candidates, n_devices, db_to_neper, floor_mw)
 
 
 @numba.njit(cache=True)
