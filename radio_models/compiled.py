@@ -79,3 +79,58 @@ def scatter_bands(gains, band, counts):
         out[i] = gains[start[band[i]]]
         start[band[i]] += 1
     return out
+
+
+@numba.njit(cache=True)
+def _interp_one(x, xp, fp, left, right):
+    """np.interp(x, xp, fp, left, right) for one x, as numpy computes it (its arr_interp: the interval by
+    bisection, an exact grid point's own value, slope (fp1 - fp0) / (xp1 - xp0) times the offset plus fp0)."""
+    n = len(xp)
+    if x != x:
+        return x
+    if x < xp[0]:
+        return left
+    if x > xp[n - 1]:
+        return right
+    if x == xp[n - 1]:
+        return fp[n - 1]
+    lo, hi = 0, n - 1  # xp[lo] <= x < xp[hi]
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if xp[mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    if xp[lo] == x:
+        return fp[lo]
+    slope = (fp[lo + 1] - fp[lo]) / (xp[lo + 1] - xp[lo])
+    value = slope * (x - xp[lo]) + fp[lo]
+    if value != value:
+        value = slope * (x - xp[lo + 1]) + fp[lo + 1]
+        if value != value and fp[lo] == fp[lo + 1]:
+            value = fp[lo]
+    return value
+
+
+@numba.njit(cache=True)
+def table_rows_success(sinr_db, bits, xp, fp, floor):
+    """exp(bits[r] x g(sinr_db[r, c])) per element of the 2-d sinr_db, g = np.interp(., xp, fp, floor, 0)
+    (radio_models.error_rate.Ns3TableErrorRate.chunk_success with a column of bits per row)."""
+    rows, cols = sinr_db.shape
+    out = np.empty((rows, cols))
+    for r in range(rows):
+        for c in range(cols):
+            out[r, c] = np.exp(bits[r] * _interp_one(sinr_db[r, c], xp, fp, floor, 0.0))
+    return out
+
+
+@numba.njit(cache=True)
+def table_frame_success(sinr_db, header_bits, payload_bits, xp0, fp0, xp1, fp1, floor):
+    """exp(header_bits g0(s)) x exp(payload_bits g1(s)) per SINR s (g0: the base rate's table, g1: the data
+    rate's; ErrorRateModel.frame_success of Ns3TableErrorRate)."""
+    out = np.empty(len(sinr_db))
+    for i in range(len(sinr_db)):
+        s = sinr_db[i]
+        header = np.exp(header_bits * _interp_one(s, xp0, fp0, floor, 0.0))
+        out[i] = header * np.exp(payload_bits * _interp_one(s, xp1, fp1, floor, 0.0))
+    return out

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 from scipy.special import erfc
 
+from radio_models import compiled
 from radio_models.phy80211p import RATES_MBPS, rate_index, scalar_lookup
 from radio_models.registry import model
 from radio_models.validate import Model, real
@@ -153,10 +154,26 @@ class Ns3TableErrorRate(ErrorRateModel):
     chunks (24-bit ones where those underflow) and interpolated linearly (ln success per bit varies by
     about 1 % over 24..1910 bits); 1 above 30 dB, 0 below -5 dB. Detection as the NIST model."""
 
-    def chunk_success(self, sinr_db, bits, rate_mbps) -> np.ndarray:
+    def _table(self, rate_mbps) -> tuple[np.ndarray, np.ndarray]:
         table = _ns3_table()
-        snr_db, per_bit = (
-            scalar_lookup(table, rate_mbps) or table[float(RATES_MBPS[int(rate_index(rate_mbps))])]
-        )
-        g = np.interp(np.asarray(sinr_db, dtype=float), snr_db, per_bit, left=LN_SUCCESS_FLOOR, right=0.0)
-        return np.exp(np.asarray(bits, dtype=float) * g)
+        return scalar_lookup(table, rate_mbps) or table[float(RATES_MBPS[int(rate_index(rate_mbps))])]
+
+    def chunk_success(self, sinr_db, bits, rate_mbps) -> np.ndarray:
+        """A matrix of SINRs with a column of bits (a row per chunk) in one compiled pass
+        (radio_models.compiled), the same values as the array code used for other shapes."""
+        snr_db, per_bit = self._table(rate_mbps)
+        sinr_db, bits = np.asarray(sinr_db, dtype=float), np.asarray(bits, dtype=float)
+        if sinr_db.ndim == 2 and bits.shape == (len(sinr_db), 1):
+            return compiled.table_rows_success(sinr_db, bits[:, 0], snr_db, per_bit, LN_SUCCESS_FLOOR)
+        g = np.interp(sinr_db, snr_db, per_bit, left=LN_SUCCESS_FLOOR, right=0.0)
+        return np.exp(bits * g)
+
+    def frame_success(self, sinr_db, payload_bits, rate_mbps) -> np.ndarray:
+        """ErrorRateModel.frame_success; SINRs in a 1-d array in one compiled pass (the same values)."""
+        sinr_db = np.asarray(sinr_db, dtype=float)
+        if sinr_db.ndim != 1 or np.ndim(payload_bits) != 0:
+            return super().frame_success(sinr_db, payload_bits, rate_mbps)
+        return compiled.table_frame_success(
+            sinr_db, float(SIGNAL_BITS), float(payload_bits), *self._table(RATES_MBPS[0]),
+            *self._table(rate_mbps), LN_SUCCESS_FLOOR,
+        )  # fmt: skip

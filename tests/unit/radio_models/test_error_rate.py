@@ -82,3 +82,32 @@ def test_ns3_table_model_reproduces_ns3_table_based_error_rate_model():
     np.testing.assert_allclose(ours[~exact], ns3[~exact, 3], rtol=0, atol=0.01)  # ln per bit: ~1 % spread
     # ns-3's tables need about 3 dB less SINR than NIST for a 236 B frame at QPSK 1/2
     assert table.chunk_success(3.0, 1910, 6.0) > 0.5 > chunk_success(3.0, 1910, 6.0)
+
+
+def test_ns3_table_compiled_passes_equal_numpy_interpolation():
+    """The table model's compiled chunk and frame passes give np.interp + np.exp's values bit for bit: random
+    SINRs across and beyond the table, its exact grid points, NaN and infinities, chunk rows of any bits."""
+    from radio_models.error_rate import LN_SUCCESS_FLOOR, _ns3_table
+
+    model = radio_models.create("ns3_table")
+    g = np.random.default_rng(3)
+    grid = _ns3_table()[6.0][0]
+    sinr = np.concatenate(
+        (g.uniform(-12.0, 38.0, 20_000), grid, grid[:50] + 1e-12, [np.nan, np.inf, -np.inf])
+    )
+
+    def reference(s, bits, rate):
+        xp, fp = _ns3_table()[float(rate)]
+        return np.exp(np.asarray(bits, float) * np.interp(s, xp, fp, left=LN_SUCCESS_FLOOR, right=0.0))
+
+    for rate in RATES_MBPS:
+        for bits in (24.0, 1234.0, 8 * 236 + 22):
+            header = reference(sinr, SIGNAL_BITS, RATES_MBPS[0])
+            assert np.array_equal(
+                model.frame_success(sinr, bits, rate), header * reference(sinr, bits, rate), equal_nan=True
+            )
+        rows = sinr[:18_000].reshape(9, 2000)
+        bits = g.uniform(1.0, 2000.0, (9, 1))
+        assert np.array_equal(
+            model.chunk_success(rows, bits, rate), reference(rows, bits, rate), equal_nan=True
+        )
