@@ -87,13 +87,8 @@ class Nakagami(Derived):
 
     def band_gains(self, counts, rng: np.random.Generator) -> np.ndarray:
         """`sample_gain`'s draws for counts[b] elements in band b: one rng.gamma call per band with any."""
-        shapes, drawn = self._bands[1], np.flatnonzero(counts)
-        if len(drawn) <= 1:
-            m = shapes[int(drawn[0])] if len(drawn) else shapes[0]
-            return rng.gamma(m, 1.0 / m, int(counts.sum()))
-        return np.concatenate(
-            [rng.gamma(m, 1.0 / m, int(n)) for m, n in zip(shapes, counts, strict=True) if n]
-        )
+        parts = [rng.gamma(m, 1.0 / m, n) for m, n in zip(self._bands[1], counts.tolist(), strict=True) if n]
+        return parts[0] if len(parts) == 1 else np.concatenate(parts) if parts else np.zeros(0)
 
     def sample_gain(self, distance_m, rng: np.random.Generator) -> np.ndarray:
         """Gamma(m, 1/m) draws, one `rng.gamma` call with a scalar shape per band of constant m (nearest

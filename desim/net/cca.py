@@ -55,8 +55,6 @@ class ChannelSense:
         """[n] float, s: start of each device's latest idle period (kept while busy)."""
         self.busy_since_s = np.zeros(0)
         """[n] float, s: start of each device's latest busy period."""
-        self._frames: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
-        """tx_id -> (its tracked candidates, their power, whether that reaches the preamble threshold)."""
         self.eifs_until_s = np.zeros(0)
         """[n] float, s: after a failed reception, its end + EIFS_EXTRA_US (AIFS counts from there)."""
 
@@ -97,19 +95,19 @@ class ChannelSense:
         sender = tx.frame.device
         if len(tx.power_mw) > len(self.busy) or sender >= len(self.busy):
             self.ensure(max(len(tx.power_mw), sender + 1))
-        state = (self.power_mw, self.on_air, self.detected, self.sending, self.busy)
         if sign > 0:
-            cand, power, strong, changed = cca_core.add_frame(
-                *state, tx.candidates, tx.power_mw, sender, self.track_mw, self.preamble_mw, self.energy_mw
-            )
-            self._frames[tx.tx_id] = cand, power, strong
+            changed = cca_core.add_frame(
+                self.power_mw, self.on_air, self.detected, self.sending, self.busy, self.busy_since_s,
+                tx.candidates, tx.power_mw, sender, self.track_mw, self.preamble_mw, self.energy_mw, t_s,
+            )  # fmt: skip
             if len(changed):
-                self.busy_since_s[changed] = t_s
                 self.listener.on_busy(changed, t_s)
         else:
-            changed = cca_core.remove_frame(*state, *self._frames.pop(tx.tx_id), sender, self.energy_mw)
+            changed = cca_core.remove_frame(
+                self.power_mw, self.on_air, self.detected, self.sending, self.busy, self.idle_since_s,
+                tx.candidates, tx.power_mw, sender, self.track_mw, self.preamble_mw, self.energy_mw, t_s,
+            )  # fmt: skip
             if len(changed):
-                self.idle_since_s[changed] = t_s
                 self.listener.on_idle(changed, t_s)
 
 

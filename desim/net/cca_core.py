@@ -12,30 +12,23 @@ import numpy as np
 
 @numba.njit(cache=True)
 def add_frame(
-    power_mw, on_air, detected, sending, busy, candidates, frame_mw, sender, track_mw, preamble_mw, energy_mw
-):
-    """A frame starts: its candidates whose power reaches track_mw add it to their sums. Returns those
-    candidates, their power and whether it reaches preamble_mw (kept for its end), and the devices that
-    went idle -> busy (marked busy here)."""
+    power_mw, on_air, detected, sending, busy, busy_since_s, candidates, frame_mw, sender, track_mw,
+    preamble_mw, energy_mw, t_s,
+):  # fmt: skip
+    """A frame starts at t_s: its candidates whose power reaches track_mw add it to their sums. Returns the
+    devices that went idle -> busy (marked busy since t_s here)."""
     sending[sender] += 1
     n = len(candidates)
-    kept = np.empty(n, np.int64)
-    power = np.empty(n)
-    strong = np.empty(n, np.bool_)
     changed = np.empty(n + 1, np.int64)
-    k = 0
     m = 0
     for i in range(n):
         d = candidates[i]
         p = frame_mw[d]
         if p < track_mw:
             continue
-        s = p >= preamble_mw
-        kept[k], power[k], strong[k] = d, p, s
-        k += 1
         power_mw[d] += p
         on_air[d] += 1
-        detected[d] += s
+        detected[d] += p >= preamble_mw
         if not busy[d] and (detected[d] > 0 or power_mw[d] >= energy_mw):
             changed[m] = d
             m += 1
@@ -44,22 +37,30 @@ def add_frame(
         m += 1
     for j in range(m):
         busy[changed[j]] = True
-    return kept[:k].copy(), power[:k].copy(), strong[:k].copy(), changed[:m].copy()
+        busy_since_s[changed[j]] = t_s
+    return changed[:m]
 
 
 @numba.njit(cache=True)
-def remove_frame(power_mw, on_air, detected, sending, busy, candidates, power, strong, sender, energy_mw):
-    """A frame ends: its kept candidates take it off their sums (a sum with no frame left is reset to 0,
-    no float residue). Returns the devices that went busy -> idle (marked idle here)."""
+def remove_frame(
+    power_mw, on_air, detected, sending, busy, idle_since_s, candidates, frame_mw, sender, track_mw,
+    preamble_mw, energy_mw, t_s,
+):  # fmt: skip
+    """A frame ends at t_s: the candidates it was added at (`add_frame`: the same powers, as frame_mw is
+    kept unchanged) take it off their sums (a sum with no frame left is reset to 0, no float residue).
+    Returns the devices that went busy -> idle (marked idle since t_s here)."""
     sending[sender] -= 1
     n = len(candidates)
     changed = np.empty(n + 1, np.int64)
     m = 0
     for i in range(n):
         d = candidates[i]
+        p = frame_mw[d]
+        if p < track_mw:
+            continue
         on_air[d] -= 1
-        power_mw[d] = 0.0 if on_air[d] == 0 else power_mw[d] - power[i]
-        detected[d] -= strong[i]
+        power_mw[d] = 0.0 if on_air[d] == 0 else power_mw[d] - p
+        detected[d] -= p >= preamble_mw
         if busy[d] and not (detected[d] > 0 or power_mw[d] >= energy_mw or sending[d] > 0):
             changed[m] = d
             m += 1
@@ -68,7 +69,8 @@ def remove_frame(power_mw, on_air, detected, sending, busy, candidates, power, s
         m += 1
     for j in range(m):
         busy[changed[j]] = False
-    return changed[:m].copy()
+        idle_since_s[changed[j]] = t_s
+    return changed[:m]
 
 
 @numba.njit(cache=True)
