@@ -83,8 +83,9 @@ def scatter_bands(gains, band, counts):
 
 @numba.njit(cache=True)
 def _interp_one(x, xp, fp, left, right):
-    """np.interp(x, xp, fp, left, right) for one x, as numpy computes it (its arr_interp: the interval by
-    bisection, an exact grid point's own value, slope (fp1 - fp0) / (xp1 - xp0) times the offset plus fp0)."""
+    """np.interp(x, xp, fp, left, right) for one x (xp strictly ascending, 2 points or more), as numpy
+    computes it (its arr_interp: the interval holding x, an exact grid point's own value, slope
+    (fp1 - fp0) / (xp1 - xp0) times the offset plus fp0)."""
     n = len(xp)
     if x != x:
         return x
@@ -94,13 +95,13 @@ def _interp_one(x, xp, fp, left, right):
         return right
     if x == xp[n - 1]:
         return fp[n - 1]
-    lo, hi = 0, n - 1  # xp[lo] <= x < xp[hi]
-    while hi - lo > 1:
-        mid = (lo + hi) >> 1
-        if xp[mid] <= x:
-            lo = mid
-        else:
-            hi = mid
+    # the interval xp[lo] <= x < xp[lo + 1] (the one bisection finds): guessed as if xp were evenly spaced
+    # (the tables are), then moved to it
+    lo = min(max(int((x - xp[0]) * ((n - 1) / (xp[n - 1] - xp[0]))), 0), n - 2)
+    while lo > 0 and xp[lo] > x:
+        lo -= 1
+    while lo < n - 2 and xp[lo + 1] <= x:
+        lo += 1
     if xp[lo] == x:
         return fp[lo]
     slope = (fp[lo + 1] - fp[lo]) / (xp[lo + 1] - xp[lo])

@@ -229,8 +229,7 @@ def _field_chunks(t_start_s, t_end_s, signal_s, data_s, signal_bits, data_bits, 
     data_c = np.empty(n_data + 1)
     signal_db[n_signal], signal_c[n_signal] = alone_db, signal_bits
     data_db[n_data], data_c[n_data] = alone_db, data_bits
-    worst_db = np.full(n, np.inf)
-    sinr_db = np.empty(n)
+    most_mw = np.zeros(n)  # the largest interference over the chunks: the lowest SINR's
     interference = np.empty(n)
     data_bits_per_s = data_bits / max(t_end_s - data_s, 1e-12)
     k_signal = 0
@@ -243,20 +242,22 @@ def _field_chunks(t_start_s, t_end_s, signal_s, data_s, signal_bits, data_bits, 
                 for i in range(n):
                     interference[i] += powers[f, i]
         for i in range(n):
-            v = 10.0 * np.log10(rx_mw[i] / (noise_mw + interference[i]))
-            sinr_db[i] = v
-            if v < worst_db[i]:
-                worst_db[i] = v
+            most_mw[i] = max(most_mw[i], interference[i])
         if lo >= data_s:
             for j in range(n_locked):
-                data_db[k_data, j] = sinr_db[locked[j]]
+                i = locked[j]
+                data_db[k_data, j] = 10.0 * np.log10(rx_mw[i] / (noise_mw + interference[i]))
             data_c[k_data] = data_bits_per_s * (hi - lo)
             k_data += 1
         elif lo >= signal_s:
             for j in range(n_locked):
-                signal_db[k_signal, j] = sinr_db[locked[j]]
+                i = locked[j]
+                signal_db[k_signal, j] = 10.0 * np.log10(rx_mw[i] / (noise_mw + interference[i]))
             signal_c[k_signal] = signal_bits * (hi - lo) / (data_s - signal_s)
             k_signal += 1
+    worst_db = np.empty(n)  # 10 log10(rx / (noise + I)) falls as I grows: its lowest is at the largest I
+    for i in range(n):
+        worst_db[i] = 10.0 * np.log10(rx_mw[i] / (noise_mw + most_mw[i]))
     return signal_db, signal_c, data_db, data_c, worst_db
 
 
