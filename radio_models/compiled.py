@@ -1,16 +1,23 @@
-"""Compiled (numba) forms of the path-loss and fading models, for the medium's per-frame pass.
+"""Compiled (numba) forms of the path-loss, shadowing and fading models, for the medium's per-frame pass.
 
 A path-loss model's `compiled` is (code, params) or None: `loss_db(code, params, distance_m)` then gives
 what its `loss_db` gives, bit for bit (the same float64 operations in the same order, element by
-element; radio_models.contract checks it). A fading model's `bands` (upper distance bounds of its bands
-of constant law, nearest first) and `band_gains(counts, rng)` (the draws of `sample_gain` grouped by
-band) let the medium draw a frame's gains in one call per band; `band_of` assigns the bands. One
-compiled call instead of the dozen array operations of a model on a frame's 60-200 links (each ~1 us;
-issue 13).
+element). A shadowing model's `compiled` (code, sigma) and a fading model's (code, band bounds, shapes)
+draw from a numpy Generator's own stream inside compiled code (`stream(rng)`: its bit generator's state
+and functions, as numba's own Generator support uses them): `shadowing_db` and `fading_gains` give the
+values and leave the stream where `sample_links_db` and `sample_gain` would (radio_models.contract checks
+both). One compiled call instead of the dozen array operations and rng calls of the models on a frame's
+60-200 links (each ~1 us; issue 13).
 """
+
+import ctypes
 
 import numba
 import numpy as np
+from numba import types
+from numba.core import cgutils
+from numba.core.extending import intrinsic
+from numba.np.random.distributions import random_exponential, random_gamma, random_normal
 
 FREE_SPACE, LOG_DISTANCE, LOG_DISTANCE_BREAK, TWO_RAY, LOG_SLOPE, WINNER_B1 = range(6)
 """Codes of the compiled path-loss forms (their params: see each model's `compiled`)."""
@@ -53,32 +60,77 @@ def loss_db(code, params, distance_m):
     return out
 
 
+NO_SHADOWING, NORMAL_SHADOWING = range(2)
+"""Codes of the compiled shadowing forms: none, or i.i.d. N(0, sigma) dB per link."""
+NO_FADING, EXPONENTIAL_FADING, GAMMA_FADING = range(3)
+"""Codes of the compiled fading forms: gain 1, Exp(1) (Rayleigh), Gamma(m, 1/m) by distance band."""
+_BIT_GENERATOR = types.NumPyRandomBitGeneratorType("bit_generator")
+
+
+def stream(rng: np.random.Generator) -> np.ndarray:
+    """The addresses compiled code draws from `rng`'s stream with (valid while rng lives): its bit
+    generator's state and next_uint64 / next_uint32 / next_double functions."""
+    c = rng.bit_generator.ctypes
+    address = lambda f: ctypes.cast(f, ctypes.c_void_p).value  # noqa: E731
+    return np.array(
+        [c.state_address, address(c.next_uint64), address(c.next_uint32), address(c.next_double)], np.uintp
+    )
+
+
+@intrinsic
+def _bit_generator(typingctx, addresses):
+    """numba's bit generator record over `stream`'s addresses (what unboxing a Generator builds)."""
+
+    def codegen(context, builder, sig, args):
+        data = context.make_array(sig.args[0])(context, builder, args[0]).data
+        at = lambda i: builder.load(builder.gep(data, [context.get_constant(types.intp, i)]))  # noqa: E731
+        bits = cgutils.create_struct_proxy(_BIT_GENERATOR)(context, builder)
+        bits.parent = cgutils.get_null_value(bits.parent.type)
+        bits.state_address = bits.state = at(0)
+        bits.fnptr_next_uint64, bits.fnptr_next_uint32, bits.fnptr_next_double = at(1), at(2), at(3)
+        bits.bit_generator = context.get_constant(types.uintp, 0)
+        return bits._getvalue()
+
+    return _BIT_GENERATOR(addresses), codegen
+
+
 @numba.njit(cache=True)
-def band_of(bounds, distance_m):
-    """Each distance's band (the number of bounds it is not below: NaN falls in the last) and the count of
-    distances in each of the len(bounds) + 1 bands."""
-    band = np.empty(len(distance_m), np.int64)
-    counts = np.zeros(len(bounds) + 1, np.int64)
-    for i in range(len(distance_m)):
+def shadowing_db(code, sigma_db, n, addresses):
+    """n links' shadowing (dB) drawn from the stream at `addresses` (Lognormal.sample_links_db's draws)."""
+    out = np.zeros(n)
+    if code == NORMAL_SHADOWING:
+        bits = _bit_generator(addresses)
+        for i in range(n):
+            out[i] = random_normal(bits, 0.0, sigma_db)
+    return out
+
+
+@numba.njit(cache=True)
+def fading_gains(code, bounds, shapes, distance_m, addresses):
+    """Power gains at each distance drawn from the stream at `addresses`, as the model's sample_gain: one
+    law per distance band (the number of bounds a distance is not below; NaN in the last), the bands
+    drawn nearest first and each band's elements in order."""
+    n = len(distance_m)
+    gain = np.ones(n)
+    if code == NO_FADING:
+        return gain
+    bits = _bit_generator(addresses)
+    if code == EXPONENTIAL_FADING:
+        for i in range(n):
+            gain[i] = random_exponential(bits, 1.0)
+        return gain
+    band = np.empty(n, np.int64)
+    for i in range(n):
         b = 0
         for bound in bounds:
             b += not distance_m[i] < bound
         band[i] = b
-        counts[b] += 1
-    return band, counts
-
-
-@numba.njit(cache=True)
-def scatter_bands(gains, band, counts):
-    """Gains grouped by band (band 0's first, each band's in element order) put back in element order."""
-    start = np.zeros(len(counts), np.int64)
-    for b in range(1, len(counts)):
-        start[b] = start[b - 1] + counts[b - 1]
-    out = np.empty(len(band))
-    for i in range(len(band)):
-        out[i] = gains[start[band[i]]]
-        start[band[i]] += 1
-    return out
+    for b in range(len(shapes)):
+        m = shapes[b]
+        for i in range(n):
+            if band[i] == b:
+                gain[i] = random_gamma(bits, m, 1.0 / m)
+    return gain
 
 
 @numba.njit(cache=True)

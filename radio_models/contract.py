@@ -8,8 +8,8 @@ in power and SINR; latency samples >= 0 and consistent with `quantile_s`; fading
 array (the medium writes into it). Optional declarations and fast paths agree with the general call:
 a path loss declared `finite` never gives inf, a shadowing model's `sample_links_db` draws what
 `sample_db` draws, a reception model's `min_power_dbm` decides as `received` without interference,
-compiled forms (radio_models.compiled) give the general call's values bit for bit: a path loss's
-`compiled`, a fading model's `bands` and `band_gains` (the same draws from the same stream).
+compiled forms (radio_models.compiled) give the general call's values bit for bit: a path loss's,
+a shadowing or fading model's (the same draws, the stream left where the general call leaves it).
 """
 
 import inspect
@@ -84,6 +84,11 @@ def _check_shadowing(model) -> None:
     if hasattr(model, "sample_links_db"):
         links = model.sample_links_db(len(_scene()[0]), np.random.default_rng(0))
         _expect(np.array_equal(links, value), f"{model.name}: sample_links_db differs from sample_db")
+    if hasattr(model, "compiled"):
+        rng, again = np.random.default_rng(4), np.random.default_rng(4)
+        value = compiled.shadowing_db(*model.compiled, 300, compiled.stream(rng))
+        same = np.array_equal(value, model.sample_links_db(300, again)) and rng.random() == again.random()
+        _expect(same, f"{model.name}: its compiled form differs from sample_links_db")
 
 
 def _check_fading(model) -> None:
@@ -97,12 +102,12 @@ def _check_fading(model) -> None:
         g = model.sample_gain(np.full(N_MONTE_CARLO, d), rng)
         tolerance = 4.0 * g.std() / np.sqrt(N_MONTE_CARLO) + 1e-12
         _expect(abs(g.mean() - 1.0) <= tolerance, f"{model.name}: mean gain {g.mean():.4f} != 1 at {d} m")
-    if hasattr(model, "band_gains"):
+    if hasattr(model, "compiled"):
         for d in (DISTANCES_M.ravel(), DISTANCES_M[0, :3], np.zeros(0)):
-            band, counts = compiled.band_of(model.bands, d)
-            gains = compiled.scatter_bands(model.band_gains(counts, np.random.default_rng(2)), band, counts)
-            same = np.array_equal(gains, model.sample_gain(d, np.random.default_rng(2)))
-            _expect(same, f"{model.name}: band_gains differ from sample_gain")
+            rng, again = np.random.default_rng(2), np.random.default_rng(2)
+            gains = compiled.fading_gains(*model.compiled, d, compiled.stream(rng))
+            same = np.array_equal(gains, model.sample_gain(d, again)) and rng.random() == again.random()
+            _expect(same, f"{model.name}: its compiled form differs from sample_gain")
 
 
 def _check_reception(model) -> None:

@@ -1,14 +1,13 @@
 """Small-scale fading: `sample_gain(distance_m, rng)` -> linear power gains of mean 1; `m(distance_m)`.
 
-`bands` (upper distance bounds of the bands of one law, nearest first) and `band_gains(counts, rng)` (the
-draws of `sample_gain` for that many elements per band, grouped by band) are its compiled form
-(radio_models.compiled.band_of / scatter_bands put them back in element order).
+`compiled`: (code, band bounds, shapes) of radio_models.compiled.fading_gains (the same draws, compiled).
 """
 
 from functools import cached_property
 
 import numpy as np
 
+from radio_models import compiled
 from radio_models.derived import Derived, constant
 from radio_models.registry import model
 from radio_models.validate import Model, real
@@ -27,10 +26,7 @@ class NoFading(Model):
     def sample_gain(self, distance_m, rng: np.random.Generator) -> np.ndarray:
         return np.ones(np.shape(distance_m))
 
-    bands = np.zeros(0)
-
-    def band_gains(self, counts, rng: np.random.Generator) -> np.ndarray:
-        return np.ones(counts[0])
+    compiled = (compiled.NO_FADING, np.zeros(0), np.zeros(0))
 
 
 @model("fading", "rayleigh")
@@ -43,10 +39,7 @@ class Rayleigh(Model):
     def sample_gain(self, distance_m, rng: np.random.Generator) -> np.ndarray:
         return rng.exponential(1.0, size=np.shape(distance_m))
 
-    bands = np.zeros(0)
-
-    def band_gains(self, counts, rng: np.random.Generator) -> np.ndarray:
-        return rng.exponential(1.0, size=counts[0])
+    compiled = (compiled.EXPONENTIAL_FADING, np.zeros(0), np.zeros(0))
 
 
 @model("fading", "nakagami")
@@ -82,13 +75,9 @@ class Nakagami(Derived):
         return tuple(bounds), tuple(shapes)
 
     @cached_property
-    def bands(self) -> np.ndarray:
-        return np.array(self._bands[0], dtype=float)
-
-    def band_gains(self, counts, rng: np.random.Generator) -> np.ndarray:
-        """`sample_gain`'s draws for counts[b] elements in band b: one rng.gamma call per band with any."""
-        parts = [rng.gamma(m, 1.0 / m, n) for m, n in zip(self._bands[1], counts.tolist(), strict=True) if n]
-        return parts[0] if len(parts) == 1 else np.concatenate(parts) if parts else np.zeros(0)
+    def compiled(self) -> tuple[int, np.ndarray, np.ndarray]:
+        bounds, shapes = self._bands
+        return compiled.GAMMA_FADING, np.array(bounds, dtype=float), np.array(shapes, dtype=float)
 
     def sample_gain(self, distance_m, rng: np.random.Generator) -> np.ndarray:
         """Gamma(m, 1/m) draws, one `rng.gamma` call with a scalar shape per band of constant m (nearest

@@ -7,6 +7,7 @@ import numbers
 
 import numpy as np
 
+from radio_models import compiled
 from radio_models.registry import model
 from radio_models.validate import Model, real
 
@@ -29,6 +30,9 @@ class NoShadowing(Model):
         """`sample_db` for n links (positions are not used)."""
         return np.zeros(n)
 
+    compiled = (compiled.NO_SHADOWING, 0.0)
+    """radio_models.compiled.shadowing_db's form of sample_links_db."""
+
 
 @model("shadowing", "lognormal")
 class Lognormal(Model):
@@ -42,6 +46,11 @@ class Lognormal(Model):
     def sample_links_db(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """`sample_db` for n links (positions are not used): the same draws."""
         return rng.normal(0.0, self.sigma_db, size=n)
+
+    @property
+    def compiled(self) -> tuple[int, float]:
+        """radio_models.compiled.shadowing_db's form of sample_links_db."""
+        return compiled.NORMAL_SHADOWING, float(self.sigma_db)
 
 
 @model("shadowing", "correlated_lognormal")

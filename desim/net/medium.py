@@ -113,12 +113,14 @@ class Channel:
         self.blockage = radio_models.create("vehicle_blockage") if cfg.vehicle_blockage else None
         self.compiled_links = (
             getattr(self.pathloss, "compiled", None) is not None
-            and self.position_free_shadowing is not None
+            and hasattr(self.shadowing, "compiled")
+            and hasattr(self.fading, "compiled")
             and self.blockage is None
-            and hasattr(self.fading, "band_gains")
         )
-        """Whether a frame's links are evaluated in compiled passes (Medium._compiled_links): models with
-        compiled forms (radio_models.compiled), shadowing without positions, no blockage."""
+        """Whether a frame's links are evaluated in one compiled pass (Medium._compiled_links): models with
+        compiled forms (radio_models.compiled: they need no positions), no blockage."""
+        self.stream = compiled.stream(rng)
+        """Where compiled code draws from `rng` (radio_models.compiled.stream)."""
         self.noise_dbm = thermal_noise_dbm(10e6, cfg.noise_figure_db)
         self.noise_mw = dbm_to_mw(self.noise_dbm)
         self.cca_mw = dbm_to_mw(cfg.cca_threshold_dbm)
@@ -239,8 +241,8 @@ class Medium:
 
     def _compiled_links(self, channel: Channel, listening: Listeners, sender: int, now: float, power_dbm):
         """(candidates, distance, mean power, faded power, power (mW) at every device) of a frame starting
-        now, in compiled passes (desim.net.medium_core, radio_models.compiled) and one rng call per draw of
-        the models: the same values and draws as `_array_links`."""
+        now, in one compiled pass (desim.net.medium_core.frame_links): the same values and draws as
+        `_array_links`."""
         motion, range_m = listening.motion, channel.candidate_range_m
         slot = listening.slot.get(sender, -1)
         tx_z = 0j if slot >= 0 else self.devices.motion(np.array([sender])).at(now)[0]
@@ -249,25 +251,12 @@ class Medium:
             if slot >= 0:
                 tx_z = motion.at_rows(now, np.array([slot]))[0]
             rows = listening.near(tx_z, range_m, now)
-        cand, distance_m = medium_core.candidates(
+        return medium_core.frame_links(
             motion.z0_m, motion.v, listening.half_a, motion.stop_s, max(now - motion.t0_s, 0.0), rows, slot,
-            tx_z, range_m, listening.index,
+            tx_z, range_m, listening.index, *channel.pathloss.compiled, *channel.shadowing.compiled,
+            *channel.fading.compiled, channel.stream, power_dbm, self.devices.n, DB_TO_NEPER,
+            channel.floor_mw,
         )  # fmt: skip
-        loss_db = compiled.loss_db(*channel.pathloss.compiled, distance_m)
-        shadow_db = channel.position_free_shadowing(len(cand), channel.rng)
-        fading = channel.fading
-        if len(fading.bands):
-            band, counts = compiled.band_of(fading.bands, distance_m)
-            gain = compiled.scatter_bands(fading.band_gains(counts, channel.rng), band, counts)
-        else:
-            gain = fading.band_gains(np.array([len(cand)]), channel.rng)
-        return (
-            cand,
-            distance_m,
-            *medium_core.link_powers(
-                power_dbm, loss_db, shadow_db, gain, cand, self.devices.n, DB_TO_NEPER, channel.floor_mw
-            ),
-        )
 
     def _array_links(self, channel: Channel, listening: Listeners, sender: int, now: float, power_dbm):
         """`_compiled_links` by array operations, for any models (positions for shadowing and blockage)."""

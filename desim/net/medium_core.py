@@ -12,6 +12,11 @@ import math
 import numba
 import numpy as np
 
+from desim.numba_cache import depends_on
+from radio_models import compiled
+
+depends_on(__file__, compiled.__file__)
+
 MIN_GAIN = 1e-30
 """Fading gains are floored here before taking dB (-300 dB)."""
 
@@ -53,7 +58,25 @@ def candidates(z0_m, v, half_a, stop_s, dt_s, rows, slot, tx_z, range_m, index):
         if d <= range_m:
             cand[k], distance_m[k] = index[r], d
             k += 1
-    return cand[:k].copy(), distance_m[:k].copy()
+    return cand[:k], distance_m[:k]
+
+
+@numba.njit(cache=True)
+def frame_links(
+    z0_m, v, half_a, stop_s, dt_s, rows, slot, tx_z, range_m, index, pathloss, pathloss_params, shadowing,
+    sigma_db, fading, fading_bounds, fading_shapes, stream, power_dbm, n_devices, db_to_neper, floor_mw,
+):  # fmt: skip
+    """A frame's links in one pass: its candidates and distances (`candidates`), the models' losses and
+    draws (radio_models.compiled: path loss, then shadowing, then fading, from the channel's `stream`), the
+    mean and faded power and the power at every device (`link_powers`)."""
+    cand, distance_m = candidates(z0_m, v, half_a, stop_s, dt_s, rows, slot, tx_z, range_m, index)
+    loss_db = compiled.loss_db(pathloss, pathloss_params, distance_m)
+    shadow_db = compiled.shadowing_db(shadowing, sigma_db, len(cand), stream)
+    gain = compiled.fading_gains(fading, fading_bounds, fading_shapes, distance_m, stream)
+    mean_rx_dbm, rx_dbm, power_mw = link_powers(
+        power_dbm, loss_db, shadow_db, gain, cand, n_devices, db_to_neper, floor_mw
+    )
+    return cand, distance_m, mean_rx_dbm, rx_dbm, power_mw
 
 
 @numba.njit(cache=True)
