@@ -18,6 +18,7 @@ from numba import types
 from numba.core import cgutils
 from numba.core.extending import intrinsic
 from numba.np.random.distributions import random_exponential, random_gamma, random_normal
+from numba.np.random.generator_core import next_double
 
 FREE_SPACE, LOG_DISTANCE, LOG_DISTANCE_BREAK, TWO_RAY, LOG_SLOPE, WINNER_B1 = range(6)
 """Codes of the compiled path-loss forms (their params: see each model's `compiled`)."""
@@ -178,12 +179,23 @@ def table_rows_success(sinr_db, bits, xp, fp, floor):
 
 
 @numba.njit(cache=True)
+def table_success(sinr_db, header_bits, payload_bits, xp0, fp0, xp1, fp1, floor):
+    """exp(header_bits g0(s)) x exp(payload_bits g1(s)) at one SINR s (g0: the base rate's table, g1: the
+    data rate's; ErrorRateModel.frame_success of Ns3TableErrorRate)."""
+    header = np.exp(header_bits * _interp_one(sinr_db, xp0, fp0, floor, 0.0))
+    return header * np.exp(payload_bits * _interp_one(sinr_db, xp1, fp1, floor, 0.0))
+
+
+@numba.njit(cache=True)
 def table_frame_success(sinr_db, header_bits, payload_bits, xp0, fp0, xp1, fp1, floor):
-    """exp(header_bits g0(s)) x exp(payload_bits g1(s)) per SINR s (g0: the base rate's table, g1: the data
-    rate's; ErrorRateModel.frame_success of Ns3TableErrorRate)."""
+    """`table_success` at each SINR of a 1-d array."""
     out = np.empty(len(sinr_db))
     for i in range(len(sinr_db)):
-        s = sinr_db[i]
-        header = np.exp(header_bits * _interp_one(s, xp0, fp0, floor, 0.0))
-        out[i] = header * np.exp(payload_bits * _interp_one(s, xp1, fp1, floor, 0.0))
+        out[i] = table_success(sinr_db[i], header_bits, payload_bits, xp0, fp0, xp1, fp1, floor)
     return out
+
+
+@numba.njit(cache=True)
+def uniform(addresses):
+    """One uniform [0, 1) draw from the stream at `addresses` (Generator.random's)."""
+    return next_double(_bit_generator(addresses))

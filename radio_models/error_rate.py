@@ -174,6 +174,10 @@ class Ns3TableErrorRate(ErrorRateModel):
         if sinr_db.ndim != 1 or np.ndim(payload_bits) != 0:
             return super().frame_success(sinr_db, payload_bits, rate_mbps)
         return compiled.table_frame_success(
-            sinr_db, float(SIGNAL_BITS), float(payload_bits), *self._table(RATES_MBPS[0]),
-            *self._table(rate_mbps), LN_SUCCESS_FLOOR,
-        )  # fmt: skip
+            sinr_db, float(SIGNAL_BITS), float(payload_bits), *self.compiled_tables(rate_mbps)
+        )
+
+    def compiled_tables(self, rate_mbps) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+        """The base rate's and rate_mbps's tables and the floor: radio_models.compiled.table_success's
+        arguments after the bits (a frame's success in compiled code)."""
+        return *self._table(RATES_MBPS[0]), *self._table(rate_mbps), LN_SUCCESS_FLOOR

@@ -29,6 +29,8 @@ import numba
 import numpy as np
 
 from desim.net.frames import COLLISION, DELIVERED, FADING, RECEIVER_BUSY
+from desim.numba_cache import depends_on
+from radio_models import compiled
 from radio_models.error_rate import SIGNAL_BITS
 from radio_models.phy80211p import PREAMBLE_US, RATES_MBPS, SERVICE_BITS, SIGNAL_US, TAIL_BITS
 
@@ -38,6 +40,8 @@ PREAMBLE_DETECTION_S = 4e-6
 """Frames starting within this of each other compete for the lock (ns-3.37 PreambleDetectionDuration)."""
 CAPTURE_WINDOW_S = PREAMBLE_US / 1e6
 """Frame capture switches to a frame that starts within the locked frame's preamble (10 MHz: 32 us)."""
+
+depends_on(__file__, compiled.__file__)
 
 
 def powers_mw(candidates: np.ndarray, frames) -> np.ndarray:
@@ -165,9 +169,16 @@ def decode_at_end(channel, tx, overlapping: list) -> tuple[np.ndarray, np.ndarra
     applies the receivers' state (channel interval, half duplex) and then below sensitivity over it.
     Only the locked candidates are decoded (one draw each)."""
     model, rate = channel.reception, channel.cfg.rate_mbps
+    data_bits = 8 * tx.frame.mpdu_bytes + SERVICE_BITS + TAIL_BITS  # [IEEE 802.11-2016 17.3.5]
+    tables = getattr(model, "compiled_tables", None)
+    if not overlapping and tables is not None:
+        outcome, snr_db = _decode_alone(
+            tx.rx_dbm, channel.noise_dbm, tx.locked, tx.busy, float(SIGNAL_BITS), float(data_bits),
+            *tables(rate), channel.stream,
+        )  # fmt: skip
+        return outcome, snr_db, ~tx.detectable
     locked = tx.locked.nonzero()[0]
     snr_db = tx.rx_dbm - channel.noise_dbm
-    data_bits = 8 * tx.frame.mpdu_bytes + SERVICE_BITS + TAIL_BITS  # [IEEE 802.11-2016 17.3.5]
     if overlapping:
         success, alone, worst_db = _chunked(channel, tx, overlapping, locked, data_bits, snr_db[locked])
     else:
@@ -271,6 +282,26 @@ def _product(signal, data):
             for j in range(n):
                 success[j] *= rows[r, j]
     return success
+
+
+@numba.njit(cache=True)
+def _decode_alone(
+    rx_dbm, noise_dbm, locked, busy, header_bits, payload_bits, xp0, fp0, xp1, fp1, floor, stream
+):
+    """`decode_at_end` of a frame alone on the air with a table model (radio_models.compiled.table_success):
+    outcome codes and SNR (dB) per candidate, one uniform draw from the channel's stream per locked one in
+    order (as `_outcomes` takes them)."""
+    n = len(rx_dbm)
+    snr_db = np.empty(n)
+    outcome = np.full(n, COLLISION, np.int8)
+    for i in range(n):
+        snr_db[i] = rx_dbm[i] - noise_dbm
+        if locked[i]:
+            p = compiled.table_success(snr_db[i], header_bits, payload_bits, xp0, fp0, xp1, fp1, floor)
+            outcome[i] = DELIVERED if compiled.uniform(stream) < p else FADING
+        elif busy[i]:
+            outcome[i] = RECEIVER_BUSY
+    return outcome, snr_db
 
 
 @numba.njit(cache=True)
