@@ -19,6 +19,7 @@ from desim.net.frames import DELIVERED
 from radio_models.mac80211p import EIFS_EXTRA_US
 from radio_models.phy80211p import dbm_to_mw
 
+NOBODY = np.zeros(0, bool)
 TRACKED_SHARE = 1e-3
 """A frame is tracked at the devices where its power reaches this share of the lower threshold: weaker
 ones add < 0.1 % of it each, and a handful overlap at a time, so the sums move by < 0.05 dB (design
@@ -26,7 +27,10 @@ choice: it keeps the work per frame to the devices it can affect)."""
 
 
 class SenseListener:
-    """What a channel's CCA tells (its MAC): the devices whose sensed state just changed."""
+    """What a channel's CCA tells (its MAC): the devices whose sensed state just changed, of those it
+    watches (`watching`: bool per device index, beyond its length not watched; None: every device)."""
+
+    watching: np.ndarray | None = None
 
     def on_busy(self, devices: np.ndarray, t_s: float) -> None:
         """`devices` [k] int: device indices that went idle -> busy at t_s [s]."""
@@ -95,10 +99,13 @@ class ChannelSense:
         sender = tx.frame.device
         if len(tx.power_mw) > len(self.busy) or sender >= len(self.busy):
             self.ensure(max(len(tx.power_mw), sender + 1))
+        watching = self.listener.watching
+        watch = (NOBODY, True) if watching is None else (watching, False)
         if sign > 0:
             changed = cca_core.add_frame(
                 self.power_mw, self.on_air, self.detected, self.sending, self.busy, self.busy_since_s,
                 tx.candidates, tx.power_mw, sender, self.track_mw, self.preamble_mw, self.energy_mw, t_s,
+                *watch,
             )  # fmt: skip
             if len(changed):
                 self.listener.on_busy(changed, t_s)
@@ -106,6 +113,7 @@ class ChannelSense:
             changed = cca_core.remove_frame(
                 self.power_mw, self.on_air, self.detected, self.sending, self.busy, self.idle_since_s,
                 tx.candidates, tx.power_mw, sender, self.track_mw, self.preamble_mw, self.energy_mw, t_s,
+                *watch,
             )  # fmt: skip
             if len(changed):
                 self.listener.on_idle(changed, t_s)

@@ -11,12 +11,26 @@ import numpy as np
 
 
 @numba.njit(cache=True)
+def _watched(changed, watching, watch_all):
+    """The changed devices the listener watches, in order: all, or those `watching` marks (beyond it: not)."""
+    if watch_all:
+        return changed
+    k = 0
+    for j in range(len(changed)):
+        d = changed[j]
+        if d < len(watching) and watching[d]:
+            changed[k] = d
+            k += 1
+    return changed[:k]
+
+
+@numba.njit(cache=True)
 def add_frame(
     power_mw, on_air, detected, sending, busy, busy_since_s, candidates, frame_mw, sender, track_mw,
-    preamble_mw, energy_mw, t_s,
+    preamble_mw, energy_mw, t_s, watching, watch_all,
 ):  # fmt: skip
     """A frame starts at t_s: its candidates whose power reaches track_mw add it to their sums. Returns the
-    devices that went idle -> busy (marked busy since t_s here)."""
+    devices that went idle -> busy (marked busy since t_s here) and are watched (`_watched`)."""
     sending[sender] += 1
     n = len(candidates)
     changed = np.empty(n + 1, np.int64)
@@ -38,17 +52,17 @@ def add_frame(
     for j in range(m):
         busy[changed[j]] = True
         busy_since_s[changed[j]] = t_s
-    return changed[:m]
+    return _watched(changed[:m], watching, watch_all)
 
 
 @numba.njit(cache=True)
 def remove_frame(
     power_mw, on_air, detected, sending, busy, idle_since_s, candidates, frame_mw, sender, track_mw,
-    preamble_mw, energy_mw, t_s,
+    preamble_mw, energy_mw, t_s, watching, watch_all,
 ):  # fmt: skip
     """A frame ends at t_s: the candidates it was added at (`add_frame`: the same powers, as frame_mw is
     kept unchanged) take it off their sums (a sum with no frame left is reset to 0, no float residue).
-    Returns the devices that went busy -> idle (marked idle since t_s here)."""
+    Returns the devices that went busy -> idle (marked idle since t_s here) and are watched (`_watched`)."""
     sending[sender] -= 1
     n = len(candidates)
     changed = np.empty(n + 1, np.int64)
@@ -70,7 +84,7 @@ def remove_frame(
     for j in range(m):
         busy[changed[j]] = False
         idle_since_s[changed[j]] = t_s
-    return changed[:m]
+    return _watched(changed[:m], watching, watch_all)
 
 
 @numba.njit(cache=True)

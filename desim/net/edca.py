@@ -103,8 +103,8 @@ class EdcaMac(SenseListener):
         self.airtimes = Airtimes(medium.channels[channel_kind].cfg.rate_mbps)
         self.functions: dict[int, dict[str, Backoff]] = {}
         """device -> its functions by key, highest priority first."""
-        self.counting = np.zeros(0, bool)
-        """[n] bool: devices with a backoff pending (the only ones told of CCA transitions)."""
+        self.watching = np.zeros(0, bool)
+        """[n] bool: devices with a backoff pending, the only ones the CCA tells of transitions."""
         self._backoffs: dict[str, list[int]] = {}
 
     def duration_s(self, frame: Frame) -> float:
@@ -120,9 +120,9 @@ class EdcaMac(SenseListener):
                 key: Backoff(device, key, SIFS_US + p.aifsn * SLOT_US, first)
                 for key, p in self.params.items()
             }
-            if device >= len(self.counting):
-                self.counting = np.concatenate(
-                    (self.counting, np.zeros(device + 1 - len(self.counting), bool))
+            if device >= len(self.watching):
+                self.watching = np.concatenate(
+                    (self.watching, np.zeros(device + 1 - len(self.watching), bool))
                 )
             self.sense.ensure(device + 1)
         return fns
@@ -160,24 +160,16 @@ class EdcaMac(SenseListener):
         self._count_sensed(b, _us(now) - b.aifs_us)
 
     def on_busy(self, devices: np.ndarray, t_s: float) -> None:
-        for device in self._contending(devices):
+        for device in devices.tolist():
             for b in self.functions[device].values():
                 if b.counter is not None and b.counting:
                     self._freeze(b, _us(t_s), VULNERABLE_US)
 
     def on_idle(self, devices: np.ndarray, t_s: float) -> None:
-        for device in self._contending(devices):
+        for device in devices.tolist():
             for b in self.functions[device].values():
                 if b.counter is not None and b.ref_us is None and not b.away:
                     self._count_from(b, _us(self.sense.aifs_from_s(device, t_s)))
-
-    def _contending(self, devices: np.ndarray) -> list[int]:
-        """The devices (reported by the CCA, so within its arrays) with a backoff pending."""
-        if len(self.counting) < len(self.sense.busy):
-            self.counting = np.concatenate(
-                (self.counting, np.zeros(len(self.sense.busy) - len(self.counting), bool))
-            )
-        return devices[self.counting[devices]].tolist()
 
     def _draw(self, b: Backoff) -> None:
         """A new backoff counter, uniform in [0, CWmin] (broadcast), frozen until counted from an idle."""
@@ -187,7 +179,7 @@ class EdcaMac(SenseListener):
             pool = self._backoffs[b.key] = block.tolist()[::-1]
         b.counter, b.ref_us = pool.pop(), None
         b.generation += 1
-        self.counting[b.device] = True
+        self.watching[b.device] = True
 
     def _count_sensed(self, b: Backoff, floor_us: int) -> None:
         """Count down from the idle period the device senses now (not before floor_us), or stay frozen."""
@@ -278,7 +270,7 @@ class EdcaMac(SenseListener):
                 winner = f
             else:
                 self._draw(f)
-        self.counting[device] = any(f.counter is not None for f in fns.values())
+        self.watching[device] = any(f.counter is not None for f in fns.values())
         if winner is not None:
             self._send(winner)
 

@@ -9,6 +9,7 @@ from benchmarks.validation.mac_bianchi import saturated_collision_share
 from desim.config import RadioSection
 from desim.kernel.env import Priority
 from desim.net.batches import DsrcSend
+from desim.net.cca import SenseListener
 from desim.net.devices import ALTERNATING, CONTINUOUS
 from desim.net.dsrc import DsrcPath
 from desim.net.edca import EdcaMac
@@ -250,7 +251,7 @@ def test_the_cca_reports_each_devices_transitions_by_preamble_detection_sending_
     h = Harness([[0, 0], [100, 0], [5000, 0]], mac="edca")
     changes = []
 
-    class Listener:
+    class Listener(SenseListener):
         def on_busy(self, devices, t_s):
             changes.append(("busy", sorted(devices.tolist()), round(t_s * 1e6)))
 
