@@ -135,7 +135,7 @@ def fading_gains(code, bounds, shapes, distance_m, addresses):
 
 
 @numba.njit(cache=True)
-def _interp_one(x, xp, fp, left, right):
+def interp(x, xp, fp, left, right):
     """np.interp(x, xp, fp, left, right) for one x (xp strictly ascending, 2 points or more), as numpy
     computes it (its arr_interp: the interval holding x, an exact grid point's own value, slope
     (fp1 - fp0) / (xp1 - xp0) times the offset plus fp0)."""
@@ -167,23 +167,11 @@ def _interp_one(x, xp, fp, left, right):
 
 
 @numba.njit(cache=True)
-def table_rows_success(sinr_db, bits, xp, fp, floor):
-    """exp(bits[r] x g(sinr_db[r, c])) per element of the 2-d sinr_db, g = np.interp(., xp, fp, floor, 0)
-    (radio_models.error_rate.Ns3TableErrorRate.chunk_success with a column of bits per row)."""
-    rows, cols = sinr_db.shape
-    out = np.empty((rows, cols))
-    for r in range(rows):
-        for c in range(cols):
-            out[r, c] = np.exp(bits[r] * _interp_one(sinr_db[r, c], xp, fp, floor, 0.0))
-    return out
-
-
-@numba.njit(cache=True)
 def table_success(sinr_db, header_bits, payload_bits, xp0, fp0, xp1, fp1, floor):
     """exp(header_bits g0(s)) x exp(payload_bits g1(s)) at one SINR s (g0: the base rate's table, g1: the
     data rate's; ErrorRateModel.frame_success of Ns3TableErrorRate)."""
-    header = np.exp(header_bits * _interp_one(sinr_db, xp0, fp0, floor, 0.0))
-    return header * np.exp(payload_bits * _interp_one(sinr_db, xp1, fp1, floor, 0.0))
+    header = np.exp(header_bits * interp(sinr_db, xp0, fp0, floor, 0.0))
+    return header * np.exp(payload_bits * interp(sinr_db, xp1, fp1, floor, 0.0))
 
 
 @numba.njit(cache=True)

@@ -159,14 +159,9 @@ class Ns3TableErrorRate(ErrorRateModel):
         return scalar_lookup(table, rate_mbps) or table[float(RATES_MBPS[int(rate_index(rate_mbps))])]
 
     def chunk_success(self, sinr_db, bits, rate_mbps) -> np.ndarray:
-        """A matrix of SINRs with a column of bits (a row per chunk) in one compiled pass
-        (radio_models.compiled), the same values as the array code used for other shapes."""
         snr_db, per_bit = self._table(rate_mbps)
-        sinr_db, bits = np.asarray(sinr_db, dtype=float), np.asarray(bits, dtype=float)
-        if sinr_db.ndim == 2 and bits.shape == (len(sinr_db), 1):
-            return compiled.table_rows_success(sinr_db, bits[:, 0], snr_db, per_bit, LN_SUCCESS_FLOOR)
-        g = np.interp(sinr_db, snr_db, per_bit, left=LN_SUCCESS_FLOOR, right=0.0)
-        return np.exp(bits * g)
+        g = np.interp(np.asarray(sinr_db, dtype=float), snr_db, per_bit, left=LN_SUCCESS_FLOOR, right=0.0)
+        return np.exp(np.asarray(bits, dtype=float) * g)
 
     def frame_success(self, sinr_db, payload_bits, rate_mbps) -> np.ndarray:
         """ErrorRateModel.frame_success; SINRs in a 1-d array in one compiled pass (the same values)."""

@@ -171,12 +171,18 @@ def decode_at_end(channel, tx, overlapping: list) -> tuple[np.ndarray, np.ndarra
     model, rate = channel.reception, channel.cfg.rate_mbps
     data_bits = 8 * tx.frame.mpdu_bytes + SERVICE_BITS + TAIL_BITS  # [IEEE 802.11-2016 17.3.5]
     tables = getattr(model, "compiled_tables", None)
-    if not overlapping and tables is not None:
-        outcome, snr_db = _decode_alone(
-            tx.rx_dbm, channel.noise_dbm, tx.locked, tx.busy, float(SIGNAL_BITS), float(data_bits),
-            *tables(rate), channel.stream,
-        )  # fmt: skip
-        return outcome, snr_db, ~tx.detectable
+    if tables is not None:  # one compiled pass with the model's tables and the channel's stream
+        if overlapping:
+            outcome, worst_db = _decode_chunked(
+                *_chunk_inputs(channel, tx, overlapping), tx.rx_dbm, channel.noise_dbm, tx.locked, tx.busy,
+                float(SIGNAL_BITS), float(data_bits), *tables(rate), channel.stream,
+            )  # fmt: skip
+        else:
+            outcome, worst_db = _decode_alone(
+                tx.rx_dbm, channel.noise_dbm, tx.locked, tx.busy, float(SIGNAL_BITS), float(data_bits),
+                *tables(rate), channel.stream,
+            )  # fmt: skip
+        return outcome, worst_db, ~tx.detectable
     locked = tx.locked.nonzero()[0]
     snr_db = tx.rx_dbm - channel.noise_dbm
     if overlapping:
@@ -196,35 +202,102 @@ def _chunked(
     SINR (dB). The chunks of each field are the rows of one matrix (`_field_chunks`), with the field at
     alone_db as its last row, so that the model is called once per field; the chunks' success is
     multiplied in time order (`_product`)."""
-    cand, model = tx.candidates, channel.reception
-    signal_s, data_s = tx.t_start_s + SIGNAL_START_S, tx.t_start_s + HEADER_S
-    times = np.array([(o.t_start_s, o.t_end_s) for o in overlapping])
-    powers = powers_mw(cand, overlapping)
-    rx_mw = np.power(10.0, tx.rx_dbm / 10.0)
+    model = channel.reception
     signal_db, signal_bits, data_db, data_bits_c, worst_db = _field_chunks(
-        tx.t_start_s, tx.t_end_s, signal_s, data_s, float(SIGNAL_BITS), float(data_bits),
-        times[:, 0].copy(), times[:, 1].copy(), powers, rx_mw, channel.noise_mw, locked, alone_db,
-    )  # fmt: skip
+        *_chunk_inputs(channel, tx, overlapping), float(SIGNAL_BITS), float(data_bits), locked, alone_db
+    )
     signal = model.chunk_success(signal_db, signal_bits[:, None], RATES_MBPS[0])
     data = model.chunk_success(data_db, data_bits_c[:, None], channel.cfg.rate_mbps)
     return _product(signal[:-1], data[:-1]), signal[-1] * data[-1], worst_db
 
 
+def _chunk_inputs(channel, tx, overlapping: list) -> tuple:
+    """What the chunked passes take of a frame and the frames overlapping it: its start and end, its SIGNAL
+    field's and data's starts, their starts and ends, their power at its candidates, its power (mW), the
+    noise (mW)."""
+    times = np.array([(o.t_start_s, o.t_end_s) for o in overlapping])
+    return (
+        tx.t_start_s, tx.t_end_s, tx.t_start_s + SIGNAL_START_S, tx.t_start_s + HEADER_S,
+        times[:, 0].copy(), times[:, 1].copy(), powers_mw(tx.candidates, overlapping),
+        np.power(10.0, tx.rx_dbm / 10.0), channel.noise_mw,
+    )  # fmt: skip
+
+
 @numba.njit(cache=True)
-def _field_chunks(t_start_s, t_end_s, signal_s, data_s, signal_bits, data_bits, starts, ends, powers, rx_mw,
-                  noise_mw, locked, alone_db):  # fmt: skip
+def _chunk_edges(t_start_s, t_end_s, signal_s, data_s, starts, ends):
+    """The instants the SINR may change at within a frame, ascending: its start, end, SIGNAL field's and
+    data's starts, and every start or end of an overlapping frame inside it."""
+    edges = [t_start_s, t_end_s, signal_s, data_s]
+    for f in range(len(starts)):
+        for t in (starts[f], ends[f]):
+            if t > t_start_s and t < t_end_s:
+                edges.append(t)
+    return np.unique(np.array(edges))
+
+
+@numba.njit(cache=True)
+def _interference(lo, hi, starts, ends, powers, out):
+    """out[i]: the summed power at candidate i of the frames on the air over [lo, hi), in their order."""
+    out[:] = 0.0
+    for f in range(len(starts)):
+        if starts[f] < hi and ends[f] > lo:
+            for i in range(len(out)):
+                out[i] += powers[f, i]
+
+
+@numba.njit(cache=True)
+def _decode_chunked(t_start_s, t_end_s, signal_s, data_s, starts, ends, powers, rx_mw, noise_mw, rx_dbm,
+                    noise_dbm, locked, busy, header_bits, payload_bits, xp0, fp0, xp1, fp1, floor,
+                    stream):  # fmt: skip
+    """`decode_at_end` of an overlapped frame with a table model, in one pass over its chunks (those of
+    `_field_chunks`): each locked candidate's success multiplied chunk by chunk in time order
+    (radio_models.compiled.table_success's factors at the chunk's SINR and bits), its success alone, one
+    uniform draw each from the channel's stream in order (`_outcomes`), every candidate's lowest SINR."""
+    edges = _chunk_edges(t_start_s, t_end_s, signal_s, data_s, starts, ends)
+    n = len(rx_mw)
+    success = np.ones(n)
+    most_mw = np.zeros(n)
+    interference = np.empty(n)
+    data_bits_per_s = payload_bits / max(t_end_s - data_s, 1e-12)
+    for c in range(len(edges) - 1):
+        lo, hi = edges[c], edges[c + 1]
+        _interference(lo, hi, starts, ends, powers, interference)
+        for i in range(n):
+            most_mw[i] = max(most_mw[i], interference[i])
+        if lo < signal_s:
+            continue
+        data = lo >= data_s
+        bits = data_bits_per_s * (hi - lo) if data else header_bits * (hi - lo) / (data_s - signal_s)
+        for i in range(n):
+            if locked[i]:
+                sinr_db = 10.0 * np.log10(rx_mw[i] / (noise_mw + interference[i]))
+                xp, fp = (xp1, fp1) if data else (xp0, fp0)
+                success[i] *= np.exp(bits * compiled.interp(sinr_db, xp, fp, floor, 0.0))
+    outcome = np.full(n, COLLISION, np.int8)
+    worst_db = np.empty(n)  # 10 log10(rx / (noise + I)) falls as I grows: its lowest is at the largest I
+    for i in range(n):
+        worst_db[i] = 10.0 * np.log10(rx_mw[i] / (noise_mw + most_mw[i]))
+        if locked[i]:
+            alone = compiled.table_success(
+                rx_dbm[i] - noise_dbm, header_bits, payload_bits, xp0, fp0, xp1, fp1, floor
+            )
+            d = compiled.uniform(stream)
+            outcome[i] = DELIVERED if d < success[i] else (COLLISION if d < alone else FADING)
+        elif busy[i]:
+            outcome[i] = RECEIVER_BUSY
+    return outcome, worst_db
+
+
+@numba.njit(cache=True)
+def _field_chunks(t_start_s, t_end_s, signal_s, data_s, starts, ends, powers, rx_mw, noise_mw, signal_bits,
+                  data_bits, locked, alone_db):  # fmt: skip
     """The frame's chunks of constant SINR: between its start, its SIGNAL field's start, its data's start,
     its end and every start or end of an overlapping frame (`starts`, `ends`; power `powers` at each
     candidate) inside it. Returns the SINR (dB) of the locked candidates in the SIGNAL field's chunks and
     in the data's (rows in time order, then one row of `alone_db` with the whole field's bits) and the bits
     of each row (a chunk's share of its field's), and every candidate's lowest SINR over all chunks (the
     preamble's too). Interference is summed frame by frame in their order."""
-    edges = [t_start_s, t_end_s, signal_s, data_s]
-    for f in range(len(starts)):
-        for t in (starts[f], ends[f]):
-            if t > t_start_s and t < t_end_s:
-                edges.append(t)
-    edges = np.unique(np.array(edges))
+    edges = _chunk_edges(t_start_s, t_end_s, signal_s, data_s, starts, ends)
     n_chunks, n, n_locked = len(edges) - 1, len(rx_mw), len(locked)
     n_signal = 0
     for c in range(n_chunks):
@@ -247,11 +320,7 @@ def _field_chunks(t_start_s, t_end_s, signal_s, data_s, signal_bits, data_bits, 
     k_data = 0
     for c in range(n_chunks):
         lo, hi = edges[c], edges[c + 1]
-        interference[:] = 0.0
-        for f in range(len(starts)):
-            if starts[f] < hi and ends[f] > lo:
-                for i in range(n):
-                    interference[i] += powers[f, i]
+        _interference(lo, hi, starts, ends, powers, interference)
         for i in range(n):
             most_mw[i] = max(most_mw[i], interference[i])
         if lo >= data_s:

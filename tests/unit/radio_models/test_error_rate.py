@@ -84,9 +84,10 @@ def test_ns3_table_model_reproduces_ns3_table_based_error_rate_model():
     assert table.chunk_success(3.0, 1910, 6.0) > 0.5 > chunk_success(3.0, 1910, 6.0)
 
 
-def test_ns3_table_compiled_passes_equal_numpy_interpolation():
-    """The table model's compiled chunk and frame passes give np.interp + np.exp's values bit for bit: random
-    SINRs across and beyond the table, its exact grid points, NaN and infinities, chunk rows of any bits."""
+def test_ns3_table_compiled_frame_success_equals_numpy_interpolation():
+    """The table model's compiled frame success (radio_models.compiled.table_success, also what the medium's
+    compiled decoding uses) gives np.interp + np.exp's values bit for bit: random SINRs across and beyond
+    the table, its exact grid points, NaN and infinities, at every rate and several frame sizes."""
     from radio_models.error_rate import LN_SUCCESS_FLOOR, _ns3_table
 
     model = radio_models.create("ns3_table")
@@ -102,12 +103,5 @@ def test_ns3_table_compiled_passes_equal_numpy_interpolation():
 
     for rate in RATES_MBPS:
         for bits in (24.0, 1234.0, 8 * 236 + 22):
-            header = reference(sinr, SIGNAL_BITS, RATES_MBPS[0])
-            assert np.array_equal(
-                model.frame_success(sinr, bits, rate), header * reference(sinr, bits, rate), equal_nan=True
-            )
-        rows = sinr[:18_000].reshape(9, 2000)
-        bits = g.uniform(1.0, 2000.0, (9, 1))
-        assert np.array_equal(
-            model.chunk_success(rows, bits, rate), reference(rows, bits, rate), equal_nan=True
-        )
+            expected = reference(sinr, SIGNAL_BITS, RATES_MBPS[0]) * reference(sinr, bits, rate)
+            assert np.array_equal(model.frame_success(sinr, bits, rate), expected, equal_nan=True)
