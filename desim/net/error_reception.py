@@ -42,6 +42,8 @@ CAPTURE_WINDOW_S = PREAMBLE_US / 1e6
 """Frame capture switches to a frame that starts within the locked frame's preamble (10 MHz: 32 us)."""
 
 depends_on(__file__, compiled.__file__)
+NO_FRAMES_MW, NO_SENDERS, NO_FLAGS = np.zeros((0, 0)), np.zeros(0, np.int64), np.zeros(0, bool)
+"""`_lock`'s inputs for a frame alone on the air."""
 
 
 def powers_mw(candidates: np.ndarray, frames) -> np.ndarray:
@@ -82,12 +84,17 @@ def lock_at_start(channel, tx, on_air: list) -> None:
             held = channel.locked_until_s[cand] > tx.t_start_s
             if held.any():
                 released, competed = _release(channel, tx, held, on_air)
-    if released is None:
-        released = competed = np.zeros(len(cand), bool)
+    if not on_air:  # alone on the air: nothing to sum, none released
+        others_mw, senders, released = NO_FRAMES_MW, NO_SENDERS, NO_FLAGS
+        competed = NO_FLAGS
+    else:
+        others_mw, senders = powers_mw(cand, on_air), np.array([o.frame.device for o in on_air], np.int64)
+        if released is None:
+            released = competed = np.zeros(len(cand), bool)
     tx.detectable, tx.locked, tx.busy = _lock(
         tx.rx_dbm, cand, channel.noise_dbm, channel.noise_mw, model.detect_dbm, model.detect_snr_db,
-        powers_mw(cand, on_air), np.array([o.frame.device for o in on_air], np.int64), released, competed,
-        channel.locked_until_s, channel.lock_tx, tx.t_start_s, tx.t_end_s, tx.tx_id,
+        others_mw, senders, released, competed, channel.locked_until_s, channel.lock_tx, tx.t_start_s,
+        tx.t_end_s, tx.tx_id,
     )  # fmt: skip
 
 
@@ -99,18 +106,17 @@ def _lock(rx_dbm, candidates, noise_dbm, noise_mw, detect_dbm, detect_snr_db, on
     keeps); the channel's locks updated. With frames on the air (their power `on_air_mw` at each candidate,
     summed in their order, and their senders), a candidate may lock if it detects the frame against noise
     and them, does not send, and holds no lock or had it `released`; one that holds a lock it keeps is busy
-    unless its frame `competed` for it (a collision). Alone on the air, every candidate that detects it
-    locks and none is busy."""
+    unless its frame `competed` for it (a collision). Alone on the air (no rows in on_air_mw; released and
+    competed unused), every candidate that detects it locks and none is busy. Returns the three as the rows
+    of one (3, n) array."""
     n = len(candidates)
-    detectable = np.empty(n, np.bool_)
+    flags = np.zeros((3, n), np.bool_)
+    detectable, locked, busy = flags[0], flags[1], flags[2]
     for i in range(n):
         detectable[i] = rx_dbm[i] >= detect_dbm and rx_dbm[i] - noise_dbm >= detect_snr_db
     if on_air_mw.shape[0] == 0:
-        locked = detectable.copy()
-        busy = np.zeros(n, np.bool_)
+        locked[:] = detectable
     else:
-        locked = np.zeros(n, np.bool_)
-        busy = np.zeros(n, np.bool_)
         for i in range(n):
             d = candidates[i]
             held = locked_until_s[d] > t_start_s
@@ -131,7 +137,7 @@ def _lock(rx_dbm, candidates, noise_dbm, noise_mw, detect_dbm, detect_snr_db, on
     for i in range(n):
         if locked[i]:
             locked_until_s[candidates[i]], lock_tx[candidates[i]] = t_end_s, tx_id
-    return detectable, locked, busy
+    return flags
 
 
 def _release(channel, tx, held: np.ndarray, on_air: list) -> tuple[np.ndarray, np.ndarray]:

@@ -251,12 +251,14 @@ class Medium:
             if slot >= 0:
                 tx_z = motion.at_rows(now, np.array([slot]))[0]
             rows = listening.near(tx_z, range_m, now)
-        return medium_core.frame_links(
+        cand, links, power_mw = medium_core.frame_links(
             motion.z0_m, motion.v, listening.half_a, motion.stop_s, max(now - motion.t0_s, 0.0), rows, slot,
             tx_z, range_m, listening.index, *channel.pathloss.compiled, *channel.shadowing.compiled,
             *channel.fading.compiled, channel.stream, power_dbm, self.devices.n, DB_TO_NEPER,
             channel.floor_mw,
         )  # fmt: skip
+        distance_m, mean_rx_dbm, rx_dbm = links
+        return cand, distance_m, mean_rx_dbm, rx_dbm, power_mw
 
     def _array_links(self, channel: Channel, listening: Listeners, sender: int, now: float, power_dbm):
         """`_compiled_links` by array operations, for any models (positions for shadowing and blockage)."""

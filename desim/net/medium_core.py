@@ -68,28 +68,25 @@ def frame_links(
 ):  # fmt: skip
     """A frame's links in one pass: its candidates and distances (`candidates`), the models' losses and
     draws (radio_models.compiled: path loss, then shadowing, then fading, from the channel's `stream`), the
-    mean and faded power and the power at every device (`link_powers`)."""
+    mean and faded power (`link_powers`). Returns the candidates, a (3, k) array of distance, mean and faded
+    power (one array out of compiled code instead of three), and the power at every device."""
     cand, distance_m = candidates(z0_m, v, half_a, stop_s, dt_s, rows, slot, tx_z, range_m, index)
+    links = np.empty((3, len(cand)))
+    links[0] = distance_m
     loss_db = compiled.loss_db(pathloss, pathloss_params, distance_m)
     shadow_db = compiled.shadowing_db(shadowing, sigma_db, len(cand), stream)
     gain = compiled.fading_gains(fading, fading_bounds, fading_shapes, distance_m, stream)
-    mean_rx_dbm, rx_dbm, power_mw = link_powers(
-        power_dbm, loss_db, shadow_db, gain, cand, n_devices, db_to_neper, floor_mw
-    )
-    return cand, distance_m, mean_rx_dbm, rx_dbm, power_mw
+    link_powers(power_dbm, loss_db, shadow_db, gain, links[1], links[2])
+    return cand, links, start_powers(links[2], cand, n_devices, db_to_neper, floor_mw)
 
 
 @numba.njit(cache=True)
-def link_powers(power_dbm, loss_db, shadow_db, gain, candidates, n_devices, db_to_neper, floor_mw):
-    """Mean received power (power - loss - shadowing), faded power (+ 10 log10 of the floored gain) per
-    candidate, and the frame's power (mW) at every device (`start_powers`)."""
-    n = len(candidates)
-    mean_rx_dbm = np.empty(n)
-    rx_dbm = np.empty(n)
-    for i in range(n):
+def link_powers(power_dbm, loss_db, shadow_db, gain, mean_rx_dbm, rx_dbm):
+    """Mean received power (power - loss - shadowing) and faded power (+ 10 log10 of the floored gain) per
+    candidate, written into mean_rx_dbm and rx_dbm."""
+    for i in range(len(loss_db)):
         mean_rx_dbm[i] = (power_dbm - loss_db[i]) - shadow_db[i]
         rx_dbm[i] = np.log10(max(gain[i], MIN_GAIN)) * 10.0 + mean_rx_dbm[i]
-    return mean_rx_dbm, rx_dbm, start_powers(rx_dbm, candidates, n_devices, db_to_neper, floor_mw)
 
 
 @numba.njit(cache=True)
