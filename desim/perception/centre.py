@@ -41,7 +41,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from desim.perception import segmentation
+from desim.perception import centre_core, segmentation
 
 
 class VehicleClass(NamedTuple):
@@ -244,103 +244,52 @@ def _class_table(beam_step_rad: float) -> np.ndarray:
 
 def _tabulated(theta, range_m, beam_step_rad: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """`_shown` (k, c, a) of every class at aspects theta (k, a) and ranges range_m (k,), interpolated in
-    _class_table (bilinear in aspect and log range). A box looks the same turned half a turn, and mirrored
-    across the line of sight but for the across offset's sign, so every aspect folds onto 0-90 deg."""
+    _class_table (bilinear in aspect and log range; desim.perception.centre_core.tabulated). A box looks the
+    same turned half a turn, and mirrored across the line of sight but for the across offset's sign, so
+    every aspect folds onto 0-90 deg."""
     n_r, n_a = len(RANGE_NODES_M), ASPECT_NODES
-    folded = theta - np.pi * np.rint(theta / np.pi)  # -90 to 90 deg
-    x = np.abs(folded) * ((n_a - 1) / (np.pi / 2))
-    i = np.minimum(x.astype(np.intp), n_a - 2)
-    y = np.log(np.clip(range_m, RANGE_NODES_M[0], RANGE_NODES_M[-1]) / RANGE_NODES_M[0])
-    y *= (n_r - 1) / np.log(RANGE_NODES_M[-1] / RANGE_NODES_M[0])
-    j = np.minimum(y.astype(np.intp), n_r - 2)
-    fx, fy = (x - i)[:, None, :], (y - j)[:, None, None]
-    node = ((np.arange(len(CLASSES)) * n_r)[None, :] + j[:, None]) * n_a  # (k, c): the shorter range's row
-    node = node[:, :, None] + i[:, None, :]  # (k, c, a)
-    shown_m, along_m, across_m = (_lerp(table, node, fx, fy, n_a) for table in _class_table(beam_step_rad))
-    across_m *= np.where(folded < 0, -1.0, 1.0)[:, None, :]
-    return shown_m, along_m, across_m
-
-
-def _lerp(table: np.ndarray, node: np.ndarray, fx, fy, row: int) -> np.ndarray:
-    """Bilinear interpolation in the flat `table`: between its entries node and node + 1 (by fx), and
-    between those and the entries one `row` further (by fy)."""
-    near, far = np.take(table, node), np.take(table, node + row)
-    near += (np.take(table, node + 1) - near) * fx
-    far += (np.take(table, node + row + 1) - far) * fx
-    near += (far - near) * fy
-    return near
-
-
-def _likelihood(span_m: np.ndarray, shown_m: np.ndarray, span_sigma_m: np.ndarray):
-    """(k, c, a) densities of the measured spans (k,) given the spans shown (k, c, a): the shown one blurred
-    by the measurement and by the aspect grid's spacing (a full view), and (OCCLUDED_SHARE) any shorter one
-    (a partly occluded view, or a fragment the segmentation split off)."""
-    s = span_m[:, None, None]
-    sig = np.gradient(shown_m, axis=2)
-    sig *= sig
-    sig /= 12.0
-    sig += (span_sigma_m**2)[:, None, None]
-    np.sqrt(sig, out=sig)  # the measurement's and the grid's (|gradient| / sqrt(12)) errors together
-    z = s - shown_m
-    z /= sig
-    z *= z
-    z *= -0.5
-    full = np.exp(z, out=z)
-    full /= sig
-    full *= (1 - OCCLUDED_SHARE) / np.sqrt(2 * np.pi)
-    partial = np.where(s < shown_m, OCCLUDED_SHARE / np.maximum(shown_m, 1e-9), 0.0)
-    return full, partial
-
-
-def _partial_views(length, width, theta, span_m, shown_m, along):
-    """(k, c, a) along offset and its variance, and the across offset's variance, of a view that shows only
-    span_m of the shown_m a hypothesis would: the points lie somewhere on the visible outline, which along
-    the line of sight reaches from the nearest corner, a + b = (L/2)|cos| + (W/2)|sin| in front of the
-    centre, to the far end of the visible side, |a - b| behind it. The hidden share (1 - f) of the outline
-    sets how far from the full view's offsets (`along`; across, unchanged) the points' centroid may be."""
-    a = length * (np.abs(np.cos(theta)) / 2)
-    b = width * (np.abs(np.sin(theta)) / 2)
-    middle, half_depth = np.minimum(a, b), np.maximum(a, b)  # the outline's middle and half its depth
-    shown = np.clip(span_m[:, None, None] / np.maximum(shown_m, 1e-9), 0.0, 1.0)
-    hidden = 1.0 - shown
-    p_along = along - middle
-    p_along *= shown
-    p_along += middle
-    half_depth *= hidden
-    along_var = np.square(half_depth, out=half_depth)
-    along_var /= 3.0
-    across_var = hidden * shown_m
-    across_var *= across_var
-    across_var /= 12.0
-    return p_along, along_var, across_var
+    r0_m, r1_m = float(RANGE_NODES_M[0]), float(RANGE_NODES_M[-1])
+    return tuple(
+        centre_core.tabulated(
+            np.ascontiguousarray(theta, dtype=float),
+            np.asarray(range_m, dtype=float),
+            _class_table(beam_step_rad),
+            len(CLASSES),
+            n_r,
+            n_a,
+            r0_m,
+            r1_m,
+            (n_a - 1) / (np.pi / 2),
+            (n_r - 1) / np.log(r1_m / r0_m),
+        )  # fmt: skip
+    )
 
 
 def centre_offsets(views: Views, beam_step_rad: float) -> np.ndarray:
     """(k, 4) where the centre lies from each cluster's centroid: along the line of sight (away from the
     sensor), its sigma, across it (90 deg counter-clockwise), its sigma. The moments over the (class,
-    aspect) hypotheses and, for each, a full or a partial view of it (see the module and _partial_views).
+    aspect) hypotheses and, for each, a full or a partial view of it (the module; centre_core.weights).
     A point target (NaN span) gives zeros."""
     span_m = np.where(np.isnan(views.span_m), 1.0, views.span_m)
     span_sigma_m = np.hypot(views.range_m * beam_step_rad / np.sqrt(6.0), SPAN_FLOOR_M)
     length, width, prior, known = _class_sizes(views)
-    length, width, prior = length[:, :, None], width[:, :, None], prior[:, :, None]
     theta, aspect_weight = _aspects(views)
     shown_m, along, across = _tabulated(theta, views.range_m, beam_step_rad)
     if known.any():  # a BSM's size: computed directly
         direct = _shown(
-            length[known], width[known], theta[known, None, :], views.range_m[known], beam_step_rad
+            length[known][:, :, None],
+            width[known][:, :, None],
+            theta[known, None, :],
+            views.range_m[known],
+            beam_step_rad,
         )
         for table, value in zip((shown_m, along, across), direct, strict=True):
             table[known] = value
-    full, partial = _likelihood(span_m, shown_m, span_sigma_m)
-    p_along, p_along_var, p_across_var = _partial_views(
-        length, width, theta[:, None, :], span_m, shown_m, along
-    )
-    hypothesis = prior * aspect_weight[:, None, :]
-    w_full = full * hypothesis
-    w_part = partial * hypothesis
+    w_full, w_part, w_all, p_along, p_along_var, p_across_var = centre_core.weights(
+        span_m, span_sigma_m, shown_m, along, length, width, theta, prior, aspect_weight, OCCLUDED_SHARE,
+        (1 - OCCLUDED_SHARE) / np.sqrt(2 * np.pi),
+    )  # fmt: skip
     total = np.maximum(np.einsum("kca->k", w_full) + np.einsum("kca->k", w_part), 1e-300)
-    w_all = w_full + w_part
     along_mean = (np.einsum("kca,kca->k", w_full, along) + np.einsum("kca,kca->k", w_part, p_along)) / total
     along_ms = np.einsum("kca,kca,kca->k", w_full, along, along) + np.einsum(
         "kca,kca,kca->k", w_part, p_along, p_along

@@ -146,3 +146,63 @@ def test_the_class_table_is_kept_on_disk_and_rebuilt_when_unreadable(tmp_path, m
     centre._class_table.cache_clear()
     np.testing.assert_array_equal(centre._class_table(step), built)
     centre._class_table.cache_clear()
+
+
+def _numpy_arrays(views, beam_step_rad):
+    """The compiled per-hypothesis arrays (desim.perception.centre_core) written as numpy array code."""
+    span_m = np.where(np.isnan(views.span_m), 1.0, views.span_m)
+    sigma = np.hypot(views.range_m * beam_step_rad / np.sqrt(6.0), centre.SPAN_FLOOR_M)
+    length, width, prior, _ = centre._class_sizes(views)
+    length, width, prior = length[:, :, None], width[:, :, None], prior[:, :, None]
+    theta, aspect_weight = centre._aspects(views)
+    n_r, n_a = len(centre.RANGE_NODES_M), centre.ASPECT_NODES
+    folded = theta - np.pi * np.rint(theta / np.pi)
+    x = np.abs(folded) * ((n_a - 1) / (np.pi / 2))
+    i = np.minimum(x.astype(np.intp), n_a - 2)
+    r0, r1 = centre.RANGE_NODES_M[0], centre.RANGE_NODES_M[-1]
+    y = np.log(np.clip(views.range_m, r0, r1) / r0) * ((n_r - 1) / np.log(r1 / r0))
+    j = np.minimum(y.astype(np.intp), n_r - 2)
+    fx, fy = (x - i)[:, None, :], (y - j)[:, None, None]
+    node = (((np.arange(len(centre.CLASSES)) * n_r)[None, :] + j[:, None]) * n_a)[:, :, None] + i[:, None, :]
+    shown = []
+    for t in centre._class_table(beam_step_rad):
+        near, far = np.take(t, node), np.take(t, node + n_a)
+        near += (np.take(t, node + 1) - near) * fx
+        far += (np.take(t, node + n_a + 1) - far) * fx
+        shown.append(near + (far - near) * fy)
+    shown[2] *= np.where(folded < 0, -1.0, 1.0)[:, None, :]
+    s, f = span_m[:, None, None], shown[0]
+    sig = np.sqrt(np.gradient(f, axis=2) ** 2 / 12.0 + (sigma**2)[:, None, None])
+    full = np.exp(-0.5 * ((s - f) / sig) ** 2) / sig * ((1 - centre.OCCLUDED_SHARE) / np.sqrt(2 * np.pi))
+    partial = np.where(s < f, centre.OCCLUDED_SHARE / np.maximum(f, 1e-9), 0.0)
+    hypothesis = prior * aspect_weight[:, None, :]
+    a = length * (np.abs(np.cos(theta[:, None, :])) / 2)
+    b = width * (np.abs(np.sin(theta[:, None, :])) / 2)
+    seen = np.clip(s / np.maximum(f, 1e-9), 0.0, 1.0)
+    p_along = (shown[1] - np.minimum(a, b)) * seen + np.minimum(a, b)
+    along_var = (np.maximum(a, b) * (1.0 - seen)) ** 2 / 3.0
+    across_var = ((1.0 - seen) * f) ** 2 / 12.0
+    w_full, w_part = full * hypothesis, partial * hypothesis
+    return shown, (w_full, w_part, w_full + w_part, p_along, along_var, across_var)
+
+
+@pytest.mark.parametrize("moving", [True, False])
+def test_the_compiled_hypothesis_arrays_equal_the_array_code(moving):
+    """centre_core's tabulated offsets and hypothesis weights are those of numpy array code, within a few
+    units in the last place (the same operations; numpy may fold some differently), on scanned views."""
+    scans = _scans(np.random.default_rng(21 + moving), 300, moving=moving)
+    views = centre.Views(*(np.concatenate(field) for field in zip(*(v for v, _ in scans), strict=True)))
+    shown, weights = _numpy_arrays(views, STEP_RAD)
+    theta, aspect_weight = centre._aspects(views)
+    compiled_shown = centre._tabulated(theta, views.range_m, STEP_RAD)
+    for got, want in zip(compiled_shown, shown, strict=True):
+        np.testing.assert_array_equal(got, want)
+    length, width, prior, _ = centre._class_sizes(views)
+    span_m = np.where(np.isnan(views.span_m), 1.0, views.span_m)
+    sigma = np.hypot(views.range_m * STEP_RAD / np.sqrt(6.0), centre.SPAN_FLOOR_M)
+    got = centre.centre_core.weights(
+        span_m, sigma, compiled_shown[0], compiled_shown[1], length, width, theta, prior, aspect_weight,
+        centre.OCCLUDED_SHARE, (1 - centre.OCCLUDED_SHARE) / np.sqrt(2 * np.pi),
+    )  # fmt: skip
+    for g, w in zip(got, weights, strict=True):
+        np.testing.assert_allclose(g, w, rtol=1e-13, atol=1e-300)

@@ -1,0 +1,97 @@
+"""The centre model's per-hypothesis arrays, compiled (numba): one pass over (track, class, aspect).
+
+The (k, c, a) arrays of desim.perception.centre (k tracks of every AV, c classes, a aspects: ~75,000
+elements at 200 vehicles) took some forty numpy calls per LIDAR frame, each a pass over memory; these
+passes do the same float64 operations element by element in the same order (no fused multiply-adds), so
+the results are identical. The moments over the hypotheses (sums) stay in numpy (desim.perception.centre).
+"""
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def tabulated(theta, range_m, table, n_classes, n_r, n_a, r0_m, r1_m, x_scale, y_scale):
+    """`_shown` (span, along and across offset) of every class at aspects theta (k, a) and ranges range_m
+    (k,), bilinear in the flat class table's rows (3, classes x ranges x aspects: aspect, then log range)
+    from the aspect folded onto 0-90 deg (across mirrored for negative folded aspects). x_scale: aspect
+    nodes per radian; y_scale: range nodes per unit of log(range / r0_m)."""
+    k, a = theta.shape
+    out = np.empty((3, k, n_classes, a))
+    for t in range(k):
+        y = np.log(min(max(range_m[t], r0_m), r1_m) / r0_m)
+        y *= y_scale
+        j = min(int(y), n_r - 2)
+        fy = y - j
+        for q in range(a):
+            folded = theta[t, q] - np.pi * np.rint(theta[t, q] / np.pi)
+            x = np.abs(folded) * x_scale
+            i = min(int(x), n_a - 2)
+            fx = x - i
+            sign = -1.0 if folded < 0 else 1.0
+            for c in range(n_classes):
+                node = (c * n_r + j) * n_a + i
+                for r in range(3):
+                    row = table[r]
+                    near, far = row[node], row[node + n_a]
+                    near += (row[node + 1] - near) * fx
+                    far += (row[node + n_a + 1] - far) * fx
+                    near += (far - near) * fy
+                    out[r, t, c, q] = near * sign if r == 2 else near
+    return out
+
+
+@numba.njit(cache=True)
+def weights(span_m, span_sigma_m, shown_m, along_m, length_m, width_m, theta, prior, aspect_weight,
+            occluded_share, full_scale):  # fmt: skip
+    """Per (track, class, aspect): the full and partial views' weights (likelihood of the measured span
+    times the hypothesis's prior), their sum, and the partial view's along offset and the variances of
+    its along and across offsets (desim.perception.centre: `_likelihood`, `_partial_views`). full_scale:
+    (1 - occluded_share) / sqrt(2 pi)."""
+    k, n_c, n_a = shown_m.shape
+    out = np.empty((6, k, n_c, n_a))
+    w_full, w_part, w_all, p_along, along_var, across_var = out[0], out[1], out[2], out[3], out[4], out[5]
+    for t in range(k):
+        s = span_m[t]
+        sigma2 = span_sigma_m[t] * span_sigma_m[t]
+        for c in range(n_c):
+            for q in range(n_a):
+                f = shown_m[t, c]
+                if q == 0:  # np.gradient along the aspects: one-sided at the ends, central inside
+                    g = (f[1] - f[0]) / 1.0
+                elif q == n_a - 1:
+                    g = (f[n_a - 1] - f[n_a - 2]) / 1.0
+                else:
+                    g = (f[q + 1] - f[q - 1]) / 2.0
+                sig = g * g
+                sig /= 12.0
+                sig += sigma2
+                sig = np.sqrt(sig)
+                shown = f[q]
+                z = s - shown
+                z /= sig
+                z *= z
+                z *= -0.5
+                full = np.exp(z)
+                full /= sig
+                full *= full_scale
+                partial = occluded_share / max(shown, 1e-9) if s < shown else 0.0
+                hypothesis = prior[t, c] * aspect_weight[t, q]
+                w_full[t, c, q] = full * hypothesis
+                w_part[t, c, q] = partial * hypothesis
+                w_all[t, c, q] = w_full[t, c, q] + w_part[t, c, q]
+                ca = length_m[t, c] * (np.abs(np.cos(theta[t, q])) / 2)
+                cb = width_m[t, c] * (np.abs(np.sin(theta[t, q])) / 2)
+                middle, half_depth = min(ca, cb), max(ca, cb)
+                seen = min(max(s / max(shown, 1e-9), 0.0), 1.0)
+                hidden = 1.0 - seen
+                p = along_m[t, c, q] - middle
+                p *= seen
+                p += middle
+                p_along[t, c, q] = p
+                half_depth *= hidden
+                along_var[t, c, q] = half_depth * half_depth / 3.0
+                v = hidden * shown
+                v *= v
+                across_var[t, c, q] = v / 12.0
+    return out
