@@ -26,6 +26,35 @@ def channel_cfg(number=178, **overrides) -> ChannelSection:
     return ChannelSection(**{**base, **overrides})
 
 
+def moving_devices(n: int, rng, *, road_m: float = 10_000.0, accel_mps2=(-9.0, 3.0), sch=None) -> DeviceTable:
+    """n vehicles on road_m x 40 m at random headings and speeds 0-40 m/s (a tenth standing), accelerating
+    or braking uniformly in accel_mps2 (some stop within the step); `sch(i)`: whether device i has a
+    service-channel radio (default: all)."""
+    world = World()
+    ids = [f"v{i}" for i in range(n)]
+    for vid in ids:
+        world.depart(vid, length_m=4.5, width_m=1.8)
+    speed = rng.uniform(0.0, 40.0, n)
+    speed[: n // 10] = 0.0
+    world.update(
+        VehicleStates(
+            0.0,
+            ids,
+            np.column_stack((rng.uniform(0, road_m, n), rng.uniform(-20, 20, n))),
+            rng.uniform(0, 360, n),
+            speed,
+            rng.uniform(*accel_mps2, n),
+            np.zeros(n, np.int16),
+            ["e_0"] * n,
+            np.zeros(n),
+        )
+    )
+    devices = DeviceTable(world)
+    for i, vid in enumerate(ids):
+        devices.add(vid, 0.0, True if sch is None else sch(i), CONTINUOUS)
+    return devices
+
+
 class Harness:
     def __init__(self, positions_m, access=None, cch=None, sch=None, seed=1, length_m=0.0, *, mac="legacy"):
         """`mac`: "legacy" (desim.net.mac) or "edca" / "dcf" (desim.net.edca with that contention)."""

@@ -9,10 +9,8 @@ import pytest
 import desim.net.medium as medium_module
 from desim.config import ModelSpec
 from desim.kernel import Kernel
-from desim.net.devices import CONTINUOUS, DeviceTable
 from desim.net.medium import Channel, Medium
-from desim.world import VehicleStates, World
-from tests.unit.net.harness import channel_cfg
+from tests.unit.net.harness import channel_cfg, moving_devices
 
 MODELS = [
     ("two_ray_interference", {}, "lognormal", "nakagami", {}),
@@ -24,34 +22,6 @@ MODELS = [
     ("tgpp_urban", {"los": False}, "lognormal", "rayleigh", {}),
     ("tgpp_highway_los", {}, "no_shadowing", "nakagami", {}),
 ]  # fmt: skip
-
-
-def moving_devices(n: int, rng: np.random.Generator) -> DeviceTable:
-    """n vehicles on 3 km at speeds 0-40 m/s, accelerating or braking (some stop within the step); a tenth
-    without a service-channel radio."""
-    world = World()
-    ids = [f"v{i}" for i in range(n)]
-    for vid in ids:
-        world.depart(vid, length_m=4.5, width_m=1.8)
-    speed = rng.uniform(0.0, 40.0, n)
-    speed[: n // 10] = 0.0
-    world.update(
-        VehicleStates(
-            0.0,
-            ids,
-            np.column_stack((rng.uniform(0, 3000, n), rng.uniform(-20, 20, n))),
-            rng.uniform(0, 360, n),
-            speed,
-            rng.uniform(-60.0, 3.0, n),
-            np.zeros(n, np.int16),
-            ["e_0"] * n,
-            np.zeros(n),
-        )
-    )
-    devices = DeviceTable(world)
-    for i, vid in enumerate(ids):
-        devices.add(vid, 0.0, i % 10 != 3, CONTINUOUS)
-    return devices
 
 
 def links(kind, cfg, devices, sender, t_s, compiled: bool):
@@ -70,7 +40,8 @@ def test_compiled_links_equal_the_array_links(models, indexed, monkeypatch):
     if indexed:
         monkeypatch.setattr(medium_module, "INDEXED_LISTENERS", 50)
     rng = np.random.default_rng(7)
-    devices = moving_devices(300, rng)
+    # 3 km, braking hard enough that some stop within the step; a tenth without a service-channel radio
+    devices = moving_devices(300, rng, road_m=3000.0, accel_mps2=(-60.0, 3.0), sch=lambda i: i % 10 != 3)
     for kind, number in (("cch", 178), ("sch", 172)):
         cfg = channel_cfg(
             number,

@@ -4,35 +4,8 @@ candidates."""
 
 import numpy as np
 
-from desim.net.devices import CONTINUOUS, DeviceTable
 from desim.net.listeners import Listeners
-from desim.world import VehicleStates, World
-
-
-def moving_devices(n: int, rng: np.random.Generator) -> DeviceTable:
-    world = World()
-    ids = [f"v{i}" for i in range(n)]
-    for vid in ids:
-        world.depart(vid, length_m=4.5, width_m=1.8)
-    speed = rng.uniform(0.0, 40.0, n)
-    speed[: n // 10] = 0.0
-    world.update(
-        VehicleStates(
-            0.0,
-            ids,
-            np.column_stack((rng.uniform(0, 10_000, n), rng.uniform(-20, 20, n))),
-            rng.uniform(0, 360, n),
-            speed,
-            rng.uniform(-9.0, 3.0, n),
-            np.zeros(n, np.int16),
-            ["e_0"] * n,
-            np.zeros(n),
-        )
-    )
-    devices = DeviceTable(world)
-    for vid in ids:
-        devices.add(vid, 0.0, True, CONTINUOUS)
-    return devices
+from tests.unit.net.harness import moving_devices
 
 
 def test_index_finds_every_listener_in_range_during_the_step():
