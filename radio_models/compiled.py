@@ -6,8 +6,9 @@ element). A shadowing model's `compiled` (code, sigma) and a fading model's (cod
 draw from a numpy Generator's own stream inside compiled code (`stream(rng)`: its bit generator's state
 and functions, as numba's own Generator support uses them): `shadowing_db` and `fading_gains` give the
 values and leave the stream where `sample_links_db` and `sample_gain` would (radio_models.contract checks
-both). One compiled call instead of the dozen array operations and rng calls of the models on a frame's
-60-200 links (each ~1 us; issue 13).
+both). `interp` and `table_success` are the ns3_table error rate's interpolation and a frame's success
+(radio_models.error_rate.Ns3TableErrorRate.compiled_tables). One compiled call instead of the dozen array
+operations and rng calls of the models on a frame's 60-200 links (each ~1 us; issue 13).
 """
 
 import ctypes

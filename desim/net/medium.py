@@ -12,9 +12,10 @@ desim.net.error_reception says. Receivers beyond the candidate range are not eva
 range keeps everything down to 6 dB below the noise floor).
 
 Cost: the listeners of each channel and their motion are cached per World step, so a frame costs one
-extrapolation to its start instant (desim.geometry.Motion); position-free shadowing (`sample_links_db`)
-needs no coordinates; a reception model offering `min_power_dbm` decides mean and faded power by one
-comparison each; busy time is a plain addition when no other frame is on the air.
+extrapolation to its start instant (desim.geometry.Motion); with models that have compiled forms
+(radio_models.compiled) a frame's links are one compiled pass with its draws taken from the channel's
+stream inside it (desim.net.medium_core.frame_links), other models take the array path (`_array_links`);
+a reception model offering `min_power_dbm` decides mean and faded power by one comparison each.
 """
 
 from dataclasses import dataclass
@@ -49,8 +50,7 @@ SPEED_OF_LIGHT_MPS = 299_792_458.0
 DB_TO_NEPER = float(np.log(10.0) / 10.0)
 """exp(P * ln 10 / 10) = 10^(P / 10): dBm to mW."""
 TEN = constant(10.0)
-MIN_GAIN = constant(1e-30)
-"""Fading gains are floored here before taking dB (-300 dB)."""
+MIN_GAIN = constant(medium_core.MIN_GAIN)
 
 
 @dataclass(slots=True)
