@@ -113,6 +113,22 @@ def _quantiles(hist: np.ndarray, edges: np.ndarray) -> list[float] | None:
     return [round(float(edges[np.searchsorted(cdf, q) + 1]), 3) for q in (0.1, 0.5, 0.9)]
 
 
+BRUTE_FORCE_PAIRS = 20_000
+"""Up to this many (track, vehicle) pairs the candidates of `near_pairs` come from all pairs at once, beyond
+from k-d trees (cheaper there; two trees cost ~40 us even for a handful of points: measured 2026-12-18)."""
+
+
+def near_pairs(xy: np.ndarray, centres: np.ndarray, reach_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """(i, j) index pairs of points xy (n, 2) and centres (m, 2) at most about reach_m apart: every pair
+    within reach_m, and possibly some a hair beyond (1e-9 relative), which callers gate more finely."""
+    if len(xy) * len(centres) <= BRUTE_FORCE_PAIRS:
+        gap = xy[:, None, :] - centres[None, :, :]
+        i, j = np.nonzero(np.hypot(gap[..., 0], gap[..., 1]) <= reach_m * (1.0 + 1e-9))
+        return i, j
+    pairs = cKDTree(xy).sparse_distance_matrix(cKDTree(centres), reach_m, output_type="ndarray")
+    return pairs["i"].astype(int), pairs["j"].astype(int)
+
+
 class TrackConsistency:
     """Sensing-schedule handler (after perception): grades the fresh tracks; summary keys `track_*`."""
 
@@ -148,8 +164,7 @@ class TrackConsistency:
         AV's own box left out; candidates from a k-d tree (no pass over every track and vehicle)."""
         w = self.world
         reach_m = self.gate_m + 0.5 * float(np.hypot(w.length_m, w.width_m).max())  # box corner + gate
-        pairs = cKDTree(xy).sparse_distance_matrix(cKDTree(centres), reach_m, output_type="ndarray")
-        t, v = pairs["i"].astype(int), pairs["j"].astype(int)
+        t, v = near_pairs(xy, centres, reach_m)
         gap_m = box_distance_pairs_m(xy[t], centres[v], w.heading_rad[v], w.length_m[v], w.width_m[v])
         keep = (gap_m <= self.gate_m) & (v != av[t])  # an AV's own box is never a target
         order = np.lexsort((v[keep], t[keep]))
