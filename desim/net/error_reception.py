@@ -274,10 +274,10 @@ def _decode_chunked(t_start_s, t_end_s, signal_s, data_s, starts, ends, powers, 
             continue
         data = lo >= data_s
         bits = data_bits_per_s * (hi - lo) if data else header_bits * (hi - lo) / (data_s - signal_s)
+        xp, fp = (xp1, fp1) if data else (xp0, fp0)
         for i in range(n):
             if locked[i]:
                 sinr_db = 10.0 * np.log10(rx_mw[i] / (noise_mw + interference[i]))
-                xp, fp = (xp1, fp1) if data else (xp0, fp0)
                 success[i] *= np.exp(bits * compiled.interp(sinr_db, xp, fp, floor, 0.0))
     outcome = np.full(n, COLLISION, np.int8)
     worst_db = np.empty(n)  # 10 log10(rx / (noise + I)) falls as I grows: its lowest is at the largest I
