@@ -32,7 +32,7 @@ class DsrcPath:
         self._mpdu_bytes: dict[tuple[str, int], int] = {}
         """(class, payload bytes) -> MPDU bytes: a run has few sizes."""
         edca = any(ch.cfg.mac == "edca" for ch in channels.values())
-        self.cca = Cca.of_channels(channels, now=lambda: kernel.now) if edca else None
+        self.cca = Cca.of_channels(channels) if edca else None
         self.medium = Medium(kernel, devices, channels, out, cca=self.cca)
         self.macs = {kind: self._mac(kind, ch, rngs, tap) for kind, ch in channels.items()}
 

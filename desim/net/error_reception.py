@@ -42,64 +42,10 @@ CAPTURE_WINDOW_S = PREAMBLE_US / 1e6
 """Frame capture switches to a frame that starts within the locked frame's preamble (10 MHz: 32 us)."""
 
 depends_on(__file__, compiled.__file__)
-NO_FRAMES_MW, NO_SENDERS, NO_FLAGS = np.zeros((0, 0)), np.zeros(0, np.int64), np.zeros(0, bool)
-"""`_lock`'s inputs for a frame alone on the air."""
-
-
-def powers_mw(candidates: np.ndarray, frames) -> np.ndarray:
-    """(frames, candidates) power (mW) of each frame at each candidate device (ascending indices; 0 where
-    a frame began before the device): one gather per frame when every candidate was a device at its start."""
-    out = np.zeros((len(frames), len(candidates)))
-    if not frames:
-        return out
-    top = candidates[-1] if len(candidates) else -1
-    for row, o in enumerate(frames):
-        if top < len(o.power_mw):
-            o.power_mw.take(candidates, out=out[row])
-        else:
-            inside = candidates < len(o.power_mw)
-            out[row, inside] = o.power_mw[candidates[inside]]
-    return out
-
-
-def interference_mw(candidates: np.ndarray, frames) -> np.ndarray:
-    """Summed power (mW) of `frames` at each candidate device, added frame by frame in their order."""
-    total = np.zeros(len(candidates))
-    for row in powers_mw(candidates, frames):
-        total += row
-    return total
-
-
-def lock_at_start(channel, tx, on_air: list) -> None:
-    """Detection and lock of a frame starting now: sets tx.detectable, tx.locked and tx.busy (bool per
-    candidate), the locks it takes from frames on the air (their `locked`) and the channel's per-device
-    lock. The per-candidate work is one compiled pass (`_lock`); only a lock that may be given up to it
-    (a frame on the air within the preamble-detection or capture window) goes through `_release`."""
-    cand, model = tx.candidates, channel.reception
-    released = competed = None
-    if on_air:
-        margin_db = model.capture_margin_db
-        window_s = PREAMBLE_DETECTION_S if margin_db is None else max(PREAMBLE_DETECTION_S, CAPTURE_WINDOW_S)
-        if any(tx.t_start_s - o.t_start_s <= window_s for o in on_air):
-            held = channel.locked_until_s[cand] > tx.t_start_s
-            if held.any():
-                released, competed = _release(channel, tx, held, on_air)
-    if not on_air:  # alone on the air: nothing to sum, none released
-        others_mw, senders, released = NO_FRAMES_MW, NO_SENDERS, NO_FLAGS
-        competed = NO_FLAGS
-    else:
-        others_mw, senders = powers_mw(cand, on_air), np.array([o.frame.device for o in on_air], np.int64)
-        if released is None:
-            released = competed = np.zeros(len(cand), bool)
-    tx.detectable, tx.locked, tx.busy = _lock(
-        tx.rx_dbm, cand, channel.noise_dbm, channel.noise_mw, model.detect_dbm, model.detect_snr_db,
-        others_mw, senders, released, competed, channel.locked_until_s, channel.lock_tx, tx.t_start_s,
-        tx.t_end_s, tx.tx_id,
-    )  # fmt: skip
 
 
 @numba.njit(cache=True)
-def _lock(rx_dbm, candidates, noise_dbm, noise_mw, detect_dbm, detect_snr_db, on_air_mw, on_air_senders,
+def lock_pass(rx_dbm, candidates, noise_dbm, noise_mw, detect_dbm, detect_snr_db, on_air_mw, on_air_senders,
           released, competed, locked_until_s, lock_tx, t_start_s, t_end_s, tx_id):  # fmt: skip
     """Per candidate: whether it detects the frame without others (power and SNR against noise, the
     ErrorRateModel thresholds), whether it locks on it and whether it is busy (locked on another frame it
@@ -140,64 +86,24 @@ def _lock(rx_dbm, candidates, noise_dbm, noise_mw, detect_dbm, detect_snr_db, on
     return flags
 
 
-def _release(channel, tx, held: np.ndarray, on_air: list) -> tuple[np.ndarray, np.ndarray]:
-    """Per candidate (`held`: it is locked on a frame on the air): whether its lock on an earlier frame ends
-    now (module docstring: preamble detection and capture; those frames lose the candidate, their `locked`
-    is cleared), and whether this frame competed with that frame's preamble (lost to it: a collision, not a
-    busy receiver)."""
-    cand = tx.candidates
-    released, competed = np.zeros(len(cand), bool), np.zeros(len(cand), bool)
-    margin_db = channel.reception.capture_margin_db
-    lock_tx = channel.lock_tx[cand]
-    for o in on_air:
-        age_s = tx.t_start_s - o.t_start_s
-        if age_s > PREAMBLE_DETECTION_S and (margin_db is None or age_s > CAPTURE_WINDOW_S):
-            continue
-        idx = (held & (lock_tx == o.tx_id)).nonzero()[0]
-        if not len(idx):
-            continue
-        old_mw, new_mw = o.power_mw[cand[idx]], tx.power_mw[cand[idx]]
-        if age_s <= PREAMBLE_DETECTION_S:
-            competed[idx] = True
-            others_mw = channel.noise_mw + interference_mw(cand[idx], [x for x in on_air if x is not o])
-            old_snr_db = 10.0 * np.log10(old_mw / (others_mw + new_mw))
-            gives_up = (new_mw > old_mw) | ~channel.reception.detected(10.0 * np.log10(old_mw), old_snr_db)
-        else:
-            gives_up = new_mw >= old_mw * 10.0 ** (margin_db / 10.0)
-        idx = idx[gives_up]
-        released[idx] = True
-        o.locked[o.candidates.searchsorted(cand[idx])] = False
-    return released, competed
-
-
-def decode_at_end(channel, tx, overlapping: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(outcome code, lowest chunk SINR dB, below sensitivity) per candidate of an ended frame; the medium
-    applies the receivers' state (channel interval, half duplex) and then below sensitivity over it.
-    Only the locked candidates are decoded (one draw each)."""
+def decode_at_end(channel, tx, overlapping: list[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(outcome code, lowest chunk SINR dB, below sensitivity) per candidate of an ended frame decoded by a
+    model without compiled tables (`overlapping`: the air's slots of the frames overlapping it; a table
+    model decodes in desim.net.air_core.end_frame); the medium applies the receivers' state (channel
+    interval, half duplex) and then below sensitivity over it. Only the locked candidates are decoded
+    (one draw each)."""
     model, rate = channel.reception, channel.cfg.rate_mbps
     data_bits = 8 * tx.frame.mpdu_bytes + SERVICE_BITS + TAIL_BITS  # [IEEE 802.11-2016 17.3.5]
-    tables = getattr(model, "compiled_tables", None)
-    if tables is not None:  # one compiled pass with the model's tables and the channel's stream
-        if overlapping:
-            outcome, worst_db = _decode_chunked(
-                *_chunk_inputs(channel, tx, overlapping), tx.rx_dbm, channel.noise_dbm, tx.locked, tx.busy,
-                float(SIGNAL_BITS), float(data_bits), *tables(rate), channel.stream,
-            )  # fmt: skip
-        else:
-            outcome, worst_db = _decode_alone(
-                tx.rx_dbm, channel.noise_dbm, tx.locked, tx.busy, float(SIGNAL_BITS), float(data_bits),
-                *tables(rate), channel.stream,
-            )  # fmt: skip
-        return outcome, worst_db, ~tx.detectable
-    locked = tx.locked.nonzero()[0]
+    detectable, locked, busy = tx.flags()
+    locked = locked.nonzero()[0]
     snr_db = tx.rx_dbm - channel.noise_dbm
     if overlapping:
         success, alone, worst_db = _chunked(channel, tx, overlapping, locked, data_bits, snr_db[locked])
     else:
         alone = model.frame_success(snr_db[locked], data_bits, rate)
         success, worst_db = alone, snr_db
-    outcome = _outcomes(tx.busy, locked, channel.rng.random(len(locked)), success, alone)
-    return outcome, worst_db, ~tx.detectable  # not detectable even without others
+    outcome = _outcomes(busy, locked, channel.rng.random(len(locked)), success, alone)
+    return outcome, worst_db, ~detectable  # not detectable even without others
 
 
 def _chunked(
@@ -217,14 +123,15 @@ def _chunked(
     return _product(signal[:-1], data[:-1]), signal[-1] * data[-1], worst_db
 
 
-def _chunk_inputs(channel, tx, overlapping: list) -> tuple:
-    """What the chunked passes take of a frame and the frames overlapping it: its start and end, its SIGNAL
-    field's and data's starts, their starts and ends, their power at its candidates, its power (mW), the
-    noise (mW)."""
-    times = np.array([(o.t_start_s, o.t_end_s) for o in overlapping])
+def _chunk_inputs(channel, tx, overlapping: list[int]) -> tuple:
+    """What the chunked pass takes of a frame and the frames overlapping it (the air's slots): its start and
+    end, its SIGNAL field's and data's starts, their starts and ends, their power at its candidates, its
+    power (mW), the noise (mW)."""
+    air = channel.air
+    times = air.times[overlapping]
     return (
         tx.t_start_s, tx.t_end_s, tx.t_start_s + SIGNAL_START_S, tx.t_start_s + HEADER_S,
-        times[:, 0].copy(), times[:, 1].copy(), powers_mw(tx.candidates, overlapping),
+        times[:, 0].copy(), times[:, 1].copy(), air.power_mw[overlapping][:, tx.candidates],
         np.power(10.0, tx.rx_dbm / 10.0), channel.noise_mw,
     )  # fmt: skip
 
@@ -252,7 +159,7 @@ def _interference(lo, hi, starts, ends, powers, out):
 
 
 @numba.njit(cache=True)
-def _decode_chunked(t_start_s, t_end_s, signal_s, data_s, starts, ends, powers, rx_mw, noise_mw, rx_dbm,
+def decode_chunked(t_start_s, t_end_s, signal_s, data_s, starts, ends, powers, rx_mw, noise_mw, rx_dbm,
                     noise_dbm, locked, busy, header_bits, payload_bits, xp0, fp0, xp1, fp1, floor,
                     stream):  # fmt: skip
     """`decode_at_end` of an overlapped frame with a table model, in one pass over its chunks (those of
@@ -360,7 +267,7 @@ def _product(signal, data):
 
 
 @numba.njit(cache=True)
-def _decode_alone(
+def decode_alone(
     rx_dbm, noise_dbm, locked, busy, header_bits, payload_bits, xp0, fp0, xp1, fp1, floor, stream
 ):
     """`decode_at_end` of a frame alone on the air with a table model (radio_models.compiled.table_success):

@@ -15,7 +15,10 @@ Cost: the listeners of each channel and their motion are cached per World step, 
 extrapolation to its start instant (desim.geometry.Motion); with models that have compiled forms
 (radio_models.compiled) a frame's links are one compiled pass with its draws taken from the channel's
 stream inside it (desim.net.medium_core.frame_links), other models take the array path (`_array_links`);
-a reception model offering `min_power_dbm` decides mean and faded power by one comparison each.
+the frames that may overlap are arrays (desim.net.air), so a frame's lock, busy time and CCA change at
+its start, and its decoding (table models), receivers' state and CCA change at its end, are one compiled
+pass each (desim.net.air_core); a reception model offering `min_power_dbm` decides mean and faded power
+by one comparison each.
 """
 
 from dataclasses import dataclass
@@ -26,24 +29,19 @@ import radio_models
 from desim.config import ChannelSection
 from desim.geometry import as_xy
 from desim.kernel.env import Kernel, Priority
-from desim.net import medium_core
+from desim.net import air_core, medium_core
+from desim.net.air import Air
 from desim.net.batches import Aired
-from desim.net.cca import NoCca
 from desim.net.devices import ALTERNATING, DeviceTable
-from desim.net.error_reception import decode_at_end, lock_at_start
-from desim.net.frames import (
-    BELOW_SENSITIVITY,
-    CHANNEL_INTERVAL,
-    HALF_DUPLEX,
-    OUT_OF_RANGE,
-    Frame,
-)
+from desim.net.error_reception import decode_at_end
+from desim.net.frames import Frame
 from desim.net.listeners import INDEXED_LISTENERS, Listeners
 from desim.net.step_reception import decide_by_steps
 from radio_models import compiled, wave1609
 from radio_models.derived import constant
-from radio_models.error_rate import ErrorRateModel
-from radio_models.phy80211p import dbm_to_mw, thermal_noise_dbm
+from radio_models.error_rate import SIGNAL_BITS, ErrorRateModel
+from radio_models.mac80211p import EIFS_EXTRA_US
+from radio_models.phy80211p import SERVICE_BITS, TAIL_BITS, dbm_to_mw, thermal_noise_dbm
 from radio_models.shadowing import count_blockers
 
 SPEED_OF_LIGHT_MPS = 299_792_458.0
@@ -51,11 +49,15 @@ DB_TO_NEPER = float(np.log(10.0) / 10.0)
 """exp(P * ln 10 / 10) = 10^(P / 10): dBm to mW."""
 TEN = constant(10.0)
 MIN_GAIN = constant(medium_core.MIN_GAIN)
+NO_ROWS, NO_IROWS, NO_BUSY = np.zeros((4, 0)), np.zeros((3, 0), np.int32), np.zeros(0, bool)
+"""What the compiled passes take for a channel without CCA state (the legacy MAC), and for no
+alternating receivers."""
 
 
 @dataclass(slots=True)
 class Transmission:
-    """One frame on the air and what every candidate receiver got of it."""
+    """One frame on the air and its links to every candidate receiver; what the air keeps of it (power at
+    every device, reception flags) is in its channel's `air` at `slot` while it may overlap others."""
 
     tx_id: int
     frame: Frame
@@ -66,12 +68,12 @@ class Transmission:
     distance_m: np.ndarray
     mean_rx_dbm: np.ndarray  # path loss and shadowing, no fading
     rx_dbm: np.ndarray  # with fading
-    power_mw: np.ndarray  # dense over devices (0 where not a candidate), for interference
+    slot: int  # in channel.air
     any_alternating: bool = True  # whether a candidate may be a 1609.4 alternating device
-    end_event: object = None  # the kernel event at t_end_s
-    locked: np.ndarray | None = None  # error-rate reception: candidates locked on this frame
-    busy: np.ndarray | None = None  # error-rate reception: candidates locked on another frame at its start
-    detectable: np.ndarray | None = None  # error-rate reception: candidates that detect it without others
+
+    def flags(self) -> np.ndarray:
+        """(3, candidates) detectable, locked, busy (error-rate reception; a view of the air's)."""
+        return self.channel.air.flags[self.slot, :, : len(self.candidates)]
 
 
 def _faded_dbm(channel: "Channel", distance_m: np.ndarray, mean_rx_dbm: np.ndarray) -> np.ndarray:
@@ -85,7 +87,7 @@ def _faded_dbm(channel: "Channel", distance_m: np.ndarray, mean_rx_dbm: np.ndarr
 
 
 class Channel:
-    """One DSRC channel's models, recent transmissions and busy-time accounting."""
+    """One DSRC channel's models, the frames on its air and its busy-time accounting."""
 
     def __init__(self, kind: str, cfg: ChannelSection, rng: np.random.Generator):
         self.kind, self.cfg, self.rng = kind, cfg, rng
@@ -103,22 +105,30 @@ class Channel:
         self.error_rate = isinstance(self.reception, ErrorRateModel)
         """Decide by error rate and receiver state (desim.net.error_reception), else by the model's
         `received` on mean and faded power."""
-        self.locked_until_s = np.zeros(0)
-        """Error-rate reception: end of the frame each device is locked on."""
         self.lock_tx = np.zeros(0, np.int64)
         """Error-rate reception: tx_id of the frame each device is locked on (-1: none)."""
         floor = getattr(self.reception, "floor_dbm", None)
         self.floor_mw = 0.0 if floor is None else dbm_to_mw(floor)
         """Frames weaker than this at a receiver have no power there (not seen)."""
         self.blockage = radio_models.create("vehicle_blockage") if cfg.vehicle_blockage else None
-        self.compiled_links = (
+        compiled_links = (
             getattr(self.pathloss, "compiled", None) is not None
             and hasattr(self.shadowing, "compiled")
             and hasattr(self.fading, "compiled")
             and self.blockage is None
         )
-        """Whether a frame's links are evaluated in one compiled pass (Medium._compiled_links): models with
-        compiled forms (radio_models.compiled: they need no positions), no blockage."""
+        self.link_models = (
+            (*self.pathloss.compiled, *self.shadowing.compiled, *self.fading.compiled)
+            if compiled_links
+            else None
+        )
+        """The models' compiled forms (radio_models.compiled: they need no positions), when a frame's links
+        are evaluated in one compiled pass (Medium._compiled_links): no blockage; None: the array path."""
+        tables = getattr(self.reception, "compiled_tables", None) if self.error_rate else None
+        self.decode_tables = None if tables is None else tables(cfg.rate_mbps)
+        """A table model's compiled form (decoded in desim.net.air_core.end_frame); None: the array path."""
+        self.sense_state: tuple | None = None
+        """What the compiled passes take of the channel's CCA (Medium._sense), kept while its arrays stay."""
         self.stream = compiled.stream(rng)
         """Where compiled code draws from `rng` (radio_models.compiled.stream)."""
         self.noise_dbm = thermal_noise_dbm(10e6, cfg.noise_figure_db)
@@ -129,11 +139,10 @@ class Channel:
         self.min_power_dbm = None if least is None else constant(least(self.noise_dbm, cfg.rate_mbps))
         """Least power received without interference, if the reception model gives it."""
         self.candidate_range_m = cfg.candidate_range_m or self._default_candidate_range_m()
-        self.recent: list[Transmission] = []
+        self.air = Air()
         """Frames that may still overlap a frame on the air (ended less than max_duration_s ago)."""
         self.max_duration_s = 0.0
-        self.busy_s = np.zeros(0)
-        self.busy_until_s = np.zeros(0)
+        self._set_devices(np.zeros((3, 0)))
         self.air_until_s = 0.0
         """Latest end of a frame put on the air."""
         self.device_power_dbm = np.zeros(0)
@@ -149,38 +158,55 @@ class Channel:
         ok = self.cfg.tx_power_dbm - self.pathloss.loss_db(d) + margin_db >= floor_dbm
         return float(d[ok].max()) if ok.any() else 1.0
 
+    def _set_devices(self, dev_f: np.ndarray) -> None:
+        self.dev_f = dev_f
+        self.busy_s, self.busy_until_s, self.locked_until_s = dev_f
+        """[n] s: channel busy time per device and the end of its latest busy period (the union of the
+        frames it senses); error-rate reception: end of the frame each device is locked on."""
+
     def ensure_devices(self, n: int) -> None:
-        if len(self.busy_s) < n:
-            pad = n - len(self.busy_s)
-            self.busy_s = np.concatenate((self.busy_s, np.zeros(pad)))
-            self.busy_until_s = np.concatenate((self.busy_until_s, np.zeros(pad)))
+        """Room for n devices in the per-device arrays and the air."""
+        if n > len(self.lock_tx):
+            pad = n - len(self.lock_tx)
+            self._set_devices(np.concatenate((self.dev_f, np.zeros((3, pad))), axis=1))
             self.device_power_dbm = np.concatenate((self.device_power_dbm, np.full(pad, np.nan)))
-            self.locked_until_s = np.concatenate((self.locked_until_s, np.zeros(pad)))
             self.lock_tx = np.concatenate((self.lock_tx, np.full(pad, -1, np.int64)))
+            self.air.ensure(n)
 
-    def keep_recent(self, tx: "Transmission", duration_s: float) -> None:
-        """Add a frame to `recent`, dropping those that can no longer overlap a frame on the air."""
-        if duration_s > self.max_duration_s:
-            self.max_duration_s = duration_s
-        horizon_s = tx.t_start_s - self.max_duration_s
-        recent = self.recent
-        if recent and recent[0].t_end_s <= horizon_s:
-            self.recent = recent = [o for o in recent if o.t_end_s > horizon_s]
-        recent.append(tx)
+    def consts(self, sense) -> np.ndarray:
+        """The numbers desim.net.air_core's passes take (its NOISE_DBM...: the reception model's thresholds,
+        NaN where it has none; the CCA's thresholds from `sense`, a ChannelSense or None)."""
+        model = self.reception
+        c = np.full(air_core.N_CONSTS, np.nan)
+        c[air_core.NOISE_DBM], c[air_core.NOISE_MW] = self.noise_dbm, self.noise_mw
+        if self.error_rate:
+            c[air_core.DETECT_DBM], c[air_core.DETECT_SNR_DB] = model.detect_dbm, model.detect_snr_db
+            if model.capture_margin_db is not None:
+                c[air_core.CAPTURE_DB] = model.capture_margin_db
+        c[air_core.CCA_MW], c[air_core.FLOOR_MW], c[air_core.DB_TO_NEPER] = (
+            self.cca_mw,
+            self.floor_mw,
+            DB_TO_NEPER,
+        )
+        if sense is not None:
+            c[air_core.TRACK_MW], c[air_core.PREAMBLE_MW] = sense.track_mw, sense.preamble_mw
+            c[air_core.ENERGY_MW] = sense.energy_mw
+        c[air_core.EIFS_EXTRA_S] = EIFS_EXTRA_US / 1e6
+        return c
 
-    def overlapping(self, t_start_s: float, t_end_s: float, exclude=None) -> list[Transmission]:
-        return [
-            o for o in self.recent if o is not exclude and o.t_start_s < t_end_s and o.t_end_s > t_start_s
-        ]
+    def overlapping(self, t_start_s: float, t_end_s: float) -> list[int]:
+        """Senders of the frames on the air some time in (t_start_s, t_end_s)."""
+        return [int(self.air.ids[s, 0]) for s in self.air.overlapping(t_start_s, t_end_s)]
 
 
 class Medium:
     """Both DSRC channels; `start(frame)` puts a frame on the air, `out.put(Aired)` takes it when it ends."""
 
     def __init__(self, kernel: Kernel, devices: DeviceTable, channels: dict[str, Channel], out, cca=None):
-        """`cca`: told of every frame's start and end (desim.net.cca.Cca; default: nothing kept)."""
+        """`cca`: the CCA state updated at every frame's start and end (desim.net.cca.Cca; default: none
+        kept, the legacy MAC senses through `sensed_busy_until_s`)."""
         self.kernel, self.devices, self.channels, self.out = kernel, devices, channels, out
-        self.cca = cca or NoCca()
+        self.cca = cca
         self.links_evaluated = 0
         self._next_tx_id = 0
         self._listeners: dict[str, Listeners] = {}
@@ -201,7 +227,8 @@ class Medium:
         return self.listening(channel).index
 
     def start(self, frame: Frame, duration_s: float) -> Transmission:
-        """Put a frame on the air now: evaluate every candidate receiver; its end is one event."""
+        """Put a frame on the air now: evaluate every candidate receiver, then its slot on the air, lock and
+        CCA change in one compiled pass (desim.net.air_core.start_frame); its end is one event."""
         channel = self.channels[frame.channel]
         now, sender, devices = self.kernel.now, frame.device, self.devices
         channel.ensure_devices(devices.n)
@@ -209,40 +236,53 @@ class Medium:
         power_dbm = channel.device_power_dbm[sender]
         if power_dbm != power_dbm:  # NaN: the channel's configured power
             power_dbm = channel.cfg.tx_power_dbm
-        links = self._compiled_links if channel.compiled_links else self._array_links
-        cand, distance_m, mean_rx_dbm, rx_dbm, power_mw = links(channel, listening, sender, now, power_dbm)
+        links = self._compiled_links if channel.link_models is not None else self._array_links
+        cand, distance_m, mean_rx_dbm, rx_dbm = links(channel, listening, sender, now, power_dbm)
         t_end_s = now + duration_s
+        if duration_s > channel.max_duration_s:
+            channel.max_duration_s = duration_s
+        sense, state = self._sense(channel, sender)
+        while True:
+            slot, channel.air_until_s, changed = air_core.start_frame(
+                *channel.air.started, cand, rx_dbm, sender, self._next_tx_id, now, t_end_s,
+                now - channel.max_duration_s, channel.error_rate, channel.dev_f, channel.lock_tx,
+                channel.air_until_s, *state,
+            )  # fmt: skip
+            if slot >= 0:
+                break
+            channel.air.more_slots()
         tx = Transmission(
-            self._next_tx_id,
-            frame,
-            channel,
-            now,
-            t_end_s,
-            cand,
-            distance_m,
-            mean_rx_dbm,
-            rx_dbm,
-            power_mw,
+            self._next_tx_id, frame, channel, now, t_end_s, cand, distance_m, mean_rx_dbm, rx_dbm, slot,
             listening.any_alternating,
-        )
+        )  # fmt: skip
         self._next_tx_id += 1
         self.links_evaluated += len(cand)
-        if channel.error_rate:
-            lock_at_start(channel, tx, [o for o in channel.recent if o.t_end_s > now])
-        channel.air_until_s = medium_core.account_busy(
-            channel.busy_s, channel.busy_until_s, power_mw, cand, channel.cca_mw, frame.device, now, t_end_s,
-            channel.air_until_s,
-        )  # fmt: skip
-        channel.keep_recent(tx, duration_s)
-        self.cca.on_start(tx)
-        tx.end_event = self.kernel.at(t_end_s, Priority.DELIVER, "dsrc.end")
-        tx.end_event.callbacks.append(lambda _e: self._end(tx))
+        if len(changed):
+            sense.listener.on_busy(changed, now)
+        self.kernel.at(t_end_s, Priority.DELIVER, "dsrc.end").callbacks.append(lambda _e: self._end(tx))
         return tx
 
+    def _sense(self, channel: Channel, sender: int) -> tuple:
+        """The channel's CCA (None without one) and what the compiled passes take of it after the channel's
+        constants: (consts, has_cca, float rows, int rows, busy, watching, watch_all), grown to the
+        devices."""
+        if self.cca is None:
+            if channel.sense_state is None:
+                channel.sense_state = (channel.consts(None), False, NO_ROWS, NO_IROWS, NO_BUSY, NO_BUSY, True)
+            return None, channel.sense_state
+        sense = self.cca.sense[channel.kind]
+        n = max(self.devices.n, sender + 1)
+        if len(sense.busy) < n:
+            sense.ensure(n)
+        state = channel.sense_state
+        if state is None or state[2] is not sense.f or state[5] is not sense.listener.watching:
+            consts = channel.consts(sense) if state is None else state[0]
+            state = channel.sense_state = (consts, True, sense.f, sense.i, sense.busy, *sense.watch())
+        return sense, state
+
     def _compiled_links(self, channel: Channel, listening: Listeners, sender: int, now: float, power_dbm):
-        """(candidates, distance, mean power, faded power, power (mW) at every device) of a frame starting
-        now, in one compiled pass (desim.net.medium_core.frame_links): the same values and draws as
-        `_array_links`."""
+        """(candidates, distance, mean power, faded power) of a frame starting now, in one compiled pass
+        (desim.net.medium_core.frame_links): the same values and draws as `_array_links`."""
         motion, range_m = listening.motion, channel.candidate_range_m
         slot = listening.slot.get(sender, -1)
         tx_z = 0j if slot >= 0 else self.devices.motion(np.array([sender])).at(now)[0]
@@ -251,14 +291,12 @@ class Medium:
             if slot >= 0:
                 tx_z = motion.at_rows(now, np.array([slot]))[0]
             rows = listening.near(tx_z, range_m, now)
-        cand, links, power_mw = medium_core.frame_links(
+        cand, links = medium_core.frame_links(
             motion.z0_m, motion.v, listening.half_a, motion.stop_s, max(now - motion.t0_s, 0.0), rows, slot,
-            tx_z, range_m, listening.index, *channel.pathloss.compiled, *channel.shadowing.compiled,
-            *channel.fading.compiled, channel.stream, power_dbm, self.devices.n, DB_TO_NEPER,
-            channel.floor_mw,
+            tx_z, range_m, listening.index, *channel.link_models, channel.stream, power_dbm,
         )  # fmt: skip
         distance_m, mean_rx_dbm, rx_dbm = links
-        return cand, distance_m, mean_rx_dbm, rx_dbm, power_mw
+        return cand, distance_m, mean_rx_dbm, rx_dbm
 
     def _array_links(self, channel: Channel, listening: Listeners, sender: int, now: float, power_dbm):
         """`_compiled_links` by array operations, for any models (positions for shadowing and blockage)."""
@@ -280,9 +318,7 @@ class Medium:
             mean_rx_dbm -= channel.shadowing.sample_db(tx_xy_n, rx_xy, channel.rng)
             if channel.blockage is not None and len(cand):
                 mean_rx_dbm -= self._blockage_db(channel, sender, cand, tx_xy_n, rx_xy)
-        rx_dbm = _faded_dbm(channel, distance_m, mean_rx_dbm)
-        power_mw = medium_core.start_powers(rx_dbm, cand, self.devices.n, DB_TO_NEPER, channel.floor_mw)
-        return cand, distance_m, mean_rx_dbm, rx_dbm, power_mw
+        return cand, distance_m, mean_rx_dbm, _faded_dbm(channel, distance_m, mean_rx_dbm)
 
     def _positions(self, listening: Listeners, sender: int, now: float, range_m: float):
         """Positions x + iy at `now` of the listeners that may be candidates, the sender's, and their
@@ -323,68 +359,66 @@ class Medium:
     def sensed_busy_until_s(self, device: int, channel_kind: str) -> float:
         """Latest end of a frame on the air that the device senses above its CCA threshold (or sends)."""
         channel = self.channels[channel_kind]
-        now, cca_mw = self.kernel.now, channel.cca_mw
+        now, cca_mw, air = self.kernel.now, channel.cca_mw, channel.air
         latest_s = now
-        for o in channel.recent:
-            if o.t_end_s > latest_s and (
-                o.frame.device == device or (device < len(o.power_mw) and o.power_mw[device] >= cca_mw)
+        for s in air.live():
+            end_s = air.times[s, 1]
+            if end_s > latest_s and (
+                air.ids[s, 0] == device or (device < air.width and air.power_mw[s, device] >= cca_mw)
             ):
-                latest_s = o.t_end_s
+                latest_s = float(end_s)
         return latest_s
 
     def _end(self, tx: Transmission) -> None:
-        channel, cand = tx.channel, tx.candidates
-        t_start_s, t_end_s = tx.t_start_s, tx.t_end_s
-        overlapping = [
-            o for o in channel.recent if o is not tx and o.t_start_s < t_end_s and o.t_end_s > t_start_s
-        ]
-        decide = decode_at_end if channel.error_rate else decide_by_steps
-        outcome, sinr_db, below = decide(channel, tx, overlapping)
-        outcome = self._receiver_state(tx, overlapping, outcome, below)
-        self.cca.on_end(tx, outcome)
+        """The frame left the air: decoded (a table model: in the compiled pass with the receivers' state
+        and the CCA change, desim.net.air_core.end_frame; other models in array code, then
+        air_core.finish_frame), and passed on as Aired."""
+        channel, cand, now = tx.channel, tx.candidates, self.kernel.now
+        sense, state = self._sense(channel, tx.frame.device)
+        interval, cross = self._alternating(tx)
+        air = channel.air.ended
+        if channel.decode_tables is not None:
+            data_bits = 8 * tx.frame.mpdu_bytes + SERVICE_BITS + TAIL_BITS  # [IEEE 802.11-2016 17.3.5]
+            outcome, sinr_db, changed = air_core.end_frame(
+                *air, tx.slot, now, tx.rx_dbm, tx.mean_rx_dbm, float(SIGNAL_BITS), float(data_bits),
+                *channel.decode_tables, channel.stream, interval, cross, channel.may_be_out_of_range,
+                *state,
+            )  # fmt: skip
+        else:
+            overlapping = channel.air.overlapping(tx.t_start_s, tx.t_end_s, exclude=tx.slot)
+            decide = decode_at_end if channel.error_rate else decide_by_steps
+            outcome, sinr_db, below = decide(channel, tx, overlapping)
+            changed = air_core.finish_frame(
+                *air, tx.slot, now, outcome, below, tx.mean_rx_dbm, interval, cross,
+                channel.may_be_out_of_range, channel.error_rate, *state,
+            )  # fmt: skip
+        if len(changed):
+            sense.listener.on_idle(changed, now)
         arrival_s = np.divide(tx.distance_m, SPEED_OF_LIGHT_MPS)
-        arrival_s += t_end_s
+        arrival_s += tx.t_end_s
         self.out.put(
             Aired(
-                tx.frame,
-                t_start_s,
-                t_end_s,
-                channel.cfg.number,
-                cand,
-                outcome,
-                arrival_s,
-                tx.distance_m,
-                tx.mean_rx_dbm,
-                tx.rx_dbm,
-                sinr_db,
+                tx.frame, tx.t_start_s, tx.t_end_s, channel.cfg.number, cand, outcome, arrival_s,
+                tx.distance_m, tx.mean_rx_dbm, tx.rx_dbm, sinr_db,
             )
-        )
+        )  # fmt: skip
 
-    def _receiver_state(self, tx: Transmission, overlapping: list, outcome: np.ndarray, below: np.ndarray):
-        """Causes over the link's: channel interval (an alternating receiver tuned away), half duplex (it
-        was sending), then `below` sensitivity (mean power for the step models, this frame's power for
-        error-rate ones) and out of range."""
-        channel, cand = tx.channel, tx.candidates
-        n = len(cand)
-        alternating = None
-        if tx.any_alternating:
-            alternating = self.devices.access[cand] == ALTERNATING
-            if not alternating.any():
-                alternating = None
-        if alternating is not None and not wave1609.listening(
-            tx.t_start_s, tx.t_end_s, channel.kind, "alternating"
-        ):
-            outcome[alternating] = CHANNEL_INTERVAL
-        for o in overlapping:  # a few frames at most; the candidates are in ascending order
-            i = cand.searchsorted(o.frame.device)
-            if i < n and cand[i] == o.frame.device:
-                outcome[i] = HALF_DUPLEX
-        if alternating is not None:
-            for ch in self.channels.values():
-                if ch is not channel:
-                    for o in ch.overlapping(tx.t_start_s, tx.t_end_s):
-                        outcome[(cand == o.frame.device) & alternating] = HALF_DUPLEX
-        outcome[below] = BELOW_SENSITIVITY
-        if channel.may_be_out_of_range:
-            outcome[~np.isfinite(tx.mean_rx_dbm)] = OUT_OF_RANGE
-        return outcome
+    def _alternating(self, tx: Transmission) -> tuple[np.ndarray, np.ndarray]:
+        """Per candidate: alternating receivers tuned away from the channel (IEEE 1609.4), and alternating
+        receivers sending on the other channel meanwhile (half duplex); empty arrays when none is
+        alternating."""
+        if not tx.any_alternating:
+            return NO_BUSY, NO_BUSY
+        cand, channel = tx.candidates, tx.channel
+        alternating = self.devices.access[cand] == ALTERNATING
+        if not alternating.any():
+            return NO_BUSY, NO_BUSY
+        interval = np.zeros(len(cand), bool)
+        if not wave1609.listening(tx.t_start_s, tx.t_end_s, channel.kind, "alternating"):
+            interval = alternating
+        cross = np.zeros(len(cand), bool)
+        for ch in self.channels.values():
+            if ch is not channel:
+                for sender in ch.overlapping(tx.t_start_s, tx.t_end_s):
+                    cross |= (cand == sender) & alternating
+        return interval, cross

@@ -1,5 +1,5 @@
-"""A frame's start on the medium, compiled (numba): its candidates and their distances, its power at every
-device and the busy time it adds.
+"""A frame's start on the medium, compiled (numba): its candidates and their distances, their received
+power and the busy time it adds.
 
 One pass over the frame's candidates instead of a dozen numpy calls on them (each about 1 us on the 60-200
 candidates of a frame; issue 13). The float64 operations are those of the array code, element by element
@@ -64,12 +64,12 @@ def candidates(z0_m, v, half_a, stop_s, dt_s, rows, slot, tx_z, range_m, index):
 @numba.njit(cache=True)
 def frame_links(
     z0_m, v, half_a, stop_s, dt_s, rows, slot, tx_z, range_m, index, pathloss, pathloss_params, shadowing,
-    sigma_db, fading, fading_bounds, fading_shapes, stream, power_dbm, n_devices, db_to_neper, floor_mw,
+    sigma_db, fading, fading_bounds, fading_shapes, stream, power_dbm,
 ):  # fmt: skip
     """A frame's links in one pass: its candidates and distances (`candidates`), the models' losses and
     draws (radio_models.compiled: path loss, then shadowing, then fading, from the channel's `stream`), the
-    mean and faded power (`link_powers`). Returns the candidates, a (3, k) array of distance, mean and faded
-    power (one array out of compiled code instead of three), and the power at every device."""
+    mean and faded power (`link_powers`). Returns the candidates and a (3, k) array of distance, mean and
+    faded power (one array out of compiled code instead of three)."""
     cand, distance_m = candidates(z0_m, v, half_a, stop_s, dt_s, rows, slot, tx_z, range_m, index)
     links = np.empty((3, len(cand)))
     links[0] = distance_m
@@ -77,7 +77,7 @@ def frame_links(
     shadow_db = compiled.shadowing_db(shadowing, sigma_db, len(cand), stream)
     gain = compiled.fading_gains(fading, fading_bounds, fading_shapes, distance_m, stream)
     link_powers(power_dbm, loss_db, shadow_db, gain, links[1], links[2])
-    return cand, links, start_powers(links[2], cand, n_devices, db_to_neper, floor_mw)
+    return cand, links
 
 
 @numba.njit(cache=True)
@@ -87,17 +87,6 @@ def link_powers(power_dbm, loss_db, shadow_db, gain, mean_rx_dbm, rx_dbm):
     for i in range(len(loss_db)):
         mean_rx_dbm[i] = (power_dbm - loss_db[i]) - shadow_db[i]
         rx_dbm[i] = np.log10(max(gain[i], MIN_GAIN)) * 10.0 + mean_rx_dbm[i]
-
-
-@numba.njit(cache=True)
-def start_powers(rx_dbm, candidates, n_devices, db_to_neper, floor_mw):
-    """(n_devices,) power (mW) of a frame at each device: 10^(rx_dbm / 10) at its candidates, 0 below
-    floor_mw (not seen) and at every other device."""
-    power_mw = np.zeros(n_devices)
-    for i in range(len(candidates)):
-        p = np.exp(rx_dbm[i] * db_to_neper)
-        power_mw[candidates[i]] = 0.0 if p < floor_mw else p
-    return power_mw
 
 
 @numba.njit(cache=True)

@@ -14,17 +14,15 @@ from desim.net.frames import COLLISION, FADING
 _FADING, _COLLISION = np.int8(FADING), np.int8(COLLISION)
 
 
-def decide_by_steps(channel, tx, overlapping: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(outcome code, SINR dB, below sensitivity) per candidate of an ended frame."""
+def decide_by_steps(channel, tx, overlapping: list[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(outcome code, SINR dB, below sensitivity) per candidate of an ended frame (`overlapping`: the air's
+    slots of the frames overlapping it, desim.net.air)."""
     cand, n = tx.candidates, len(tx.candidates)
     if overlapping:
         interference_mw = np.full(n, channel.noise_mw)
-        for o in overlapping:
-            if n and cand[-1] < len(o.power_mw):
-                interference_mw += o.power_mw[cand]
-            else:  # devices added after o started: o had no power there
-                inside = cand < len(o.power_mw)
-                interference_mw[inside] += o.power_mw[cand[inside]]
+        power_mw = channel.air.power_mw
+        for o in overlapping:  # 0 at devices added after o started: o had no power there
+            interference_mw += power_mw[o, cand]
         sinr_db = tx.rx_dbm - 10.0 * np.log10(interference_mw)  # > 0: the noise is in
     else:
         sinr_db = tx.rx_dbm - channel.noise_dbm  # no other frame on the air: SINR = SNR

@@ -87,7 +87,7 @@ class Harness:
             "sch": Channel("sch", sch or channel_cfg(172), rng.stream("sch")),
         }
         self.ended = []
-        self.cca = Cca.of_channels(self.channels, now=lambda: self.kernel.now) if mac != "legacy" else None
+        self.cca = Cca.of_channels(self.channels) if mac != "legacy" else None
         self.medium = Medium(self.kernel, self.devices, self.channels, self, cca=self.cca)
         self.drops = []
         self.macs = {k: self._mac(k, mac, rng.stream(f"mac.{k}")) for k in ("cch", "sch")}

@@ -136,7 +136,7 @@ def test_frames_under_the_floor_are_not_interference():
 
 
 class _WithoutCompiledForm:
-    """A reception model seen without its compiled tables: decode_at_end takes its array path."""
+    """A reception model seen without its compiled tables: the medium decodes by its array path."""
 
     def __init__(self, model):
         self._model = model
@@ -147,14 +147,10 @@ class _WithoutCompiledForm:
         return getattr(self._model, name)
 
 
-@pytest.mark.parametrize("capture_margin_db", [None, 5.0])
-def test_the_compiled_decoding_decides_as_the_array_path(monkeypatch, capture_margin_db):
-    """Every frame of a contended channel (40 devices, 800 frames of random sizes in 0.2 s, Nakagami fading,
-    the ns3_table model) decoded both ways from the same stream state: the same outcomes, lowest SINRs and
-    draws (the stream left in the same state), alone on the air and overlapped."""
-    from desim.net import error_reception, medium
-
-    g = np.random.default_rng(5)
+def _contended(g_seed: int, capture_margin_db, compiled: bool):
+    """800 frames of random sizes from 40 devices in 0.2 s, Nakagami fading, the ns3_table model: the ended
+    frames (outcomes, lowest SINRs) and the channel's stream after them."""
+    g = np.random.default_rng(g_seed)
     reception = ModelSpec(type="ns3_table", detect_dbm=-95.0, capture_margin_db=capture_margin_db)
     cfg = channel_cfg(
         pathloss=ModelSpec(type="log_distance", exponent=2.7),
@@ -162,25 +158,26 @@ def test_the_compiled_decoding_decides_as_the_array_path(monkeypatch, capture_ma
         reception=reception,
     )
     h = Harness(g.uniform(0.0, 600.0, (40, 2)), cch=cfg, mac="edca")
-    compiled_decode, checked = error_reception.decode_at_end, {"alone": 0, "overlapped": 0}
-
-    def both(channel, tx, overlapping):
-        bits = channel.rng.bit_generator
-        before = bits.state
-        outcome, worst_db, below = compiled_decode(channel, tx, overlapping)
-        after, bits.state = bits.state, before
-        model, channel.reception = channel.reception, _WithoutCompiledForm(channel.reception)
-        try:
-            expected = compiled_decode(channel, tx, overlapping)
-        finally:
-            channel.reception = model
-        assert np.array_equal(outcome, expected[0]) and np.array_equal(worst_db, expected[1])
-        assert np.array_equal(below, expected[2]) and bits.state == after
-        checked["overlapped" if overlapping else "alone"] += 1
-        return outcome, worst_db, below
-
-    monkeypatch.setattr(medium, "decode_at_end", both)
+    channel = h.channels["cch"]
+    if not compiled:
+        channel.reception = _WithoutCompiledForm(channel.reception)
     for t_s in np.sort(g.uniform(0.0, 0.2, 800)):
         h.transmit_at(float(t_s), sender=int(g.integers(0, 40)), mpdu_bytes=int(g.integers(60, 500)))
     h.kernel.run()
-    assert checked["alone"] > 30 and checked["overlapped"] > 300, checked
+    return h.ended, channel.rng.random()
+
+
+@pytest.mark.parametrize("capture_margin_db", [None, 5.0])
+def test_the_compiled_decoding_decides_as_the_array_path(capture_margin_db):
+    """Every frame of a contended channel decoded in the compiled end pass (desim.net.air_core.end_frame)
+    and by the array path (error_reception.decode_at_end): the same outcomes, lowest SINRs and draws (the
+    stream left in the same state), alone on the air and overlapped."""
+    a, a_next = _contended(5, capture_margin_db, compiled=True)
+    b, b_next = _contended(5, capture_margin_db, compiled=False)
+    assert len(a) == len(b) == 800 and a_next == b_next
+    outcomes = set()
+    for (x, x_outcome, x_sinr), (y, y_outcome, y_sinr) in zip(a, b, strict=True):
+        assert x.t_start_s == y.t_start_s and np.array_equal(x.candidates, y.candidates)
+        assert np.array_equal(x_outcome, y_outcome) and np.array_equal(x_sinr, y_sinr)
+        outcomes.update(x_outcome.tolist())
+    assert len(outcomes) >= 5, outcomes  # delivered, collisions, fading, busy receivers, below sensitivity

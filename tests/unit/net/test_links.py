@@ -27,7 +27,7 @@ MODELS = [
 def links(kind, cfg, devices, sender, t_s, compiled: bool):
     channel = Channel(kind, cfg, np.random.default_rng(11))
     medium = Medium(Kernel(1), devices, {kind: channel}, out=None)
-    assert channel.compiled_links
+    assert channel.link_models is not None
     links = medium._compiled_links if compiled else medium._array_links
     values = links(channel, medium.listening(channel), sender, t_s, 20.0)
     return *values, channel.rng.random()  # the stream after the frame's draws
