@@ -20,6 +20,25 @@ class Priority(IntEnum):
     NORMAL = 4
 
 
+class EventIds:
+    """SimPy's event id counter (`next()`), its value readable and settable: the channel engines
+    (desim.net.engine) take ids from it for their own events, so ties in time and priority between theirs
+    and the kernel's break in creation order, as among SimPy events."""
+
+    __slots__ = ("value",)
+
+    def __init__(self):
+        self.value = 0
+
+    def __next__(self) -> int:
+        value = self.value
+        self.value = value + 1
+        return value
+
+
+NO_EVENT = (float("inf"), 0, 0)
+
+
 def quantize_s(t_s: float) -> float:
     """Round a time to the kernel's resolution (TIME_RESOLUTION_S)."""
     return round(t_s / TIME_RESOLUTION_S) * TIME_RESOLUTION_S
@@ -30,13 +49,16 @@ class Kernel(simpy.Environment):
 
     `at(t_s, priority)` is the way to wait in desim: it schedules at an absolute, quantized time
     (never by accumulating dt) with a same-time priority. With `trace=True` every processed
-    event is kept in `trace` as (time_s, priority, label).
+    event is kept in `trace` as (time_s, priority, label). `engines` (desim.net.engine.ChannelEngine)
+    keep events of their own: before each SimPy event, theirs that come first are processed.
     """
 
     def __init__(self, seed: int, trace: bool = False):
         super().__init__(initial_time=0.0)
+        self._eid = EventIds()
         self.rng = RngStreams(seed)
         self.trace: list[tuple[float, int, str]] | None = [] if trace else None
+        self.engines: list = []
 
     def at(self, t_s: float, priority: Priority = Priority.NORMAL, label: str = "") -> simpy.Event:
         """An event that fires at absolute time `t_s` (quantized) with the given priority."""
@@ -49,8 +71,28 @@ class Kernel(simpy.Environment):
         return event
 
     def step(self) -> None:
-        """Process the next event, recording it first when tracing."""
+        """Process the next event (the engines' before it first), recording it first when tracing."""
+        if self.engines:
+            self._engines_before()
         if self.trace is not None and self._queue:
             t_s, priority, _, event = self._queue[0]
             self.trace.append((t_s, priority, getattr(event, "label", "") or type(event).__name__))
         super().step()
+
+    def _engines_before(self) -> None:
+        """Process the engines' events that come before the next SimPy event, in (time, priority, eid)
+        order across engines; each call of an engine returns after a frame's end (Python code ran)."""
+        engines = self.engines
+        while True:
+            queue = self._queue
+            until = queue[0][:3] if queue else NO_EVENT
+            first = engines[0]
+            for other in engines[1:]:
+                if other.head < first.head:
+                    first = other
+            if not first.head < until:
+                return
+            for other in engines:
+                if other is not first and other.head < until:
+                    until = other.head
+            first.advance(until)

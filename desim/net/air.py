@@ -29,6 +29,11 @@ class Air:
         """[slots, devices] mW: the frame's power at every device, 0 where it is not a candidate."""
         self.flags = np.zeros((0, 3, 0), bool)
         """[slots, 3, devices]: per candidate (position), detectable, locked, busy (error-rate reception)."""
+        self.links = np.zeros((0, 4, 0))
+        """[slots, 4, devices]: per candidate, distance (m), mean and faded power (dBm), lowest SINR (dB):
+        what the channel engine (desim.net.engine) keeps of a frame until its end is passed on."""
+        self.outcome = np.zeros((0, 0), np.int8)
+        """[slots, devices]: per candidate, the outcome code at the frame's end (the engine's)."""
         self.order = np.zeros(0, np.int64)
         """[slots]: the live slots in start order (the first meta[0])."""
         self.free = np.zeros(0, np.int64)
@@ -55,22 +60,26 @@ class Air:
         old_slots, old_width = len(self.order), self.width
         times, ids = np.zeros((slots, 2)), np.zeros((slots, 3), np.int64)
         cand, power_mw = np.zeros((slots, width), np.int64), np.zeros((slots, width))
-        flags = np.zeros((slots, 3, width), bool)
+        flags, links = np.zeros((slots, 3, width), bool), np.zeros((slots, 4, width))
+        outcome = np.zeros((slots, width), np.int8)
         times[:old_slots], ids[:old_slots] = self.times, self.ids
         cand[:old_slots, :old_width], power_mw[:old_slots, :old_width] = self.cand, self.power_mw
-        flags[:old_slots, :, :old_width] = self.flags
+        flags[:old_slots, :, :old_width], links[:old_slots, :, :old_width] = self.flags, self.links
+        outcome[:old_slots, :old_width] = self.outcome
         order, free = np.zeros(slots, np.int64), np.zeros(slots, np.int64)
         live, n_free = self.meta
         order[:live] = self.order[:live]
         new = np.arange(slots - 1, old_slots - 1, -1)  # the new slots, lowest taken first
         free[: len(new)], free[len(new) : len(new) + n_free] = new, self.free[:n_free]
         self.times, self.ids, self.cand, self.power_mw, self.flags = times, ids, cand, power_mw, flags
-        self.order, self.free = order, free
+        self.links, self.outcome, self.order, self.free = links, outcome, order, free
         self.meta[1] = n_free + len(new)
         self.started = (times, ids, cand, power_mw, flags, order, free, self.meta)
         """The arrays air_core.start_frame takes, in its order; `ended`: those end_frame and finish_frame
         take."""
         self.ended = (times, ids, cand, power_mw, flags, order, self.meta)
+        self.version = getattr(self, "version", -1) + 1
+        """Incremented at each reallocation (a holder of the arrays binds them again)."""
 
     def live(self) -> list[int]:
         """The live slots in start order."""

@@ -6,6 +6,7 @@ import numpy as np
 
 from desim import messages
 from desim.config import RadioSection
+from desim.net import engine
 from desim.net.batches import DsrcSend
 from desim.net.cca import Cca
 from desim.net.devices import DeviceTable
@@ -42,6 +43,12 @@ class DsrcPath:
         if cfg.mac == "legacy":
             return ChannelMac(self.kernel, self.medium, kind, rng, queue_limit=cfg.queue_limit, tap=tap)
         sense = self.cca.sense[kind]
+        modes = (self.cfg.access_av, self.cfg.access_connected, self.cfg.access_rsu)
+        if engine.serves(channel, self.kernel, modes):  # the same results, compiled (desim.net.engine)
+            return engine.ChannelEngine(
+                self.kernel, self.medium, kind, rng, sense=sense, queue_limit=cfg.queue_limit, tap=tap,
+                contention=cfg.contention,
+            )  # fmt: skip
         mac = EdcaMac(
             self.kernel,
             self.medium,
@@ -75,6 +82,13 @@ class DsrcPath:
         kind = self.class_channel[message.cls]
         self.macs[kind].enqueue(
             Frame(message, item.device, kind, self.ac[message.cls], n_bytes, self.kernel.now)
+        )
+
+    @property
+    def links_evaluated(self) -> int:
+        """Candidate links evaluated over the run (the medium's and the channel engines')."""
+        return self.medium.links_evaluated + sum(
+            mac.links_evaluated for mac in self.macs.values() if isinstance(mac, engine.ChannelEngine)
         )
 
     def cbr_cch_mean(self) -> float | None:

@@ -25,7 +25,9 @@ counts the frames of all of them. With `contention="dcf"` a device has one funct
   and continues, after a new AIFS, in the channel's next interval.
 
 Each countdown is one kernel event at its computed expiry; a busy transition cancels it (the event
-finds its generation outdated) and the next idle transition schedules the new expiry.
+finds its generation outdated) and the next idle transition schedules the new expiry. Where its compiled
+parts cover a channel, desim.net.engine runs this MAC (and the medium) in compiled code instead, with the
+same results.
 """
 
 from dataclasses import dataclass, field

@@ -69,5 +69,5 @@ class Radio:
 
     def summary(self) -> dict[str, object]:
         cbr = self.dsrc.cbr_cch_mean() if self.enabled else None
-        links = self.dsrc.medium.links_evaluated if self.enabled else 0
+        links = self.dsrc.links_evaluated if self.enabled else 0
         return {**self.tap.summary(cbr), "dsrc_links_evaluated": links}

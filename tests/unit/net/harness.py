@@ -8,6 +8,7 @@ from desim.net.batches import Aired
 from desim.net.cca import Cca
 from desim.net.devices import CONTINUOUS, DeviceTable
 from desim.net.edca import EdcaMac
+from desim.net.engine import ChannelEngine, serves
 from desim.net.frames import Frame, Message
 from desim.net.mac import ChannelMac
 from desim.net.medium import Channel, Medium
@@ -56,8 +57,21 @@ def moving_devices(n: int, rng, *, road_m: float = 10_000.0, accel_mps2=(-9.0, 3
 
 
 class Harness:
-    def __init__(self, positions_m, access=None, cch=None, sch=None, seed=1, length_m=0.0, *, mac="legacy"):
-        """`mac`: "legacy" (desim.net.mac) or "edca" / "dcf" (desim.net.edca with that contention)."""
+    def __init__(
+        self,
+        positions_m,
+        access=None,
+        cch=None,
+        sch=None,
+        seed=1,
+        length_m=0.0,
+        *,
+        mac="legacy",
+        engine=False,
+    ):
+        """`mac`: "legacy" (desim.net.mac) or "edca" / "dcf" (desim.net.edca with that contention; with
+        `engine`, desim.net.engine's compiled channel instead)."""
+        self.engine = engine
         self.kernel = Kernel(seed)
         self.world = World()
         n = len(positions_m)
@@ -97,6 +111,10 @@ class Harness:
         if mac == "legacy":
             return ChannelMac(self.kernel, self.medium, kind, rng, queue_limit=4, tap=self)
         sense = self.cca.sense[kind]
+        if self.engine and serves(self.channels[kind], self.kernel, ("continuous",)):
+            return ChannelEngine(
+                self.kernel, self.medium, kind, rng, sense=sense, queue_limit=4, tap=self, contention=mac
+            )
         sense.listener = EdcaMac(
             self.kernel, self.medium, kind, rng, sense=sense, queue_limit=4, tap=self, contention=mac
         )

@@ -1,0 +1,211 @@
+"""The channel engine: a DSRC channel's EDCA access, frames and frame ends run in compiled code
+(desim.net.engine_core) instead of SimPy events and Python per frame, with the same results.
+
+`ChannelEngine` is the channel's MAC (EdcaMac's interface: `enqueue(frame)`); the kernel calls `advance`
+before each of its own events (desim.kernel.env.Kernel.step), so the engine's events (a countdown's
+expiry at Priority.SEND, a frame's end at Priority.DELIVER) interleave with the kernel's exactly as
+SimPy events would: same time, priority, then the kernel's shared event ids. At each frame's end the
+engine returns and the frame is passed on as an Aired, at its time, as Medium._end does.
+
+Used where its compiled parts cover the channel (`serves`): the EDCA MAC (either contention), a table
+reception model (ns3_table), path loss, shadowing and fading with compiled forms, continuous access for
+every device (no IEEE 1609.4 alternating radios) and no event trace; any other channel keeps EdcaMac and
+Medium's Python path (design choice: the engine covers the default radio and the ns-3 presets).
+"""
+
+import numpy as np
+
+from desim.kernel.env import Kernel
+from desim.net import engine_core as core
+from desim.net.batches import Aired
+from desim.net.cca import ChannelSense
+from desim.net.edca import CONTENTIONS
+from desim.net.frames import Frame
+from desim.net.mac import Airtimes, queue_drop
+from desim.net.medium import SPEED_OF_LIGHT_MPS, Channel, Medium
+from radio_models import compiled
+from radio_models.mac80211p import DCF, EDCA, SIFS_US, SLOT_US
+from radio_models.phy80211p import SERVICE_BITS, TAIL_BITS
+
+FIRST_FRAMES = 64
+"""Frame slots at first (frames queued or on the air at once); doubled when all are taken."""
+
+
+def serves(channel: Channel, kernel: Kernel, access_modes: tuple[str, ...]) -> bool:
+    """Whether the engine covers this channel (module docstring)."""
+    return (
+        channel.cfg.mac == "edca"
+        and channel.decode_tables is not None
+        and channel.link_models is not None
+        and all(mode == "continuous" for mode in access_modes)
+        and kernel.trace is None
+    )
+
+
+class ChannelEngine:
+    """The MAC, medium and CCA of one channel in compiled code (module docstring)."""
+
+    def __init__(self, kernel: Kernel, medium: Medium, channel_kind: str, rng, *, sense: ChannelSense, **kw):
+        """`rng`: numpy Generator of the backoffs. Keywords as EdcaMac's: `queue_limit`, `tap` (takes the
+        Transmitted record of a frame dropped at a full queue), `contention` (CONTENTIONS)."""
+        self.kernel, self.medium, self.kind, self.rng, self.sense = kernel, medium, channel_kind, rng, sense
+        self.channel = channel = medium.channels[channel_kind]
+        self.queue_limit, self.tap = kw["queue_limit"], kw["tap"]
+        contention = kw.get("contention", "edca")
+        if contention not in CONTENTIONS:
+            raise ValueError(f"contention={contention!r} is not allowed; allowed: {', '.join(CONTENTIONS)}")
+        params = {"DCF": DCF} if contention == "dcf" else EDCA
+        self.function_of = {ac: (0 if contention == "dcf" else i) for i, ac in enumerate(EDCA)}
+        """Access category -> EDCA function index (one function for all with DCF)."""
+        self.channel_number = channel.cfg.number
+        self.airtimes = Airtimes(channel.cfg.rate_mbps)
+        ints, reals = np.zeros(core.N_INTS, np.int64), np.zeros(core.N_REALS)
+        ints[core.I_FIRST_BOUNDARY] = 1 if contention == "dcf" else 0
+        ints[core.I_QUEUE_LIMIT] = self.queue_limit
+        ints[core.I_OUT_OF_RANGE] = channel.may_be_out_of_range
+        pathloss, pathloss_params, shadowing, sigma_db, fading, bounds, shapes = channel.link_models
+        ints[core.I_PATHLOSS], ints[core.I_SHADOWING], ints[core.I_FADING] = pathloss, shadowing, fading
+        reals[core.R_TX_POWER], reals[core.R_RANGE] = channel.cfg.tx_power_dbm, channel.candidate_range_m
+        xp0, fp0, xp1, fp1, floor = channel.decode_tables
+        reals[core.R_FLOOR], reals[core.R_SIGMA] = floor, sigma_db
+        self.ints, self.reals = ints, reals
+        self.state = core.make(
+            ints, reals, np.array([SIFS_US + p.aifsn * SLOT_US for p in params.values()], np.int64),
+            np.array([p.cw_min for p in params.values()], np.int64), compiled.stream(rng), pathloss_params,
+            bounds, shapes, channel.stream, xp0, fp0, xp1, fp1, self.queue_limit, len(params),
+        )  # fmt: skip
+        self.consts = channel.consts(sense)
+        self.frames: list[Frame | None] = []
+        """Frame slot -> the frame queued or on the air there."""
+        self._free: list[int] = []
+        self.head = (np.inf, 0, 0)
+        """(t, priority, eid) of the engine's next event."""
+        self._bound: tuple = ()
+        self._listeners = None
+        self._room = (0, 0)
+        self._key: tuple = ()
+        """(devices, frame slots) the engine has room for."""
+        kernel.engines.append(self)
+
+    @property
+    def links_evaluated(self) -> int:
+        return int(self.ints[core.I_LINKS])
+
+    def duration_s(self, frame: Frame) -> float:
+        """Airtime of the frame at this channel's rate."""
+        return self.airtimes.of(frame.mpdu_bytes)
+
+    def enqueue(self, frame: Frame) -> None:
+        """EdcaMac.enqueue (desim.net.engine_core.enqueue); a frame dropped at a full queue goes to the
+        tap."""
+        fs = self._frame_slot(frame)
+        self._sync()
+        kernel = self.kernel
+        ids = kernel._eid
+        code, ids.value, self.head = core.enqueue(
+            self.state, frame.device, self.function_of[frame.ac], fs,
+            float(8 * frame.mpdu_bytes + SERVICE_BITS + TAIL_BITS), self.duration_s(frame), kernel.now,
+            ids.value,
+        )  # fmt: skip
+        if code == core.DROPPED:
+            self.frames[fs] = None
+            self._free.append(fs)
+            self.tap.put(queue_drop(frame, self.channel_number, kernel.now))
+        elif code == core.SENT:
+            frame.t_access_s = kernel.now
+        self._forget_cleared()
+
+    def advance(self, until: tuple) -> None:
+        """Process the engine's events before `until` (a (t, priority, eid) key) up to the first frame's end,
+        passed on (Medium.out) at its time."""
+        kernel = self.kernel
+        ids = kernel._eid
+        slot = core.NEED_SLOTS
+        while slot == core.NEED_SLOTS:
+            self._sync()  # a free slot on the air
+            slot, fs, t_s, ids.value, self.head = core.advance(self.state, *until, ids.value)
+        if slot != core.DONE:
+            kernel._now = t_s
+            self._put(slot, fs)
+        self._forget_cleared()
+
+    def _put(self, slot: int, fs: int) -> None:
+        """The ended frame in `slot` as Aired (Medium._end's record), its frame slot freed."""
+        air = self.channel.air
+        frame = self.frames[fs]
+        self.frames[fs] = None
+        self._free.append(fs)
+        n = air.ids[slot, 2]
+        t_start_s, t_end_s = air.times[slot].tolist()
+        frame.t_access_s = t_start_s
+        links = air.links[slot, :, :n].copy()
+        arrival_s = np.divide(links[0], SPEED_OF_LIGHT_MPS)
+        arrival_s += t_end_s
+        self.medium.out.put(
+            Aired(
+                frame, t_start_s, t_end_s, self.channel_number, air.cand[slot, :n].copy(),
+                air.outcome[slot, :n].copy(), arrival_s, links[0], links[1], links[2], links[3],
+            )
+        )  # fmt: skip
+
+    def _frame_slot(self, frame: Frame) -> int:
+        if not self._free:
+            n = len(self.frames)
+            self.frames.extend([None] * max(FIRST_FRAMES, n))
+            self._free.extend(range(len(self.frames) - 1, n - 1, -1))
+        fs = self._free.pop()
+        self.frames[fs] = frame
+        return fs
+
+    def _forget_cleared(self) -> None:
+        """Free the frame slots of a departed device's queues (engine_core._expire)."""
+        k = self.ints[core.I_CLEARED]
+        if k:
+            for fs in self.state.cleared[:k].tolist():
+                self.frames[fs] = None
+                self._free.append(fs)
+            self.ints[core.I_CLEARED] = 0
+
+    def _sync(self) -> None:
+        """Give the engine room for every device and frame slot, a free slot on the air, the arrays Python
+        reallocated since the last call and the listeners of the current World step (all unchanged while
+        the device table, the World step, the air's arrays and the frame slots are)."""
+        devices = self.medium.devices
+        world = devices.world
+        key = (devices.version, world.version, world.t_s, self.channel.air.version, len(self.frames))
+        if key == self._key and self.channel.air.meta[1]:
+            return
+        self._resync()
+        self._key = (devices.version, world.version, world.t_s, self.channel.air.version, len(self.frames))
+
+    def _resync(self) -> None:
+        channel, devices, sense = self.channel, self.medium.devices, self.sense
+        n = devices.n
+        channel.ensure_devices(n)
+        if len(sense.busy) < n:
+            sense.ensure(n)
+        air = channel.air
+        if air.meta[1] == 0:
+            air.more_slots()
+        room = (n, len(self.frames))
+        if room != self._room:
+            core.grow(self.state, *room)
+            self._room = room
+        bound = (devices.present, channel.lock_tx, sense.f, air.version)
+        if len(bound) != len(self._bound) or any(a is not b for a, b in zip(bound, self._bound, strict=True)):
+            core.bind(
+                self.state, devices.present, channel.device_power_dbm, channel.dev_f, channel.lock_tx,
+                sense.f, sense.i, sense.busy, self.consts, air.times, air.ids, air.cand, air.power_mw,
+                air.flags, air.order, air.free, air.meta, air.links, air.outcome,
+            )  # fmt: skip
+            self._bound = bound
+        listening = self.medium.listening(channel)
+        if listening is not self._listeners:
+            motion = listening.motion
+            row_of = np.full(n, -1, np.int64)
+            row_of[listening.index] = np.arange(len(listening.index))
+            core.bind_listeners(
+                self.state, motion.z0_m, motion.v, listening.half_a, motion.stop_s, motion.t0_s,
+                listening.rows, listening.index, row_of,
+            )  # fmt: skip
+            self._listeners = listening

@@ -1,0 +1,503 @@
+"""One DSRC channel's access, frames and frame ends in compiled code (numba): the events of desim.net.edca
+(a countdown's expiry) and of desim.net.medium (a frame's end) kept in the engine's own heap and processed
+in the order the SimPy kernel would process them (time, priority, then the kernel's event id, shared).
+
+State (`EngineType`, one struct so that a call takes one argument for it): per (device, EDCA function)
+the backoff counter, the instant its AIFS counts from and a generation (an outdated expiry is skipped), a
+FIFO ring of queued frames; the backoff pools; the heap; and, bound from Python, the channel's air
+(desim.net.air), CCA rows, per-device arrays, model inputs and the listeners of the World step. Every
+step is EdcaMac's / Medium's in their order, with the same arithmetic and draws from the same streams
+(the MAC's for backoffs, the channel's for the models), so results are identical (desim.net.engine).
+Continuous access only (no IEEE 1609.4 alternating devices).
+"""
+
+import numba
+import numpy as np
+from numba.core import types
+from numba.experimental import structref
+from numba.np.random import random_methods
+
+from desim.net import air_core, cca_core, error_reception, medium_core
+from desim.numba_cache import depends_on
+from radio_models import compiled
+from radio_models.error_rate import SIGNAL_BITS
+from radio_models.mac80211p import SLOT_US, VULNERABLE_US
+
+depends_on(
+    __file__, compiled.__file__, air_core.__file__, medium_core.__file__, cca_core.__file__,
+    error_reception.__file__,
+)  # fmt: skip
+
+SEND, DELIVER = 2, 3
+"""The kernel's priorities of an expiry (Priority.SEND) and of a frame's end (Priority.DELIVER)."""
+ACCESS, END = 0, 1
+"""Event kinds: a (device, function, generation) countdown reaches 0; the frame of an air slot ends."""
+NO_REF = -(2**62)
+"""ref_us of a function that is not counting down (frozen, or no backoff pending)."""
+OWN_FRAME_LAG_US = 1
+"""A device knows at once that it sends: its other functions freeze from the next microsecond."""
+QUEUED, SENT, DROPPED = range(3)
+"""What `enqueue` did with a frame."""
+DONE, NEED_SLOTS = -1, -2
+"""`advance` without an ended frame: nothing left before the bound; the air needs free slots first."""
+HEADER_BITS = float(SIGNAL_BITS)
+H_PRIORITY, H_EID, H_KIND, H_A, H_B, H_GEN = range(6)
+"""Columns of the heap's integer part (its times are `ht`)."""
+# ints: the struct's integer scalars
+I_FIRST_BOUNDARY, I_QUEUE_LIMIT, I_TX_ID, I_LINKS, I_HEAP_N, I_CLEARED, I_OUT_OF_RANGE = range(7)
+I_PATHLOSS, I_SHADOWING, I_FADING = range(7, 10)
+N_INTS = 10
+# reals: the struct's float scalars
+R_TX_POWER, R_MAX_DURATION, R_AIR_UNTIL, R_RANGE, R_T0, R_FLOOR, R_SIGMA = range(7)
+N_REALS = 7
+
+
+@structref.register
+class EngineType(types.StructRef):
+    def preprocess_fields(self, fields):
+        return tuple((name, types.unliteral(typ)) for name, typ in fields)
+
+
+class EngineState(structref.StructRefProxy):
+    """The engine's state (module docstring), made by `make` (desim.net.engine.ChannelEngine)."""
+
+
+FIELDS = (
+    "ints", "reals",
+    # EDCA, per (device, function) (functions highest priority first); grown here
+    "counter", "ref_us", "generation", "aifs_us", "cw", "queue", "q_head", "q_len", "queued", "watching",
+    "pool", "pool_next", "mac_stream",
+    # frames queued, per frame slot: payload bits, duration (s); frame slots cleared with a departed device
+    "frame_f", "cleared",
+    # the heap
+    "ht", "hi",
+    # bound from Python (bind): devices, channel, CCA, air
+    "present", "device_power", "dev_f", "lock_tx", "sense_f", "sense_i", "sense_busy", "consts",
+    "air_times", "air_ids", "air_cand", "air_power", "air_flags", "air_order", "air_free", "air_meta",
+    "air_links", "air_outcome",
+    # models (radio_models.compiled) and the decoding tables
+    "pathloss_params", "fading_bounds", "fading_shapes", "stream", "xp0", "fp0", "xp1", "fp1",
+    # listeners over the current World step (bind_listeners)
+    "z0_m", "v", "half_a", "stop_s", "rows", "index", "row_of",
+)  # fmt: skip
+structref.define_proxy(EngineState, EngineType, list(FIELDS))
+
+
+@numba.njit(cache=True)
+def make(ints, reals, aifs_us, cw, mac_stream, pathloss_params, fading_bounds, fading_shapes, stream, xp0,
+         fp0, xp1, fp1, queue_limit, n_functions):  # fmt: skip
+    """A new engine (no devices yet: `grow` and `bind` before use)."""
+    pool = np.zeros((n_functions, 256), np.int64)
+    c1, z1, b1 = np.zeros(1, np.complex128), np.zeros(1), np.zeros(1, np.bool_)
+    i1 = np.zeros(1, np.int64)
+    return EngineState(
+        ints, reals, np.zeros((0, n_functions), np.int64), np.zeros((0, n_functions), np.int64),
+        np.zeros((0, n_functions), np.int64), aifs_us, cw, np.zeros((0, n_functions, queue_limit), np.int64),
+        np.zeros((0, n_functions), np.int64), np.zeros((0, n_functions), np.int64), np.zeros(0, np.int64),
+        np.zeros(0, np.bool_), pool, np.full(n_functions, 256, np.int64), mac_stream, np.zeros((0, 2)),
+        np.zeros(0, np.int64), np.zeros(64), np.zeros((64, 6), np.int64),
+        b1, z1, np.zeros((3, 1)), i1, np.zeros((4, 1)), np.zeros((3, 1), np.int32), b1, z1,
+        np.zeros((1, 2)), np.zeros((1, 3), np.int64), np.zeros((1, 1), np.int64), np.zeros((1, 1)),
+        np.zeros((1, 3, 1), np.bool_), i1, i1, np.zeros(2, np.int64), np.zeros((1, 4, 1)),
+        np.zeros((1, 1), np.int8),
+        pathloss_params, fading_bounds, fading_shapes, stream, xp0, fp0, xp1, fp1,
+        c1, c1, c1, z1, i1, i1, i1,
+    )  # fmt: skip
+
+
+@numba.njit(cache=True)
+def grow(st, n_devices, n_frames):
+    """Room for n_devices devices and frame slots below n_frames (new devices: no backoff, empty queues)."""
+    d0, f = st.counter.shape
+    if n_devices > d0:
+        n = max(n_devices, 2 * d0)
+        counter, ref_us = np.full((n, f), -1, np.int64), np.full((n, f), NO_REF, np.int64)
+        generation = np.zeros((n, f), np.int64)
+        queue = np.zeros((n, f, st.queue.shape[2]), np.int64)
+        q_head, q_len = np.zeros((n, f), np.int64), np.zeros((n, f), np.int64)
+        queued, watching = np.zeros(n, np.int64), np.zeros(n, np.bool_)
+        counter[:d0], ref_us[:d0], generation[:d0] = st.counter, st.ref_us, st.generation
+        queue[:d0], q_head[:d0], q_len[:d0] = st.queue, st.q_head, st.q_len
+        queued[:d0], watching[:d0] = st.queued, st.watching
+        st.counter, st.ref_us, st.generation, st.queue = counter, ref_us, generation, queue
+        st.q_head, st.q_len, st.queued, st.watching = q_head, q_len, queued, watching
+    k = len(st.frame_f)
+    if n_frames > k:
+        n = max(n_frames, 2 * k)
+        frame_f, cleared = np.zeros((n, 2)), np.zeros(n, np.int64)
+        frame_f[:k], cleared[:k] = st.frame_f, st.cleared
+        st.frame_f, st.cleared = frame_f, cleared
+
+
+@numba.njit(cache=True)
+def bind(st, present, device_power, dev_f, lock_tx, sense_f, sense_i, sense_busy, consts, air_times, air_ids,
+         air_cand, air_power, air_flags, air_order, air_free, air_meta, air_links, air_outcome):  # fmt: skip
+    """The arrays Python owns (and reallocates as devices or frames on the air grow)."""
+    st.present, st.device_power, st.dev_f, st.lock_tx = present, device_power, dev_f, lock_tx
+    st.sense_f, st.sense_i, st.sense_busy, st.consts = sense_f, sense_i, sense_busy, consts
+    st.air_times, st.air_ids, st.air_cand, st.air_power, st.air_flags = (
+        air_times,
+        air_ids,
+        air_cand,
+        air_power,
+        air_flags,
+    )
+    st.air_order, st.air_free, st.air_meta, st.air_links, st.air_outcome = (
+        air_order,
+        air_free,
+        air_meta,
+        air_links,
+        air_outcome,
+    )
+
+
+@numba.njit(cache=True)
+def bind_listeners(st, z0_m, v, half_a, stop_s, t0_s, rows, index, row_of):
+    """The listeners of the current World step (desim.net.listeners.Listeners; row_of: device -> row, -1)."""
+    st.z0_m, st.v, st.half_a, st.stop_s = z0_m, v, half_a, stop_s
+    st.rows, st.index, st.row_of = rows, index, row_of
+    st.reals[R_T0] = t0_s
+
+
+@numba.njit(cache=True)
+def _quantized(t_s):
+    return round(t_s / 1e-6) * 1e-6
+
+
+@numba.njit(cache=True)
+def _us(t_s):
+    return round(t_s * 1e6)
+
+
+# --- the heap: (t, priority, eid) ascending ------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def _less(ht, hi, i, j):
+    if ht[i] != ht[j]:
+        return ht[i] < ht[j]
+    if hi[i, H_PRIORITY] != hi[j, H_PRIORITY]:
+        return hi[i, H_PRIORITY] < hi[j, H_PRIORITY]
+    return hi[i, H_EID] < hi[j, H_EID]
+
+
+@numba.njit(cache=True)
+def _swap(ht, hi, i, j):
+    ht[i], ht[j] = ht[j], ht[i]
+    for c in range(6):
+        hi[i, c], hi[j, c] = hi[j, c], hi[i, c]
+
+
+@numba.njit(cache=True)
+def _push(st, now, t_s, priority, eid, kind, a, b, gen):
+    """Schedule as Kernel.at(t_s, priority) at `now` does: at now + max(quantized(t_s) - now, 0)."""
+    n = st.ints[I_HEAP_N]
+    if n == len(st.ht):
+        ht, hi = np.zeros(2 * n), np.zeros((2 * n, 6), np.int64)
+        ht[:n], hi[:n] = st.ht, st.hi
+        st.ht, st.hi = ht, hi
+    ht, hi = st.ht, st.hi
+    ht[n] = now + max(_quantized(t_s) - now, 0.0)
+    hi[n, H_PRIORITY], hi[n, H_EID], hi[n, H_KIND] = priority, eid, kind
+    hi[n, H_A], hi[n, H_B], hi[n, H_GEN] = a, b, gen
+    st.ints[I_HEAP_N] = n + 1
+    while n > 0:
+        parent = (n - 1) // 2
+        if not _less(ht, hi, n, parent):
+            break
+        _swap(ht, hi, n, parent)
+        n = parent
+
+
+@numba.njit(cache=True)
+def _pop(st):
+    """Move the first event to the end of the heap (it stays readable there); returns that index."""
+    ht, hi = st.ht, st.hi
+    n = st.ints[I_HEAP_N] - 1
+    st.ints[I_HEAP_N] = n
+    _swap(ht, hi, 0, n)
+    i = 0
+    while True:
+        left, right, least = 2 * i + 1, 2 * i + 2, i
+        if left < n and _less(ht, hi, left, least):
+            least = left
+        if right < n and _less(ht, hi, right, least):
+            least = right
+        if least == i:
+            return n
+        _swap(ht, hi, i, least)
+        i = least
+
+
+@numba.njit(cache=True)
+def head(st):
+    """(t, priority, eid) of the next event (t = inf: none)."""
+    if st.ints[I_HEAP_N] == 0:
+        return np.inf, 0, 0
+    return st.ht[0], st.hi[0, H_PRIORITY], st.hi[0, H_EID]
+
+
+# --- what the CCA says (desim.net.cca.ChannelSense) ----------------------------------------------------
+
+
+@numba.njit(cache=True)
+def _sensed_idle_since_s(st, d, t_s, vulnerable_s):
+    """ChannelSense.sensed_idle_since_s (NaN: None, busy)."""
+    if not st.sense_busy[d]:
+        return st.sense_f[1, d]
+    if not st.sense_i[2, d] and t_s - st.sense_f[2, d] < vulnerable_s:
+        return st.sense_f[1, d]
+    return np.nan
+
+
+@numba.njit(cache=True)
+def _aifs_from_s(st, d, idle_s):
+    return max(idle_s, st.sense_f[3, d])
+
+
+# --- EDCA (desim.net.edca.EdcaMac, continuous access) ----------------------------------------------------
+
+
+@numba.njit(cache=True)
+def _counting(st, d, f):
+    return st.counter[d, f] >= 0 and st.ref_us[d, f] != NO_REF
+
+
+@numba.njit(cache=True)
+def _expiry_us(st, d, f):
+    return st.ref_us[d, f] + st.aifs_us[f] + st.counter[d, f] * SLOT_US
+
+
+@numba.njit(cache=True)
+def _decrements_before(st, d, f, until_us):
+    t0_us = st.ref_us[d, f] + st.aifs_us[f]
+    passed = 0 if until_us <= t0_us else (until_us - t0_us - 1) // SLOT_US + 1
+    return min(max(passed - st.ints[I_FIRST_BOUNDARY], 0), st.counter[d, f])
+
+
+@numba.njit(cache=True)
+def _draw(st, d, f):
+    """EdcaMac._draw: a counter from the function's pool (refilled 256 at a time from the MAC's stream as
+    rng.integers(0, cw, 256, endpoint=True) draws them), frozen until counted from an idle."""
+    if st.pool_next[f] == st.pool.shape[1]:
+        bits = compiled._bit_generator(st.mac_stream)
+        st.pool[f] = random_methods.random_bounded_uint64_fill(
+            bits, np.int64(0), np.int64(st.cw[f]), st.pool.shape[1], np.int64
+        )
+        st.pool_next[f] = 0
+    st.counter[d, f] = st.pool[f, st.pool_next[f]]
+    st.pool_next[f] += 1
+    st.ref_us[d, f] = NO_REF
+    st.generation[d, f] += 1
+    st.watching[d] = True
+
+
+@numba.njit(cache=True)
+def _freeze(st, d, f, t_us, lag_us):
+    """EdcaMac._freeze: busy from t_us, sensed lag_us later: keep the decrements made before that."""
+    if _expiry_us(st, d, f) < t_us + lag_us:
+        return  # it decides to send before it senses the frame: same-slot collision
+    st.counter[d, f] -= _decrements_before(st, d, f, t_us + lag_us)
+    st.ref_us[d, f] = NO_REF
+    st.generation[d, f] += 1
+
+
+@numba.njit(cache=True)
+def _count_from(st, d, f, ref_us, now, eid):
+    """EdcaMac._count_from: the countdown with AIFS from ref_us, one event at its expiry. Returns the next
+    eid."""
+    st.ref_us[d, f] = ref_us
+    st.generation[d, f] += 1
+    _push(st, now, _expiry_us(st, d, f) / 1e6, SEND, eid, ACCESS, d, f, st.generation[d, f])
+    return eid + 1
+
+
+@numba.njit(cache=True)
+def _count_sensed(st, d, f, floor_us, now, eid):
+    """EdcaMac._count_sensed."""
+    idle_s = _sensed_idle_since_s(st, d, now, VULNERABLE_US / 1e6)
+    if idle_s != idle_s:
+        return eid
+    eid = _count_from(st, d, f, max(_us(_aifs_from_s(st, d, idle_s)), floor_us), now, eid)
+    if st.sense_busy[d] and _counting(st, d, f):  # a frame it cannot sense yet
+        _freeze(st, d, f, _us(st.sense_f[2, d]), VULNERABLE_US)
+    return eid
+
+
+@numba.njit(cache=True)
+def _on_busy(st, devices, t_s):
+    for d in devices:
+        for f in range(st.counter.shape[1]):
+            if _counting(st, d, f):
+                _freeze(st, d, f, _us(t_s), VULNERABLE_US)
+
+
+@numba.njit(cache=True)
+def _on_idle(st, devices, t_s, now, eid):
+    for d in devices:
+        for f in range(st.counter.shape[1]):
+            if st.counter[d, f] >= 0 and st.ref_us[d, f] == NO_REF:
+                eid = _count_from(st, d, f, _us(_aifs_from_s(st, d, t_s)), now, eid)
+    return eid
+
+
+@numba.njit(cache=True)
+def _take_head(st, d, f):
+    """Dequeue the function's head frame slot."""
+    fs = st.queue[d, f, st.q_head[d, f]]
+    st.q_head[d, f] = (st.q_head[d, f] + 1) % st.queue.shape[2]
+    st.q_len[d, f] -= 1
+    st.queued[d] -= 1
+    return fs
+
+
+@numba.njit(cache=True)
+def _expire(st, d, f, generation, now, eid):
+    """EdcaMac._expire: of the device's functions due now, the highest with a frame sends (none if the
+    device sent in this slot already); the other due ones with frames draw again, the empty ones end. A
+    device that left drops its queues (their frame slots listed in `cleared`)."""
+    if generation != st.generation[d, f]:
+        return eid
+    now_us = _us(now)
+    if not st.present[d]:
+        for g in range(st.counter.shape[1]):
+            while st.q_len[d, g]:
+                st.cleared[st.ints[I_CLEARED]] = _take_head(st, d, g)
+                st.ints[I_CLEARED] += 1
+    winner = -1
+    sending = st.sense_i[2, d] > 0
+    for g in range(st.counter.shape[1]):
+        if not (_counting(st, d, g) and _expiry_us(st, d, g) == now_us):
+            continue
+        st.counter[d, g], st.ref_us[d, g] = -1, NO_REF
+        st.generation[d, g] += 1
+        if st.q_len[d, g] == 0:
+            continue
+        if winner < 0 and not sending:
+            winner = g
+        else:
+            _draw(st, d, g)
+    watched = False
+    for g in range(st.counter.shape[1]):
+        watched |= st.counter[d, g] >= 0
+    st.watching[d] = watched
+    if winner >= 0:
+        eid = _send(st, d, winner, now, eid)
+    return eid
+
+
+@numba.njit(cache=True)
+def _send(st, d, f, now, eid):
+    """EdcaMac._send: the function's head frame on the air now, its post-transmission backoff drawn, the
+    device's other countdowns frozen."""
+    fs = _take_head(st, d, f)
+    _draw(st, d, f)
+    now_us = _us(now)
+    for g in range(st.counter.shape[1]):
+        if g != f and _counting(st, d, g):
+            _freeze(st, d, g, now_us, OWN_FRAME_LAG_US)
+    return _start(st, d, fs, now, eid)
+
+
+@numba.njit(cache=True)
+def _start(st, sender, fs, now, eid):
+    """Medium.start: the frame's links (medium_core.frame_links), its slot, lock, busy time and CCA change
+    (air_core.start_frame), the MAC's busy transitions and the end event."""
+    power_dbm = st.device_power[sender]
+    if power_dbm != power_dbm:  # NaN: the channel's configured power
+        power_dbm = st.reals[R_TX_POWER]
+    row = st.row_of[sender] if sender < len(st.row_of) else -1
+    if row < 0:
+        raise RuntimeError("channel engine: a frame from a device that is not listening on its channel")
+    cand, links = medium_core.frame_links(
+        st.z0_m, st.v, st.half_a, st.stop_s, max(now - st.reals[R_T0], 0.0), st.rows, row, 0j,
+        st.reals[R_RANGE], st.index, st.ints[I_PATHLOSS], st.pathloss_params, st.ints[I_SHADOWING],
+        st.reals[R_SIGMA], st.ints[I_FADING], st.fading_bounds, st.fading_shapes, st.stream, power_dbm,
+    )  # fmt: skip
+    duration_s = st.frame_f[fs, 1]
+    t_end_s = now + duration_s
+    if duration_s > st.reals[R_MAX_DURATION]:
+        st.reals[R_MAX_DURATION] = duration_s
+    tx_id = st.ints[I_TX_ID]
+    slot, st.reals[R_AIR_UNTIL], changed = air_core.start_frame(
+        st.air_times, st.air_ids, st.air_cand, st.air_power, st.air_flags, st.air_order, st.air_free,
+        st.air_meta, cand, links[2], sender, tx_id, now, t_end_s, now - st.reals[R_MAX_DURATION], True,
+        st.dev_f, st.lock_tx, st.reals[R_AIR_UNTIL], st.consts, True, st.sense_f, st.sense_i, st.sense_busy,
+        st.watching, False,
+    )  # fmt: skip
+    if slot < 0:
+        raise RuntimeError("channel engine: no free slot on the air")
+    st.ints[I_TX_ID] = tx_id + 1
+    st.ints[I_LINKS] += len(cand)
+    st.air_links[slot, :3, : len(cand)] = links
+    _on_busy(st, changed, now)
+    _push(st, now, t_end_s, DELIVER, eid, END, slot, fs, 0)
+    return eid + 1
+
+
+@numba.njit(cache=True)
+def _end(st, slot, fs, now, eid):
+    """Medium._end of a frame decoded by the table model (air_core.end_frame; continuous access: no
+    channel interval, no half duplex across channels), its outcomes and SINRs kept in the air's rows, then
+    the MAC's idle transitions."""
+    n = st.air_ids[slot, 2]
+    no = np.zeros(0, np.bool_)
+    outcome, worst_db, changed = air_core.end_frame(
+        st.air_times, st.air_ids, st.air_cand, st.air_power, st.air_flags, st.air_order, st.air_meta, slot,
+        now, st.air_links[slot, 2, :n], st.air_links[slot, 1, :n], HEADER_BITS, st.frame_f[fs, 0], st.xp0,
+        st.fp0, st.xp1, st.fp1, st.reals[R_FLOOR], st.stream, no, no, st.ints[I_OUT_OF_RANGE] != 0, st.consts,
+        True, st.sense_f, st.sense_i, st.sense_busy, st.watching, False,
+    )  # fmt: skip
+    st.air_outcome[slot, :n] = outcome
+    st.air_links[slot, 3, :n] = worst_db
+    return _on_idle(st, changed, now, now, eid)
+
+
+# --- the calls from Python ------------------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def enqueue(st, d, f, fs, payload_bits, duration_s, now, eid):
+    """EdcaMac.enqueue of a frame (frame slot fs) of device d on function f: dropped at a full queue;
+    sent at once if the function has no backoff pending and the device sensed the medium idle for AIFS;
+    else queued, with a new countdown if none was pending. Returns (QUEUED / SENT / DROPPED, the next eid,
+    the next event's (t, priority, eid))."""
+    if st.queued[d] >= st.ints[I_QUEUE_LIMIT]:
+        return DROPPED, eid, head(st)
+    st.frame_f[fs, 0], st.frame_f[fs, 1] = payload_bits, duration_s
+    st.queue[d, f, (st.q_head[d, f] + st.q_len[d, f]) % st.queue.shape[2]] = fs
+    st.q_len[d, f] += 1
+    st.queued[d] += 1
+    code = QUEUED
+    if st.counter[d, f] < 0:  # no countdown under way (the queue was empty, no post-backoff)
+        idle_s = _sensed_idle_since_s(st, d, now, VULNERABLE_US / 1e6)
+        idle_for_us = -1 if idle_s != idle_s else _us(now) - _us(_aifs_from_s(st, d, idle_s))
+        if idle_for_us >= st.aifs_us[f]:
+            eid = _send(st, d, f, now, eid)
+            code = SENT
+        else:
+            _draw(st, d, f)
+            eid = _count_sensed(st, d, f, _us(now) - st.aifs_us[f], now, eid)
+    return code, eid, head(st)
+
+
+@numba.njit(cache=True)
+def advance(st, until_t, until_priority, until_eid, eid):
+    """Process the engine's events before (until_t, until_priority, until_eid) in order, returning after a
+    frame's end. Returns (its air slot, or DONE / NEED_SLOTS (the air has no free slot: add some and call
+    again), its frame slot, its time, the next eid, the next event's (t, priority, eid))."""
+    while st.ints[I_HEAP_N]:
+        t, p, e = st.ht[0], st.hi[0, H_PRIORITY], st.hi[0, H_EID]
+        if t > until_t or (t == until_t and (p > until_priority or (p == until_priority and e >= until_eid))):
+            break
+        kind = st.hi[0, H_KIND]
+        if kind == ACCESS and st.air_meta[1] == 0:
+            return NEED_SLOTS, -1, t, eid, head(st)
+        last = _pop(st)
+        a, b, gen = st.hi[last, H_A], st.hi[last, H_B], st.hi[last, H_GEN]
+        if kind == ACCESS:
+            eid = _expire(st, a, b, gen, t, eid)
+            continue
+        eid = _end(st, a, b, t, eid)
+        return a, b, t, eid, head(st)
+    return DONE, -1, 0.0, eid, head(st)
