@@ -40,18 +40,15 @@ def _admit(times, ids, cand, power_mw, order, free, meta, horizon_s):
     theirs back (their power rows cleared) if the oldest did (as a list kept in start order is pruned)."""
     live = meta[0]
     if live and times[order[0], 1] <= horizon_s:
-        k = 0
-        for j in range(live):
-            s = order[j]
-            if times[s, 1] > horizon_s:
-                order[k] = s
-                k += 1
-            else:
+        kept = _on_air(times, ids, order, live, horizon_s)
+        for s in order[:live]:
+            if times[s, 1] <= horizon_s:
                 for i in range(ids[s, 2]):
                     power_mw[s, cand[s, i]] = 0.0
                 free[meta[1]] = s
                 meta[1] += 1
-        meta[0] = k
+        order[: len(kept)] = kept
+        meta[0] = len(kept)
     if meta[1] == 0:
         return -1
     meta[1] -= 1
