@@ -159,12 +159,10 @@ class ChannelEngine:
 
     def _forget_cleared(self) -> None:
         """Free the frame slots of a departed device's queues (engine_core._expire)."""
-        k = self.ints[core.I_CLEARED]
-        if k:
-            for fs in self.state.cleared[:k].tolist():
+        if self.ints[core.I_CLEARED]:
+            for fs in core.cleared(self.state).tolist():
                 self.frames[fs] = None
                 self._free.append(fs)
-            self.ints[core.I_CLEARED] = 0
 
     def _sync(self) -> None:
         """Give the engine room for every device and frame slot, a free slot on the air, the arrays Python

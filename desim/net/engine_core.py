@@ -160,6 +160,14 @@ def bind_listeners(st, z0_m, v, half_a, stop_s, t0_s, rows, index, row_of):
 
 
 @numba.njit(cache=True)
+def cleared(st):
+    """The frame slots of queues cleared since the last call (a departed device's, `_expire`)."""
+    out = st.cleared[: st.ints[I_CLEARED]].copy()
+    st.ints[I_CLEARED] = 0
+    return out
+
+
+@numba.njit(cache=True)
 def _quantized(t_s):
     return round(t_s / 1e-6) * 1e-6
 

@@ -9,6 +9,7 @@ import pytest
 
 from desim.config import ModelSpec
 from desim.kernel.env import Priority
+from desim.net import engine_core
 from desim.net.engine import ChannelEngine
 from desim.net.frames import OUTCOMES
 from tests.unit.net.harness import Harness, channel_cfg
@@ -17,9 +18,9 @@ ACS = ("AC_VO", "AC_VI", "AC_BE", "AC_BK")
 
 
 def _run(engine: bool, contention: str, fading: str, capture_margin_db, seed: int):
-    """60 devices on 300 m x 300 m; 2,500 frames enqueued over 0.25 s, twice what the channel carries (random
-    senders, categories, sizes; some at instants shared with kernel events that record the order they ran
-    in); device 7 leaves at 0.15 s.
+    """60 devices on 300 m x 300 m; 2,500 frames enqueued over 0.25 s, twice what the channels carry (random
+    senders, categories, sizes, a fifth on the service channel; some at instants shared with kernel events
+    that record the order they ran in); device 7 leaves at 0.15 s.
     Returns what ended (sender, start, end, candidates, outcomes, SINRs), the drops, the order of the
     kernel's marker events and the streams' next values."""
     g = np.random.default_rng(seed)
@@ -29,28 +30,41 @@ def _run(engine: bool, contention: str, fading: str, capture_margin_db, seed: in
         fading=ModelSpec(type=fading),
         reception=reception,
     )
-    h = Harness(g.uniform(0.0, 300.0, (60, 2)), cch=cfg, mac=contention, engine=engine)
-    assert isinstance(h.macs["cch"], ChannelEngine) == engine
+    sch = channel_cfg(172, pathloss=ModelSpec(type="free_space"), reception=reception)
+    h = Harness(g.uniform(0.0, 300.0, (60, 2)), cch=cfg, sch=sch, mac=contention, engine=engine)
+    assert all(isinstance(mac, ChannelEngine) == engine for mac in h.macs.values())
     order = []
     times = np.round(np.sort(g.uniform(0.0, 0.25, 2500)), 5)  # 10 us grid: many shared instants
     for i, t_s in enumerate(times):
         sender, ac, size = int(g.integers(0, 60)), ACS[int(g.integers(0, 4))], int(g.integers(100, 1200))
+        kind = "sch" if i % 5 == 0 else "cch"  # both channels' engines, their events interleaved
 
-        def go(_e, sender=sender, ac=ac, size=size):
+        def go(_e, sender=sender, ac=ac, size=size, kind=kind):
             if h.devices.present[sender]:  # as the senders do (desim.apps.radio_port, the BSM sender)
-                h.macs["cch"].enqueue(h.frame(sender, ac=ac, mpdu_bytes=size))
+                h.macs[kind].enqueue(h.frame(sender, kind, ac=ac, mpdu_bytes=size))
 
         h.kernel.at(float(t_s), Priority.SEND).callbacks.append(go)
         if i % 7 == 0:  # a kernel event at the same instant, after the engine's SEND and DELIVER ones
             h.kernel.at(float(t_s), Priority.DELIVER).callbacks.append(lambda _e, i=i: order.append(i))
-    h.kernel.at(0.15).callbacks.append(lambda _e: h.devices.remove("d7", 0.15))  # with frames queued
+    for _ in range(4):  # d7 fills its queue just before it leaves at 0.15 s: frames queued when it leaves
+        h.kernel.at(0.1499, Priority.SEND).callbacks.append(lambda _e: h.macs["cch"].enqueue(h.frame(7)))
+    h.kernel.at(0.15).callbacks.append(lambda _e: h.devices.remove("d7", 0.15))
     h.kernel.run()
     ended = [
-        (a.frame.device, a.t_start_s, a.t_end_s, a.candidates, a.outcome, a.sinr_db, a.rx_power_dbm)
+        (
+            a.frame.device,
+            a.channel,
+            a.t_start_s,
+            a.t_end_s,
+            a.candidates,
+            a.outcome,
+            a.sinr_db,
+            a.rx_power_dbm,
+        )
         for a, _, _ in h.ended
     ]
     drops = [(d.message.msg_id, d.t_start_s) for d in h.drops]
-    streams = (h.channels["cch"].rng.random(), h.macs["cch"].rng.random())
+    streams = tuple(x.rng.random() for x in (*h.channels.values(), *h.macs.values()))
     return ended, drops, order, streams
 
 
@@ -58,16 +72,26 @@ def _run(engine: bool, contention: str, fading: str, capture_margin_db, seed: in
     "contention, fading, capture_margin_db",
     [("edca", "nakagami", None), ("dcf", "rayleigh", None), ("edca", "nakagami", 5.0)],
 )
-def test_the_engine_gives_what_the_python_path_gives(contention, fading, capture_margin_db):
+def test_the_engine_gives_what_the_python_path_gives(contention, fading, capture_margin_db, monkeypatch):
+    cleared, slots_of = [], engine_core.cleared
+
+    def counted(st):
+        slots = slots_of(st)
+        cleared.extend(slots.tolist())
+        return slots
+
+    monkeypatch.setattr(engine_core, "cleared", counted)
     expected = _run(False, contention, fading, capture_margin_db, seed=3)
     got = _run(True, contention, fading, capture_margin_db, seed=3)
+    assert cleared  # the departed device's queued frames were dropped (their frame slots freed)
     (e_ended, e_drops, e_order, e_streams), (g_ended, g_drops, g_order, g_streams) = expected, got
     assert len(e_ended) > 1000 and len(e_drops) > 20  # a saturated channel with full queues
     assert len(g_ended) == len(e_ended)
-    for x, y in zip(g_ended, e_ended, strict=True):
-        assert x[:3] == y[:3]
-        for a, b in zip(x[3:], y[3:], strict=True):
+    for x, y in zip(g_ended, e_ended, strict=True):  # in the order they ended, across both channels
+        assert x[:4] == y[:4]
+        for a, b in zip(x[4:], y[4:], strict=True):
             assert np.array_equal(a, b)
     assert g_drops == e_drops and g_order == e_order and g_streams == e_streams
-    outcomes = {OUTCOMES[o] for x in e_ended for o in x[4]}
+    assert {x[1] for x in e_ended} == {178, 172}
+    outcomes = {OUTCOMES[o] for x in e_ended for o in x[5]}
     assert {"delivered", "collision", "receiver_busy", "half_duplex"} <= outcomes
