@@ -45,10 +45,12 @@ class DsrcPath:
         sense = self.cca.sense[kind]
         modes = (self.cfg.access_av, self.cfg.access_connected, self.cfg.access_rsu)
         if engine.serves(channel, self.kernel, modes):  # the same results, compiled (desim.net.engine)
-            return engine.ChannelEngine(
+            served = engine.ChannelEngine(
                 self.kernel, self.medium, kind, rng, sense=sense, queue_limit=cfg.queue_limit, tap=tap,
                 contention=cfg.contention,
             )  # fmt: skip
+            self.kernel.engines.append(served)
+            return served
         mac = EdcaMac(
             self.kernel,
             self.medium,

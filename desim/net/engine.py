@@ -1,11 +1,12 @@
 """The channel engine: a DSRC channel's EDCA access, frames and frame ends run in compiled code
 (desim.net.engine_core) instead of SimPy events and Python per frame, with the same results.
 
-`ChannelEngine` is the channel's MAC (EdcaMac's interface: `enqueue(frame)`); the kernel calls `advance`
-before each of its own events (desim.kernel.env.Kernel.step), so the engine's events (a countdown's
-expiry at Priority.SEND, a frame's end at Priority.DELIVER) interleave with the kernel's exactly as
-SimPy events would: same time, priority, then the kernel's shared event ids. At each frame's end the
-engine returns and the frame is passed on as an Aired, at its time, as Medium._end does.
+`ChannelEngine` is the channel's MAC (EdcaMac's interface: `enqueue(frame)`). Registered in the kernel's
+`engines` (by desim.net.dsrc.DsrcPath), it has the kernel call `advance` before each of the kernel's own
+events (desim.kernel.env.Kernel.step), so the engine's events (a countdown's expiry at Priority.SEND, a
+frame's end at Priority.DELIVER) interleave with the kernel's exactly as SimPy events would: same time,
+priority, then the kernel's shared event ids. At each frame's end the engine returns and the frame is
+passed on as an Aired, at its time, as Medium._end does.
 
 Used where its compiled parts cover the channel (`serves`): the EDCA MAC (either contention), a table
 reception model (ns3_table), path loss, shadowing and fading with compiled forms, continuous access for
@@ -83,9 +84,9 @@ class ChannelEngine:
         self._bound: tuple = ()
         self._listeners = None
         self._room = (0, 0)
-        self._key: tuple = ()
         """(devices, frame slots) the engine has room for."""
-        kernel.engines.append(self)
+        self._key: tuple = ()
+        """What `_sync` last bound for (device table, World step, air arrays, frame slots)."""
 
     @property
     def links_evaluated(self) -> int:

@@ -112,9 +112,11 @@ class Harness:
             return ChannelMac(self.kernel, self.medium, kind, rng, queue_limit=4, tap=self)
         sense = self.cca.sense[kind]
         if self.engine and serves(self.channels[kind], self.kernel, ("continuous",)):
-            return ChannelEngine(
+            served = ChannelEngine(
                 self.kernel, self.medium, kind, rng, sense=sense, queue_limit=4, tap=self, contention=mac
             )
+            self.kernel.engines.append(served)
+            return served
         sense.listener = EdcaMac(
             self.kernel, self.medium, kind, rng, sense=sense, queue_limit=4, tap=self, contention=mac
         )
