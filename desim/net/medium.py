@@ -18,7 +18,8 @@ stream inside it (desim.net.medium_core.frame_links), other models take the arra
 the frames that may overlap are arrays (desim.net.air), so a frame's lock, busy time and CCA change at
 its start, and its decoding (table models), receivers' state and CCA change at its end, are one compiled
 pass each (desim.net.air_core); a reception model offering `min_power_dbm` decides mean and faded power
-by one comparison each.
+by one comparison each. A channel the channel engine serves (desim.net.engine) runs the same steps in
+compiled code and uses `listening`, the channel's arrays and `out` only.
 """
 
 from dataclasses import dataclass
