@@ -12,7 +12,7 @@ operations are those of the array code they replace, in the same order, so resul
 import numba
 import numpy as np
 
-from desim.net import cca_core, medium_core
+from desim.net import cca_core, error_reception, frames, medium_core
 from desim.net.error_reception import (
     CAPTURE_WINDOW_S,
     HEADER_S,
@@ -26,7 +26,14 @@ from desim.net.frames import BELOW_SENSITIVITY, CHANNEL_INTERVAL, DELIVERED, HAL
 from desim.numba_cache import depends_on
 from radio_models import compiled
 
-depends_on(__file__, compiled.__file__, medium_core.__file__, cca_core.__file__)
+depends_on(
+    __file__,
+    compiled.__file__,
+    medium_core.__file__,
+    cca_core.__file__,
+    error_reception.__file__,
+    frames.__file__,
+)
 
 # consts: the channel's numbers the passes take, as one array (Channel.consts)
 NOISE_DBM, NOISE_MW, DETECT_DBM, DETECT_SNR_DB, CAPTURE_DB, CCA_MW, FLOOR_MW, DB_TO_NEPER = range(8)

@@ -17,7 +17,10 @@ from numba.core import types
 from numba.experimental import structref
 from numba.np.random import random_methods
 
-from desim.net import air_core, cca_core, error_reception, medium_core
+from desim.kernel import env
+from desim.kernel.env import Priority
+from desim.net import air_core, cca_core, edca, error_reception, medium_core
+from desim.net.edca import OWN_FRAME_LAG_US
 from desim.numba_cache import depends_on
 from radio_models import compiled
 from radio_models.error_rate import SIGNAL_BITS
@@ -25,17 +28,16 @@ from radio_models.mac80211p import SLOT_US, VULNERABLE_US
 
 depends_on(
     __file__, compiled.__file__, air_core.__file__, medium_core.__file__, cca_core.__file__,
-    error_reception.__file__,
+    error_reception.__file__, edca.__file__, env.__file__,
 )  # fmt: skip
+"""Callees in other files, and the constants taken from edca and the kernel (compiled in as values)."""
 
-SEND, DELIVER = 2, 3
-"""The kernel's priorities of an expiry (Priority.SEND) and of a frame's end (Priority.DELIVER)."""
+SEND, DELIVER = int(Priority.SEND), int(Priority.DELIVER)
+"""The kernel's priorities of an expiry and of a frame's end."""
 ACCESS, END = 0, 1
 """Event kinds: a (device, function, generation) countdown reaches 0; the frame of an air slot ends."""
 NO_REF = -(2**62)
 """ref_us of a function that is not counting down (frozen, or no backoff pending)."""
-OWN_FRAME_LAG_US = 1
-"""A device knows at once that it sends: its other functions freeze from the next microsecond."""
 QUEUED, SENT, DROPPED = range(3)
 """What `enqueue` did with a frame."""
 DONE, NEED_SLOTS = -1, -2

@@ -28,6 +28,7 @@ have let it through); fading (lost at the SNR of its faded power); else delivere
 import numba
 import numpy as np
 
+from desim.net import frames
 from desim.net.frames import COLLISION, DELIVERED, FADING, RECEIVER_BUSY
 from desim.numba_cache import depends_on
 from radio_models import compiled
@@ -41,7 +42,7 @@ PREAMBLE_DETECTION_S = 4e-6
 CAPTURE_WINDOW_S = PREAMBLE_US / 1e6
 """Frame capture switches to a frame that starts within the locked frame's preamble (10 MHz: 32 us)."""
 
-depends_on(__file__, compiled.__file__)
+depends_on(__file__, compiled.__file__, frames.__file__)
 
 
 @numba.njit(cache=True)
