@@ -40,13 +40,26 @@ from desim.net.devices import ALTERNATING
 from desim.net.frames import Frame
 from desim.net.mac import Airtimes, queue_drop
 from radio_models import wave1609
-from radio_models.mac80211p import DCF, EDCA, SIFS_US, SLOT_US, VULNERABLE_US
+from radio_models.mac80211p import DCF, EDCA, SIFS_US, SLOT_US, VULNERABLE_US, Edca
 
 BACKOFF_BLOCK = 256
 """Backoffs are drawn this many at a time per parameter set (one rng call instead of 256)."""
 CONTENTIONS = ("edca", "dcf")
 OWN_FRAME_LAG_US = 1
 """A device knows at once that it sends: its other functions freeze from the next microsecond."""
+
+
+def functions(contention: str) -> dict[str, Edca]:
+    """A device's EDCA functions by key, highest priority first: one per access category, or one "DCF"
+    for all (`contention`, one of CONTENTIONS)."""
+    if contention not in CONTENTIONS:
+        raise ValueError(f"contention={contention!r} is not allowed; allowed: {', '.join(CONTENTIONS)}")
+    return {"DCF": DCF} if contention == "dcf" else EDCA
+
+
+def aifs_us(params: Edca) -> int:
+    """AIFS = SIFS + AIFSN x slot [IEEE 802.11-2016 10.22.2.2]."""
+    return SIFS_US + params.aifsn * SLOT_US
 
 
 def _us(t_s: float) -> int:
@@ -97,10 +110,7 @@ class EdcaMac(SenseListener):
         (takes the Transmitted record of a frame dropped at a full queue), `contention` (CONTENTIONS)."""
         self.kernel, self.medium, self.kind, self.rng, self.sense = kernel, medium, channel_kind, rng, sense
         self.queue_limit, self.tap = kw["queue_limit"], kw["tap"]
-        contention = kw.get("contention", "edca")
-        if contention not in CONTENTIONS:
-            raise ValueError(f"contention={contention!r} is not allowed; allowed: {', '.join(CONTENTIONS)}")
-        self.params = {"DCF": DCF} if contention == "dcf" else EDCA
+        self.params = functions(kw.get("contention", "edca"))
         self.channel_number = medium.channels[channel_kind].cfg.number
         self.airtimes = Airtimes(medium.channels[channel_kind].cfg.rate_mbps)
         self.functions: dict[int, dict[str, Backoff]] = {}
@@ -119,8 +129,7 @@ class EdcaMac(SenseListener):
             self._forget_departed()
             first = 1 if "DCF" in self.params else 0
             fns = self.functions[device] = {
-                key: Backoff(device, key, SIFS_US + p.aifsn * SLOT_US, first)
-                for key, p in self.params.items()
+                key: Backoff(device, key, aifs_us(p), first) for key, p in self.params.items()
             }
             if device >= len(self.watching):
                 self.watching = np.concatenate(

@@ -20,12 +20,12 @@ from desim.kernel.env import Kernel
 from desim.net import engine_core as core
 from desim.net.batches import Aired
 from desim.net.cca import ChannelSense
-from desim.net.edca import CONTENTIONS
+from desim.net.edca import BACKOFF_BLOCK, aifs_us, functions
 from desim.net.frames import Frame
 from desim.net.mac import Airtimes, queue_drop
 from desim.net.medium import SPEED_OF_LIGHT_MPS, Channel, Medium
 from radio_models import compiled
-from radio_models.mac80211p import DCF, EDCA, SIFS_US, SLOT_US
+from radio_models.mac80211p import EDCA
 from radio_models.phy80211p import SERVICE_BITS, TAIL_BITS
 
 FIRST_FRAMES = 64
@@ -53,9 +53,7 @@ class ChannelEngine:
         self.channel = channel = medium.channels[channel_kind]
         self.queue_limit, self.tap = kw["queue_limit"], kw["tap"]
         contention = kw.get("contention", "edca")
-        if contention not in CONTENTIONS:
-            raise ValueError(f"contention={contention!r} is not allowed; allowed: {', '.join(CONTENTIONS)}")
-        params = {"DCF": DCF} if contention == "dcf" else EDCA
+        params = functions(contention)
         self.function_of = {ac: (0 if contention == "dcf" else i) for i, ac in enumerate(EDCA)}
         """Access category -> EDCA function index (one function for all with DCF)."""
         self.channel_number = channel.cfg.number
@@ -71,9 +69,9 @@ class ChannelEngine:
         reals[core.R_FLOOR], reals[core.R_SIGMA] = floor, sigma_db
         self.ints, self.reals = ints, reals
         self.state = core.make(
-            ints, reals, np.array([SIFS_US + p.aifsn * SLOT_US for p in params.values()], np.int64),
+            ints, reals, np.array([aifs_us(p) for p in params.values()], np.int64),
             np.array([p.cw_min for p in params.values()], np.int64), compiled.stream(rng), pathloss_params,
-            bounds, shapes, channel.stream, xp0, fp0, xp1, fp1, self.queue_limit, len(params),
+            bounds, shapes, channel.stream, xp0, fp0, xp1, fp1, self.queue_limit, len(params), BACKOFF_BLOCK,
         )  # fmt: skip
         self.consts = channel.consts(sense)
         self.frames: list[Frame | None] = []

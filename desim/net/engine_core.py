@@ -87,16 +87,16 @@ structref.define_proxy(EngineState, EngineType, list(FIELDS))
 
 @numba.njit(cache=True)
 def make(ints, reals, aifs_us, cw, mac_stream, pathloss_params, fading_bounds, fading_shapes, stream, xp0,
-         fp0, xp1, fp1, queue_limit, n_functions):  # fmt: skip
-    """A new engine (no devices yet: `grow` and `bind` before use)."""
-    pool = np.zeros((n_functions, 256), np.int64)
+         fp0, xp1, fp1, queue_limit, n_functions, backoff_block):  # fmt: skip
+    """A new engine (no devices yet: `grow` and `bind` before use); backoffs drawn backoff_block at a time."""
+    pool, pool_next = np.zeros((n_functions, backoff_block), np.int64), np.full(n_functions, backoff_block)
     c1, z1, b1 = np.zeros(1, np.complex128), np.zeros(1), np.zeros(1, np.bool_)
     i1 = np.zeros(1, np.int64)
     return EngineState(
         ints, reals, np.zeros((0, n_functions), np.int64), np.zeros((0, n_functions), np.int64),
         np.zeros((0, n_functions), np.int64), aifs_us, cw, np.zeros((0, n_functions, queue_limit), np.int64),
         np.zeros((0, n_functions), np.int64), np.zeros((0, n_functions), np.int64), np.zeros(0, np.int64),
-        np.zeros(0, np.bool_), pool, np.full(n_functions, 256, np.int64), mac_stream, np.zeros((0, 2)),
+        np.zeros(0, np.bool_), pool, pool_next, mac_stream, np.zeros((0, 2)),
         np.zeros(0, np.int64), np.zeros(64), np.zeros((64, 6), np.int64),
         b1, z1, np.zeros((3, 1)), i1, np.zeros((4, 1)), np.zeros((3, 1), np.int32), b1, z1,
         np.zeros((1, 2)), np.zeros((1, 3), np.int64), np.zeros((1, 1), np.int64), np.zeros((1, 1)),
@@ -287,8 +287,8 @@ def _decrements_before(st, d, f, until_us):
 
 @numba.njit(cache=True)
 def _draw(st, d, f):
-    """EdcaMac._draw: a counter from the function's pool (refilled 256 at a time from the MAC's stream as
-    rng.integers(0, cw, 256, endpoint=True) draws them), frozen until counted from an idle."""
+    """EdcaMac._draw: a counter from the function's pool (refilled a block at a time from the MAC's stream
+    as rng.integers(0, cw, BACKOFF_BLOCK, endpoint=True) draws them), frozen until counted from an idle."""
     if st.pool_next[f] == st.pool.shape[1]:
         bits = compiled._bit_generator(st.mac_stream)
         st.pool[f] = random_methods.random_bounded_uint64_fill(
