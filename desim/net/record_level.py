@@ -15,6 +15,8 @@ receivers of a transmission (receiver "") are always written; so are the online 
 
 from dataclasses import dataclass
 
+import numpy as np
+
 _MASK64 = (1 << 64) - 1
 
 
@@ -48,3 +50,12 @@ class RecordLevel:
         if self.level == "none":
             return False
         return splitmix64(msg_id) % self.sample_one_in == 0
+
+    def keeps_all(self, msg_ids: list[int]) -> np.ndarray:
+        """`keeps` of each message id, as a boolean array (splitmix64 in wrapping uint64 arithmetic)."""
+        if self.level != "sample":
+            return np.full(len(msg_ids), self.level == "all")
+        z = np.array(msg_ids, dtype=np.int64).astype(np.uint64) + np.uint64(0x9E3779B97F4A7C15)
+        z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+        z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+        return (z ^ (z >> np.uint64(31))) % np.uint64(self.sample_one_in) == 0

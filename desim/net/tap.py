@@ -134,24 +134,22 @@ class RecordingTap:
 
     def _dsrc_run(self, frames: list[DsrcFrame]) -> None:
         """Count and write consecutive DsrcFrames by array operations over them (desim.net.tap_dsrc)."""
-        keeps = self.level.keeps
-        run = DsrcRun(frames, np.fromiter((keeps(f.message.msg_id) for f in frames), bool, len(frames)))
+        run = DsrcRun(frames, self.level.keeps_all([f.aired.frame.message.msg_id for f in frames]))
         for m, f in zip(run.messages, frames, strict=True):
             if not f.relay:
                 self.tx[(kind_of(m), "dsrc")] += 1
         for stream, hops in run.hop_values().items():
             for hop, values in hops.items():
                 self.histograms.add(stream, hop, values)
-        counted = np.flatnonzero(run.n_candidates).tolist()
-        if counted:
-            with_rx = [frames[i] for i in counted]
+        counted = np.flatnonzero(run.n_candidates)
+        if len(counted):
             self._count(
-                [run.streams[i] for i in counted],
+                [run.streams[i] for i in counted.tolist()],
                 run.n_candidates[counted],
-                np.concatenate([f.outcome for f in with_rx]),
-                np.array([run.messages[i].t_gen_s for i in counted]),
-                np.concatenate(run.arrival_s(with_rx)),
-                np.concatenate([f.aired.distance_m for f in with_rx]),
+                run.outcome,
+                run.t_gen_s[counted],
+                run.arrival_s,
+                run.distance_m,
             )
         self.messages.extend(**run.message_rows(self._vocabulary))
         self.latency.extend(**run.latency_rows(self._vocabulary))

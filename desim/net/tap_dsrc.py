@@ -3,9 +3,9 @@
 A DsrcFrame stands for a Transmitted, a Receptions and two Hops (desim.net.batches); the rows built here
 are those tap_rows would build from them, in the same order (a frame's transmission row, then its
 reception rows if the record level keeps them; its access and airtime hops, then its receivers'
-propagation and host hops if kept), with one array operation per column for the whole run instead of
-Python work per frame. A frame's rows are placed by a mask: the rows every frame has (its transmission,
-its shared hops) at its first rows, the kept ones after them, both in frame order.
+propagation and host hops if kept). The run reads each frame's scalars in one pass and concatenates its
+per-candidate arrays once; every column is then one array operation over the whole run (a frame's rows
+placed by masks and offsets), not numpy calls per frame.
 """
 
 import numpy as np
@@ -18,49 +18,78 @@ from desim.recorder import Coded
 _FLOAT_COLUMNS = ("t_arrival_s", "distance_m", "rx_power_dbm", "sinr_db", "latency_s")
 
 
+def _joined(parts: list[np.ndarray], dtype) -> np.ndarray:
+    return np.concatenate(parts) if parts else np.zeros(0, dtype)
+
+
 class DsrcRun:
-    """Consecutive DsrcFrames and, per frame, whether the record level keeps its per-receiver rows."""
+    """Consecutive DsrcFrames and, per frame, whether the record level keeps its per-receiver rows.
+
+    Per frame (F): messages, streams, n_candidates, n_delivered, the times; per candidate (C, frames in
+    order): frame index, device, outcome, arrival at the host where accepted (else the frame's end
+    there), distance, power, SINR; per accepted reception: host latency."""
 
     def __init__(self, frames: list[DsrcFrame], keep: np.ndarray):
         self.frames, self.keep = frames, keep
-        aired = [f.aired for f in frames]
-        self.messages = [a.frame.message for a in aired]
-        self.n_candidates = np.fromiter((len(a.candidates) for a in aired), np.int64, len(frames))
-        self.n_delivered = np.fromiter((len(f.delivered) for f in frames), np.int64, len(frames))
-        self.streams = [
-            (m.cls, m.simulated, "dsrc", f.aired.channel, f.relay)
-            for m, f in zip(self.messages, frames, strict=True)
-        ]
-        """Each frame's key in the online aggregates: (cls, simulated, path, channel, relay)."""
-
-    def arrival_s(self, frames: list[DsrcFrame]) -> list[np.ndarray]:
-        """Each frame's arrival per candidate: at the host where accepted, else the frame's end there."""
-        out = []
+        self.ids = frames[-1].ids
+        """Device ids by device index: DeviceTable.ids, one append-only list (the newest frame's)."""
+        messages, streams, scalars = [], [], []
+        cand, outcome, arrival, distance, power, sinr, host = [], [], [], [], [], [], []
         for f in frames:
-            arrival_s = f.aired.arrival_s.copy()
-            arrival_s[f.delivered] += f.host_s
-            out.append(arrival_s)
-        return out
+            a = f.aired
+            frame = a.frame
+            m = frame.message
+            messages.append(m)
+            streams.append((m.cls, m.simulated, "dsrc", a.channel, f.relay))
+            scalars.append(
+                (len(a.candidates), len(f.delivered), a.t_start_s, a.t_end_s, frame.t_enqueue_s, m.t_gen_s)
+            )
+            if len(a.candidates):
+                cand.append(a.candidates)
+                outcome.append(f.outcome)
+                arrival.append(a.arrival_s)
+                distance.append(a.distance_m)
+                power.append(a.rx_power_dbm)
+                sinr.append(a.sinr_db)
+                if len(f.delivered):
+                    host.append(f.host_s)
+        self.messages, self.streams = messages, streams
+        """Each frame's message and key in the online aggregates: (cls, simulated, path, channel, relay)."""
+        n_cand, n_del, self.t_start_s, self.t_end_s, t_enqueue_s, self.t_gen_s = (
+            np.array(column) for column in zip(*scalars, strict=True)
+        )
+        self.n_candidates, self.n_delivered = n_cand.astype(np.int64), n_del.astype(np.int64)
+        self.access_s, self.airtime_s = self.t_start_s - t_enqueue_s, self.t_end_s - self.t_start_s
+        self.frame_of = np.repeat(np.arange(len(frames)), self.n_candidates)
+        self.candidates = _joined(cand, np.int64)
+        self.outcome = _joined(outcome, np.int8)
+        self.delivered = self.outcome == DELIVERED
+        self.distance_m, self.rx_power_dbm = _joined(distance, float), _joined(power, float)
+        self.sinr_db = _joined(sinr, float)
+        self.host_s = _joined(host, float)
+        """Per accepted reception (candidates where `delivered`, in order)."""
+        self.end_s = _joined(arrival, float)
+        """The frame's end at each candidate (propagation included)."""
+        self.arrival_s = self.end_s.copy()
+        self.arrival_s[self.delivered] += self.host_s
 
     def hop_values(self) -> dict[tuple, dict[str, np.ndarray]]:
         """stream -> hop -> the run's latencies of that hop (access and airtime per frame; propagation
         and host per accepted reception), for the latency histograms."""
-        by_stream: dict[tuple, list[int]] = {}
-        for i, stream in enumerate(self.streams):
-            by_stream.setdefault(stream, []).append(i)
+        by_stream: dict[tuple, int] = {}
+        group = np.fromiter(
+            (by_stream.setdefault(s, len(by_stream)) for s in self.streams), np.int64, len(self.streams)
+        )
+        accepted_group = group[self.frame_of[self.delivered]]
+        propagation_s = self.end_s[self.delivered] - self.t_end_s[self.frame_of[self.delivered]]
         out = {}
-        for stream, idx in by_stream.items():
-            frames = [self.frames[i].aired for i in idx]
-            hops = {
-                "access": np.array([a.t_start_s - a.frame.t_enqueue_s for a in frames]),
-                "airtime": np.array([a.t_end_s - a.t_start_s for a in frames]),
-            }
-            accepted = [self.frames[i] for i in idx if self.n_delivered[i]]
-            if accepted:
-                hops["propagation"] = np.concatenate(
-                    [f.aired.arrival_s[f.delivered] - f.aired.t_end_s for f in accepted]
-                )
-                hops["host"] = np.concatenate([f.host_s for f in accepted])
+        for stream, g in by_stream.items():
+            frames = group == g
+            hops = {"access": self.access_s[frames], "airtime": self.airtime_s[frames]}
+            accepted = accepted_group == g
+            if accepted.any():
+                hops["propagation"] = propagation_s[accepted]
+                hops["host"] = self.host_s[accepted]
             out[stream] = hops
         return out
 
@@ -71,30 +100,25 @@ class DsrcRun:
         total = int(per_frame.sum())
         tx_row = np.zeros(total, bool)
         tx_row[np.cumsum(per_frame) - per_frame] = True
-        kept = [self.frames[i] for i in np.flatnonzero(n_rx).tolist()]
-        kept_messages = [f.aired.frame.message for f in kept]
-
-        def per_row(tx_value, parts: list[np.ndarray], dtype) -> np.ndarray:
-            column = np.full(total, tx_value, dtype)
-            if parts:
-                column[~tx_row] = np.concatenate(parts)
-            return column
-
-        arrival_s = self.arrival_s(kept)
-        delivered = [f.outcome == DELIVERED for f in kept]
+        kept = self.keep[self.frame_of]
+        delivered = self.delivered[kept]
+        arrival_s = self.arrival_s[kept]
+        t_gen_s = self.t_gen_s[self.frame_of[kept]]
         floats = {
-            "t_arrival_s": [np.where(d, t, np.nan) for d, t in zip(delivered, arrival_s, strict=True)],
-            "distance_m": [f.aired.distance_m for f in kept],
-            "rx_power_dbm": [f.aired.rx_power_dbm for f in kept],
-            "sinr_db": [f.aired.sinr_db for f in kept],
-            "latency_s": [
-                np.where(d, t - m.t_gen_s, np.nan)
-                for d, t, m in zip(delivered, arrival_s, kept_messages, strict=True)
-            ],
+            "t_arrival_s": np.where(delivered, arrival_s, np.nan),
+            "distance_m": self.distance_m[kept],
+            "rx_power_dbm": self.rx_power_dbm[kept],
+            "sinr_db": self.sinr_db[kept],
+            "latency_s": np.where(delivered, arrival_s - t_gen_s, np.nan),
         }
-        receivers = [vocab.receivers(Coded(f.aired.candidates, f.ids)) for f in kept]
-        outcomes = [vocab.outcome_codes[f.outcome] for f in kept]
+        receivers = vocab.receivers(Coded(self.candidates[kept], self.ids))
+        outcomes = vocab.outcome_codes[self.outcome[kept]]
         m, frames = self.messages, self.frames
+
+        def per_row(tx_value, rx_values: np.ndarray, dtype) -> np.ndarray:
+            column = np.full(total, tx_value, dtype)
+            column[~tx_row] = rx_values
+            return column
 
         def repeat(values, dtype) -> np.ndarray:
             return np.repeat(np.array(values, dtype), per_frame)
@@ -106,49 +130,47 @@ class DsrcRun:
             "msg_id": repeat([x.msg_id for x in m], np.int64),
             "cls": strings([x.cls for x in m]),
             "path": vocab.column(np.full(total, vocab.code("dsrc"), np.int64)),
-            "channel": repeat([f.aired.channel for f in frames], np.int16),
+            "channel": repeat([s[3] for s in self.streams], np.int16),
             "event": vocab.column(np.where(tx_row, vocab.code("tx"), vocab.code("rx"))),
             "sender": strings([x.sender_id for x in m]),
             "receiver": vocab.column(per_row(vocab.code(""), receivers, np.int64)),
             "resolution": strings([x.resolution for x in m]),
-            "t_gen_s": repeat([x.t_gen_s for x in m], float),
-            "t_start_s": repeat([f.aired.t_start_s for f in frames], float),
+            "t_gen_s": np.repeat(self.t_gen_s, per_frame),
+            "t_start_s": np.repeat(self.t_start_s, per_frame),
             "payload_bytes": repeat([len(x.payload) for x in m], np.int32),
             "frame_bytes": repeat([f.aired.frame.mpdu_bytes for f in frames], np.int32),
             "outcome": vocab.column(per_row(vocab.code("sent"), outcomes, np.int64)),
             "relay": strings([f.relay for f in frames]),
-            "simulated": repeat([x.simulated for x in m], bool),
+            "simulated": repeat([s[1] for s in self.streams], bool),
         } | {name: nullable(per_row(np.nan, floats[name], float), tx_row) for name in _FLOAT_COLUMNS}
 
     def latency_rows(self, vocab: Vocabulary) -> dict[str, object]:
-        """`latency` columns (tap_rows.latency_rows of the frames' shared hops and kept receiver hops)."""
+        """`latency` columns (tap_rows.latency_rows of the frames' shared hops and kept receiver hops):
+        per frame its access and airtime rows, then, if kept, its propagation rows and its host rows."""
         n_kept = np.where(self.keep, self.n_delivered, 0)
         per_frame = 2 + 2 * n_kept
         total = int(per_frame.sum())
-        shared = np.zeros(total, bool)
         first = np.cumsum(per_frame) - per_frame
-        shared[first] = shared[first + 1] = True
-        kept = [self.frames[i] for i in np.flatnonzero(n_kept).tolist()]
         access, airtime = vocab.code("access"), vocab.code("airtime")
         propagation, host = vocab.code("propagation"), vocab.code("host")
         hop = np.empty(total, np.int64)
-        hop[shared] = np.tile(np.array([access, airtime], np.int64), len(self.frames))
+        hop[first], hop[first + 1] = access, airtime
         receiver = np.full(total, vocab.code(""), np.int64)
         latency_s = np.empty(total)
-        latency_s[shared] = np.array(
-            [
-                (a.t_start_s - a.frame.t_enqueue_s, a.t_end_s - a.t_start_s)
-                for a in (f.aired for f in self.frames)
-            ]
-        ).ravel()
-        if kept:
-            k = [len(f.delivered) for f in kept]
-            hop[~shared] = np.concatenate([np.repeat(np.array([propagation, host], np.int64), n) for n in k])
-            codes = [vocab.receivers(Coded(f.aired.candidates[f.delivered], f.ids)) for f in kept]
-            receiver[~shared] = np.concatenate([np.concatenate((c, c)) for c in codes])
-            latency_s[~shared] = np.concatenate(
-                [np.concatenate((f.aired.arrival_s[f.delivered] - f.aired.t_end_s, f.host_s)) for f in kept]
-            )
+        latency_s[first], latency_s[first + 1] = self.access_s, self.airtime_s
+        accepted_frame = self.frame_of[self.delivered]
+        kept = self.keep[accepted_frame]
+        if kept.any():
+            frame = accepted_frame[kept]
+            k = n_kept[frame]
+            rank = np.arange(len(frame)) - (np.cumsum(n_kept) - n_kept)[frame]
+            at_propagation = first[frame] + 2 + rank
+            at_host = at_propagation + k
+            hop[at_propagation], hop[at_host] = propagation, host
+            codes = vocab.receivers(Coded(self.candidates[self.delivered][kept], self.ids))
+            receiver[at_propagation], receiver[at_host] = codes, codes
+            latency_s[at_propagation] = (self.end_s[self.delivered] - self.t_end_s[accepted_frame])[kept]
+            latency_s[at_host] = self.host_s[kept]
         return {
             "msg_id": np.repeat(np.array([x.msg_id for x in self.messages], np.int64), per_frame),
             "path": vocab.column(np.full(total, vocab.code("dsrc"), np.int64)),

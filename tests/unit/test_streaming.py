@@ -69,6 +69,16 @@ def test_the_sample_keeps_about_one_in_n_messages_deterministically():
     assert not any(RecordLevel(level="none").keeps(m) for m in range(100))
 
 
+def test_the_sample_of_many_ids_at_once_is_the_sample_of_each():
+    ids = [*range(50_000), 2**40 + 17, 2**62 + 5, 2**63 - 1]
+    for level in (
+        RecordLevel(level="sample", sample_one_in=7),
+        RecordLevel(level="all"),
+        RecordLevel(level="none"),
+    ):
+        assert level.keeps_all(ids).tolist() == [level.keeps(m) for m in ids]
+
+
 def test_a_bad_record_level_is_a_one_line_error_naming_the_field_and_the_allowed_values():
     with pytest.raises(ConfigError) as exc:
         load_scenario("lane_change/setting1", ["output.receptions='some'"])
