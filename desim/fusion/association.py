@@ -20,6 +20,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from desim.fusion import association_core
+
 DISTANCE_GATE_M = 2.5  # project default (config): under a 3.2-3.5 m lane width, lane neighbours apart
 ANGLE_GATE_RAD = np.radians(2.0)  # project default (config): four 0.5 deg LIDAR beams (thesis §4.1)
 RANGE_GATE_M = 2.5  # project default (config): the distance gate, along the line of sight
@@ -82,36 +84,11 @@ def _cluster(features, ranges, boxsize, gate, metric, range_gate_m) -> tuple[np.
     return labels, count
 
 
-def _mahalanobis2(a_xy, a_cov, b_xy, b_cov) -> np.ndarray:
-    """(n, m) squared Mahalanobis distance of every pair under the sum of their covariances."""
-    e = b_xy[None, :, :] - a_xy[:, None, :]
-    s = a_cov[:, None] + b_cov[None, :]
-    det = s[..., 0, 0] * s[..., 1, 1] - s[..., 0, 1] * s[..., 1, 0]
-    q = (
-        e[..., 0] ** 2 * s[..., 1, 1]
-        - 2 * e[..., 0] * e[..., 1] * s[..., 0, 1]
-        + e[..., 1] ** 2 * s[..., 0, 0]
-    )
-    return q / det
-
-
 def _associate_mahalanobis(local, local_cov, other, other_cov) -> Association:
     """Each received point to its nearest local point in Mahalanobis distance within MAHALANOBIS_GATE; the
-    rest grouped by the same gate."""
-    group = np.full(len(other), -1, dtype=np.intp)
-    if len(local) and len(other):
-        d2 = _mahalanobis2(local, local_cov, other, other_cov)
-        nearest = np.argmin(d2, axis=0)
-        group = np.where(d2[nearest, np.arange(len(other))] <= MAHALANOBIS_GATE, nearest, -1)
-    left = np.flatnonzero(group < 0)
-    labels, count = np.arange(len(left)), len(left)
-    if len(left) > 1:
-        d2 = _mahalanobis2(other[left], other_cov[left], other[left], other_cov[left])
-        i, j = np.nonzero(np.triu(d2 <= MAHALANOBIS_GATE, k=1))
-        graph = coo_matrix((np.ones(len(i)), (i, j)), shape=(len(left), len(left)))
-        count, labels = connected_components(graph, directed=False)
-    group[left] = len(local) + labels
-    return Association(n_local=len(local), group_of_other=group, n_groups=len(local) + count)
+    rest grouped by the same gate (compiled: desim.fusion.association_core)."""
+    group, n_groups = association_core.groups(local, local_cov, other, other_cov, MAHALANOBIS_GATE)
+    return Association(n_local=len(local), group_of_other=group, n_groups=n_groups)
 
 
 def associate(

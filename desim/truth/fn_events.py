@@ -77,6 +77,10 @@ GHOSTS_SCHEMA = {
 distance to the nearest vehicle's box, and whether that is within the matching gate (a duplicate)."""
 
 
+_DECISION_NAMES = {int(d): d.name.lower() for d in Decision}
+"""A decision code's `detections` name ("none" where no estimate is shown)."""
+
+
 def percent(part: int, whole: int) -> float | None:
     """100 part / whole to 3 decimals, None without a whole (a summary share of nothing)."""
     return round(100.0 * part / whole, 3) if whole else None
@@ -120,28 +124,34 @@ class FnGrading:
         targets = [w.ids[i] for i in others[rows]]
         seen_by, covering = self._coverage(ev, targets, others[rows])
         visible, bad = self.visibility.visible(ev.av), bool(w.bad_sensor[ev.row])
-        for k, target in enumerate(targets):
-            code = int(ev.decisions.code[shown[k]]) if shown[k] >= 0 else -1
-            self.detections.append(
+        if targets:
+            shown_ok = shown >= 0
+            code = np.full(len(targets), -1)
+            code[shown_ok] = ev.decisions.code[shown[shown_ok]]
+            score = np.full(len(targets), np.nan)
+            score[shown_ok] = ev.decisions.score[shown[shown_ok]]
+            passed_k = passed[fn].tolist()
+            self.detections.extend(
                 t_s=ev.t_s,
                 av=ev.av,
                 bad_sensor=bad,
-                target=target,
-                distance_m=float(dist[rows[k]]),
-                occluded=target not in visible,
-                kind="missed" if missed[fn[k]] else "uncertain",
-                local_error_m=float(local_err[k]),
-                local_sigma_m=float(local_sig[k]),
-                final_error_m=float(final_err[k]),
-                final_sigma_m=float(final_sig[k]),
-                score=float(ev.decisions.score[shown[k]]) if shown[k] >= 0 else np.nan,
-                decision=Decision(code).name.lower() if code >= 0 else "none",
+                target=targets,
+                distance_m=dist[rows],
+                occluded=[target not in visible for target in targets],
+                kind=["missed" if m else "uncertain" for m in missed[fn].tolist()],
+                local_error_m=local_err,
+                local_sigma_m=local_sig,
+                final_error_m=final_err,
+                final_sigma_m=final_sig,
+                score=score,
+                decision=[_DECISION_NAMES.get(c, "none") for c in code.tolist()],
                 interaction_size=ev.interaction_size,
-                covering_avs=int(covering[k]),
-                seen_by_avs=seen_by[k],
-                verdict="passed" if passed[fn[k]] else "failed",
+                covering_avs=covering,
+                seen_by_avs=seen_by,
+                verdict=["passed" if p else "failed" for p in passed_k],
             )
-            self._count_event(bool(passed[fn[k]]), seen_by[k], bad)
+            for p, seen in zip(passed_k, seen_by, strict=True):
+                self._count_event(p, seen, bad)
         self._record_health(ev, len(fn))
 
     def _coverage(self, ev: Evaluation, targets: list[str], rows: np.ndarray) -> tuple[list[int], np.ndarray]:
@@ -151,7 +161,7 @@ class FnGrading:
         seen = [self.visibility.seen_by(c.sender_id, c.t_s) for c in ev.contributors]
         refs = np.array([c.ref_xy_m for c in ev.contributors]).reshape(-1, 2)
         gap_m = np.hypot(w.x_m[rows][:, None] - refs[None, :, 0], w.y_m[rows][:, None] - refs[None, :, 1])
-        return [sum(t in s for s in seen) for t in targets], (gap_m <= self.range_m).sum(axis=1)
+        return [sum([t in s for s in seen]) for t in targets], (gap_m <= self.range_m).sum(axis=1)
 
     def _count_ghosts(
         self, ev: Evaluation, final: Assignment, final_dist: np.ndarray, clear_m: float

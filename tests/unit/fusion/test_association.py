@@ -107,3 +107,62 @@ def test_common_region():
     assert common_region([[10.0, 0.0]], (0.0, 0.0), [[150.0, 0.0], [0.0, 50.0]], range_m=120.0).tolist() == [
         True
     ]
+
+
+def _reference_mahalanobis(local, local_cov, other, other_cov, gate=9.21):
+    """The association by whole arrays: pairwise d2, first argmin, scipy's connected components."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    def d2(a, ac, b, bc):
+        e = b[None, :, :] - a[:, None, :]
+        s = ac[:, None] + bc[None, :]
+        det = s[..., 0, 0] * s[..., 1, 1] - s[..., 0, 1] * s[..., 1, 0]
+        q = (
+            e[..., 0] ** 2 * s[..., 1, 1]
+            - 2 * e[..., 0] * e[..., 1] * s[..., 0, 1]
+            + e[..., 1] ** 2 * s[..., 0, 0]
+        )
+        with np.errstate(invalid="ignore", divide="ignore"):  # NaN and singular cases
+            return q / det
+
+    group = np.full(len(other), -1, dtype=np.intp)
+    if len(local) and len(other):
+        m = d2(local, local_cov, other, other_cov)
+        nearest = np.argmin(m, axis=0)
+        group = np.where(m[nearest, np.arange(len(other))] <= gate, nearest, -1)
+    left = np.flatnonzero(group < 0)
+    labels, count = np.arange(len(left)), len(left)
+    if len(left) > 1:
+        m = d2(other[left], other_cov[left], other[left], other_cov[left])
+        i, j = np.nonzero(np.triu(m <= gate, k=1))
+        count, labels = connected_components(coo_matrix((np.ones(len(i)), (i, j)), shape=(len(left),) * 2))
+    group[left] = len(local) + labels
+    return group, len(local) + count
+
+
+def _covariances(rng, n):
+    a = rng.normal(0.0, 0.8, (n, 2, 2))
+    return a @ a.transpose(0, 2, 1) + 0.05 * np.eye(2)
+
+
+def test_mahalanobis_groups_are_those_of_pairwise_arrays_and_connected_components():
+    """Random road scenes (clustered vehicles, honest and offset copies, NaN and singular estimates): the
+    compiled association gives the groups of the array formulation."""
+    rng = np.random.default_rng(5)
+    for trial in range(400):
+        n, m = int(rng.integers(0, 25)), int(rng.integers(0, 60))
+        truth = rng.uniform(0.0, 120.0, (max(n, m, 1), 2)) * [1.0, 0.1]
+        local = truth[rng.integers(0, len(truth), n)] + rng.normal(0.0, 0.7, (n, 2))
+        other = truth[rng.integers(0, len(truth), m)] + rng.normal(0.0, 1.5, (m, 2))
+        local_cov, other_cov = _covariances(rng, n), _covariances(rng, m)
+        if trial % 7 == 3 and m:
+            other[rng.integers(0, m)] = np.nan
+        if trial % 11 == 5 and n:
+            local_cov[rng.integers(0, n)] = 0.0  # singular with a singular received one: 0 / 0
+            if m:
+                other_cov[rng.integers(0, m)] = 0.0
+        got = associate(local, other, local_cov=local_cov, other_cov=other_cov, metric="mahalanobis")
+        group, n_groups = _reference_mahalanobis(local, local_cov, other, other_cov)
+        assert got.group_of_other.tolist() == group.tolist(), trial
+        assert got.n_groups == n_groups, trial
