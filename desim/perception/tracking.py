@@ -30,7 +30,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.special import gammaincinv
 
-from desim.perception import centre, ekf
+from desim.perception import centre, ekf, ekf_core
 
 GATE_CHI2 = 9.21  # chi-square 2 dof, 99 % quantile (scipy.stats.chi2.ppf(0.99, 2) = 9.2103)
 NO_BIRTH_CHI2 = 18.42  # design choice: chi-square 2 dof, 99.99 % (-2 ln 1e-4) around a missed track
@@ -194,10 +194,7 @@ class TrackTable:
         self.x, self.P = ekf.predict(self.x, self.P, dt_s, self._q(self.manoeuvre))
         self.age_s += dt_s
         pair_t, pair_m = same_owner_pairs(self.owner, m.owner)
-        y, S = ekf.innovation(
-            self.x[pair_t, :2], self.P[pair_t, :2, :2], z[pair_m], m.R[pair_m], m.sensor_xy_m[pair_m]
-        )
-        d2 = ekf.mahalanobis2(y, S)
+        d2 = ekf_core.pair_d2(self.x, self.P, pair_t, z, m.R, m.sensor_xy_m, pair_m)  # ekf.innovation's
         gated = d2 <= GATE_CHI2
         gated_t, gated_m, gated_d2 = pair_t[gated], pair_m[gated], d2[gated]
         track, meas = greedy_assign(gated_t, gated_m, gated_d2)

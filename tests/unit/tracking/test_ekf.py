@@ -88,3 +88,32 @@ def test_default_q_gives_sigma_a_times_period_of_velocity_noise_per_period():
     q = ekf.process_noise_q_m2ps3(period_s)
     _, P = ekf.predict(np.zeros((1, 4)), np.zeros((1, 4, 4)), period_s, q)
     assert np.sqrt(P[0, 2, 2]) == pytest.approx(ekf.SIGMA_ACCEL_MPS2 * period_s)
+
+
+def test_the_compiled_gate_is_the_array_innovation_and_mahalanobis_distance():
+    """Every (track, measurement) pair of AVs among vehicles on a road, tracks off by up to metres, with
+    spread covariances: the tracker's compiled gate (ekf_core.pair_d2) gives ekf.mahalanobis2 of
+    ekf.innovation (bit for bit where numpy's 2x2 products fuse multiply-adds, as on the CI machine)."""
+    from desim.perception import ekf_core
+
+    rng = np.random.default_rng(11)
+    n_tracks, n_meas = 400, 500
+    truth = np.column_stack((rng.uniform(0, 2000, 600), rng.choice([-3.2, 0.0, 3.2], 600)))
+    x = np.zeros((n_tracks, 4))
+    x[:, :2] = truth[rng.integers(0, 600, n_tracks)] + rng.normal(0, 1.0, (n_tracks, 2))
+    a = rng.normal(0, 0.6, (n_tracks, 4, 4))
+    P = a @ a.transpose(0, 2, 1) + 0.01 * np.eye(4)
+    seen = rng.integers(0, n_tracks, n_meas)  # each measurement of a tracked vehicle, from up to 100 m
+    target = x[seen, :2] + rng.normal(0, 1.5, (n_meas, 2))
+    sensor = target + rng.uniform(-100, 100, (n_meas, 2))
+    z, _ = ekf.measure(target, sensor)
+    z[:, 1] = np.where(rng.random(n_meas) < 0.1, z[:, 1] + 2 * np.pi, z[:, 1])  # unwrapped bearings too
+    R = np.zeros((n_meas, 2, 2))
+    R[:, 0, 0], R[:, 1, 1] = rng.uniform(0.01, 0.2, n_meas), rng.uniform(1e-5, 1e-3, n_meas)
+    meas = rng.integers(0, n_meas, n_tracks * 50)
+    track = np.where(rng.random(len(meas)) < 0.5, seen[meas], rng.integers(0, n_tracks, len(meas)))
+    got = ekf_core.pair_d2(x, P, track, z, R, sensor, meas)
+    y, S = ekf.innovation(x[track, :2], P[track, :2, :2], z[meas], R[meas], sensor[meas])
+    expected = ekf.mahalanobis2(y, S)
+    assert np.allclose(got, expected, rtol=1e-12, atol=0)
+    assert (got <= 9.21).sum() > 1000 and (got > 9.21).sum() > 1000  # both sides of the gate

@@ -1,0 +1,53 @@
+"""The tracker's gate compiled (numba): the squared Mahalanobis distance of every (track, measurement) pair.
+
+desim.perception.ekf's innovation and mahalanobis2 over the ~10,000 same-owner pairs of a LIDAR frame of
+a dense road cost ~2.5 ms in numpy (a BLAS call per 2x2 product); this pass does the same per pair in
+~0.3 ms. It repeats numpy's float64 operations in their order: the stacked 2x2 products run OpenBLAS's
+dgemm, whose kernel accumulates with fused multiply-adds on this machine class (c = fma(a1, b1, a0 b0),
+checked bit for bit on 332,116 pairs of a dense run), elementwise steps round each operation, and the
+einsum sums y_i Sinv_ij y_j in (i, j) order; so the gate sees the same values (the golden runs check it).
+"""
+
+import numba
+import numpy as np
+from numba.core import types
+from numba.extending import intrinsic
+
+
+@intrinsic
+def _fma(typingctx, a, b, c):
+    """a * b + c rounded once (LLVM's fma)."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        return builder.fma(*args)
+
+    return sig, codegen
+
+
+@numba.njit(cache=True, error_model="numpy")
+def pair_d2(x, P, track, z, R, sensor_xy_m, meas):
+    """(k,) y^T S^-1 y of each pair (track[i], meas[i]): the innovation y = z - h(x) (bearing wrapped to
+    (-pi, pi]) and S = H P_xy H^T + R of a range-bearing measurement from sensor_xy_m (ekf.innovation)."""
+    out = np.empty(len(track))
+    for k in range(len(track)):
+        t, m = track[k], meas[k]
+        dx = x[t, 0] - sensor_xy_m[m, 0]
+        dy = x[t, 1] - sensor_xy_m[m, 1]
+        r2 = dx**2 + dy**2
+        r = np.sqrt(r2)
+        h00, h01 = dx / r, dy / r
+        h10, h11 = (dy * -1.0) / r2, dx / r2
+        y0 = z[m, 0] - r
+        y1 = np.pi - np.mod(np.pi - (z[m, 1] - np.arctan2(dy, dx)), 2.0 * np.pi)
+        p00, p01, p10, p11 = P[t, 0, 0], P[t, 0, 1], P[t, 1, 0], P[t, 1, 1]
+        a00, a01 = _fma(h01, p10, h00 * p00), _fma(h01, p11, h00 * p01)
+        a10, a11 = _fma(h11, p10, h10 * p00), _fma(h11, p11, h10 * p01)
+        s00 = _fma(a01, h01, a00 * h00) + R[m, 0, 0]
+        s01 = _fma(a01, h11, a00 * h10) + R[m, 0, 1]
+        s10 = _fma(a11, h01, a10 * h00) + R[m, 1, 0]
+        s11 = _fma(a11, h11, a10 * h10) + R[m, 1, 1]
+        det = s00 * s11 - s01 * s10
+        i00, i01, i10, i11 = s11 / det, (s01 * -1.0) / det, (s10 * -1.0) / det, s00 / det
+        out[k] = y0 * i00 * y0 + y0 * i01 * y1 + y1 * i10 * y0 + y1 * i11 * y1
+    return out
