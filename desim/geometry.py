@@ -1,10 +1,12 @@
 """Plane geometry shared by perception, radio, fusion and truth: angles, oriented boxes, covariances and
-motion between SUMO steps. A leaf module: it imports nothing of desim.
+motion between SUMO steps. A leaf module: it imports nothing of desim but its compiled loops (geometry_core).
 
 Conventions: network metres (x east, y north); headings counter-clockwise from +x (east) in radians.
 """
 
 import numpy as np
+
+from desim import geometry_core
 
 
 def wrap_rad(angle_rad: np.ndarray) -> np.ndarray:
@@ -19,18 +21,25 @@ def heading_from_sumo_angle(angle_deg: np.ndarray) -> np.ndarray:
 
 def box_distance_m(points_xy, centers_xy, headings_rad, lengths_m, widths_m) -> np.ndarray:
     """(p, b) distance from each point (p, 2) to each of b oriented rectangles (0 inside)."""
-    points, centres = np.asarray(points_xy, float)[:, None, :], np.asarray(centers_xy, float)[None, :, :]
-    h, length, width = (np.asarray(a)[None, :] for a in (headings_rad, lengths_m, widths_m))
-    return box_distance_pairs_m(points, centres, h, length, width)
+    points = np.asarray(points_xy, float).reshape(-1, 2)
+    centres = np.asarray(centers_xy, float).reshape(-1, 2)
+    h = np.asarray(headings_rad, float).reshape(-1)
+    half_length, half_width = (np.asarray(a, float).reshape(-1) / 2 for a in (lengths_m, widths_m))
+    return geometry_core.all_pairs(points, centres, np.cos(h), np.sin(h), half_length, half_width)
 
 
 def box_distance_pairs_m(points_xy, centers_xy, headings_rad, lengths_m, widths_m) -> np.ndarray:
     """Distance from points (..., 2) to oriented rectangles, broadcast pair by pair (0 inside)."""
-    d = np.asarray(points_xy, float) - np.asarray(centers_xy, float)
-    c, s = np.cos(headings_rad), np.sin(headings_rad)
-    along = np.abs(d[..., 0] * c + d[..., 1] * s) - np.asarray(lengths_m) / 2
-    across = np.abs(-d[..., 0] * s + d[..., 1] * c) - np.asarray(widths_m) / 2
-    return np.hypot(np.maximum(along, 0.0), np.maximum(across, 0.0))
+    points, centres = np.asarray(points_xy, float), np.asarray(centers_xy, float)
+    h = np.asarray(headings_rad, float)
+    c, s = np.cos(h), np.sin(h)
+    half_length, half_width = np.asarray(lengths_m, float) / 2, np.asarray(widths_m, float) / 2
+    shape = np.broadcast_shapes(
+        points.shape[:-1], centres.shape[:-1], h.shape, half_length.shape, half_width.shape
+    )
+    flat = [np.broadcast_to(a, (*shape, 2)).reshape(-1, 2) for a in (points, centres)]
+    flat += [np.broadcast_to(a, shape).reshape(-1) for a in (c, s, half_length, half_width)]
+    return geometry_core.pairwise(*flat).reshape(shape)
 
 
 _ADJUGATE, _ADJUGATE_SIGN = np.array([3, 1, 2, 0]), np.array([1.0, -1.0, -1.0, 1.0])  # of a flattened 2x2

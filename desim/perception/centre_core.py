@@ -51,9 +51,13 @@ def weights(span_m, span_sigma_m, shown_m, along_m, length_m, width_m, theta, pr
     k, n_c, n_a = shown_m.shape
     out = np.empty((6, k, n_c, n_a))
     w_full, w_part, w_all, p_along, along_var, across_var = out[0], out[1], out[2], out[3], out[4], out[5]
+    half_cos, half_sin = np.empty(n_a), np.empty(n_a)
     for t in range(k):
         s = span_m[t]
         sigma2 = span_sigma_m[t] * span_sigma_m[t]
+        for q in range(n_a):  # the aspects' box extents, once for every class
+            half_cos[q] = np.abs(np.cos(theta[t, q])) / 2
+            half_sin[q] = np.abs(np.sin(theta[t, q])) / 2
         for c in range(n_c):
             for q in range(n_a):
                 f = shown_m[t, c]
@@ -80,8 +84,8 @@ def weights(span_m, span_sigma_m, shown_m, along_m, length_m, width_m, theta, pr
                 w_full[t, c, q] = full * hypothesis
                 w_part[t, c, q] = partial * hypothesis
                 w_all[t, c, q] = w_full[t, c, q] + w_part[t, c, q]
-                ca = length_m[t, c] * (np.abs(np.cos(theta[t, q])) / 2)
-                cb = width_m[t, c] * (np.abs(np.sin(theta[t, q])) / 2)
+                ca = length_m[t, c] * half_cos[q]
+                cb = width_m[t, c] * half_sin[q]
                 middle, half_depth = min(ca, cb), max(ca, cb)
                 seen = min(max(s / max(shown, 1e-9), 0.0), 1.0)
                 hidden = 1.0 - seen

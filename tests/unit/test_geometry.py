@@ -1,8 +1,8 @@
-"""desim.geometry.Motion: positions of some rows are those of all rows, whatever stops."""
+"""desim.geometry: Motion (positions of some rows are those of all rows, whatever stops) and box distances."""
 
 import numpy as np
 
-from desim.geometry import Motion
+from desim.geometry import Motion, box_distance_m, box_distance_pairs_m
 
 
 def test_positions_of_some_rows_equal_those_of_all_rows():
@@ -18,3 +18,31 @@ def test_positions_of_some_rows_equal_those_of_all_rows():
     stopped = speed / np.maximum(-accel, 1e-9) < 4.0
     late, later = motion.at(14.0), motion.at(20.0)
     np.testing.assert_allclose(late[stopped & (accel < 0)], later[stopped & (accel < 0)])  # they stay stopped
+
+
+def _broadcast_box_distance(points, centres, heading, length, width):
+    """The distance by whole broadcast arrays (the reference formulation)."""
+    d = points - centres
+    c, s = np.cos(heading), np.sin(heading)
+    along = np.abs(d[..., 0] * c + d[..., 1] * s) - length / 2
+    across = np.abs(-d[..., 0] * s + d[..., 1] * c) - width / 2
+    return np.hypot(np.maximum(along, 0.0), np.maximum(across, 0.0))
+
+
+def test_box_distances_are_those_of_broadcast_arrays():
+    """Points around, on and inside boxes of any heading, NaN and infinite ones: the compiled distances are
+    the broadcast formulation's, bit for bit, all pairs and pair by pair."""
+    rng = np.random.default_rng(3)
+    centres = rng.uniform(-50, 50, (40, 2))
+    heading = rng.uniform(-np.pi, np.pi, 40)
+    length, width = rng.uniform(3.0, 12.0, 40), rng.uniform(1.5, 2.6, 40)
+    points = np.concatenate((rng.uniform(-60, 60, (70, 2)), centres[:10] + rng.normal(0, 1.0, (10, 2))))
+    points[3], points[7, 0], heading[5], length[6] = np.nan, np.inf, np.nan, np.nan
+    got = box_distance_m(points, centres, heading, length, width)
+    expected = _broadcast_box_distance(points[:, None], centres[None], heading, length, width)
+    assert np.array_equal(got, expected, equal_nan=True)
+    assert (got == 0).sum() >= 5 and np.isnan(got).any()  # points inside boxes, and NaN ones
+    pairs = box_distance_pairs_m(points[:40], centres, heading, length, width)
+    assert np.array_equal(pairs, expected[np.arange(40), np.arange(40)], equal_nan=True)
+    one = box_distance_pairs_m(points, centres[:1], heading[:1], length[:1], width[:1])  # one box, broadcast
+    assert np.array_equal(one, expected[:, 0], equal_nan=True)
