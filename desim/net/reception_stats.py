@@ -12,6 +12,7 @@ latency_histograms: per (cls, simulated, path, channel, relay, hop): count of la
 
 from bisect import bisect_right
 
+import numba
 import numpy as np
 import pyarrow as pa
 
@@ -31,8 +32,6 @@ LATENCY_EDGES_S = np.concatenate(
 _EDGES_S = LATENCY_EDGES_S.tolist()
 """LATENCY_EDGES_S as floats, for one latency's bin by bisect (the bin np.searchsorted gives)."""
 END_TO_END = "end_to_end"
-PENDING_VALUES = 1 << 20
-"""Values added before they are binned (8 MB per array kind; our choice)."""
 
 KEY_SCHEMA = {
     "cls": pa.string(),
@@ -59,57 +58,22 @@ StreamKey = tuple[str, bool, str, int, str]
 """(cls, simulated, path, channel, relay)."""
 
 
-class _Pending:
-    """Arrays added per key and binned later, together (one binning per key and batch instead of one per
-    transmission: the counts are the same sums); at most PENDING_VALUES values wait (bounded memory)."""
-
-    def __init__(self, bin_into):
-        self._bin_into = bin_into
-        """bin_into(key, arrays): count the concatenated `arrays` of `key`."""
-        self._arrays: dict[object, list[tuple[np.ndarray, ...]]] = {}
-        self._n = 0
-
-    def add(self, key, *arrays: np.ndarray) -> None:
-        self._arrays.setdefault(key, []).append(arrays)
-        self._n += len(arrays[0])
-        if self._n >= PENDING_VALUES:
-            self.drain()
-
-    def drain(self) -> None:
-        for key, parts in self._arrays.items():
-            self._bin_into(key, *(np.concatenate(columns) for columns in zip(*parts, strict=True)))
-        self._arrays.clear()
-        self._n = 0
-
-
 class ReceptionCounts:
     """Candidate receptions counted per StreamKey, distance bin and outcome code."""
 
     def __init__(self):
-        self._counts: dict[StreamKey, np.ndarray] = {}
-        self._pending = _Pending(self._bin_into)
-
-    @property
-    def counts(self) -> dict[StreamKey, np.ndarray]:
-        """key -> (DISTANCE_BINS + 1, len(OUTCOMES)) counts; row DISTANCE_BINS: no distance."""
-        self._pending.drain()
-        return self._counts
+        self.counts: dict[StreamKey, np.ndarray] = {}
+        """key -> ((DISTANCE_BINS + 1) x len(OUTCOMES)) counts, flat; row DISTANCE_BINS: no distance."""
 
     def add(self, key: StreamKey, distance_m: np.ndarray | None, outcome: np.ndarray) -> None:
         """`distance_m`: (n,) m or None; `outcome`: (n,) outcome codes (desim.net.frames.OUTCOMES)."""
+        outcome = np.asarray(outcome, dtype=np.int8)
         if distance_m is None:
             distance_m = np.full(len(outcome), np.nan)  # the bin of unknown distances
-        self._pending.add(key, np.array(distance_m, dtype=float), np.array(outcome, dtype=np.int64))
-
-    def _bin_into(self, key: StreamKey, d: np.ndarray, outcome: np.ndarray) -> None:
-        n_out = len(OUTCOMES)
-        rows = np.minimum(np.floor(np.maximum(d, 0.0) / DISTANCE_BIN_M), DISTANCE_BINS - 1)
-        rows = np.where(np.isfinite(d), rows, DISTANCE_BINS).astype(np.int64)
-        flat = np.bincount(rows * n_out + outcome)  # up to the farthest bin seen, not all of them
-        counts = self._counts.get(key)
+        counts = self.counts.get(key)
         if counts is None:
-            counts = self._counts[key] = np.zeros((DISTANCE_BINS + 1) * n_out, dtype=np.int64)
-        counts[: len(flat)] += flat
+            counts = self.counts[key] = np.zeros((DISTANCE_BINS + 1) * len(OUTCOMES), dtype=np.int64)
+        _bin_receptions(counts, np.asarray(distance_m, dtype=float), outcome, DISTANCE_BIN_M, DISTANCE_BINS)
 
     def write(self, table) -> None:
         """The non-zero counts as rows of `table` (RECEPTION_COUNTS_SCHEMA)."""
@@ -134,40 +98,30 @@ class LatencyHistograms:
     """Latencies counted per (StreamKey, hop) in the LATENCY_EDGES_S bins."""
 
     def __init__(self):
-        self._counts: dict[tuple[StreamKey, str], np.ndarray] = {}
-        self._pending = _Pending(self._bin_into)
-
-    @property
-    def counts(self) -> dict[tuple[StreamKey, str], np.ndarray]:
-        """(key, hop) -> counts per LATENCY_EDGES_S bin."""
-        self._pending.drain()
-        return self._counts
+        self.counts: dict[tuple[StreamKey, str], np.ndarray] = {}
+        """(key, hop) -> counts per LATENCY_EDGES_S bin (a key only once it has a finite latency)."""
 
     def add(self, key: StreamKey, hop: str, latency_s) -> None:
         """`latency_s`: a float or (n,) array, s (non-finite values are skipped)."""
         if type(latency_s) is float:
             self._add_one(key, hop, latency_s)
-        else:
-            self._pending.add((key, hop), np.array(latency_s, dtype=float, ndmin=1))
-
-    def _bin_into(self, key_hop: tuple[StreamKey, str], values: np.ndarray) -> None:
-        values = values[np.isfinite(values)]
-        if not values.size:
             return
-        counts = self._counts.get(key_hop)
-        if counts is None:
-            counts = self._counts[key_hop] = np.zeros(len(LATENCY_EDGES_S), dtype=np.int64)
-        bins = np.searchsorted(LATENCY_EDGES_S, np.maximum(values, 0.0), side="right") - 1
-        flat = np.bincount(bins)
-        counts[: len(flat)] += flat
+        values = np.asarray(latency_s, dtype=float).reshape(-1)
+        counts = self.counts.get((key, hop))
+        if counts is not None:
+            _bin_latencies(counts, values, LATENCY_EDGES_S)
+            return
+        counts = np.zeros(len(LATENCY_EDGES_S), dtype=np.int64)
+        if _bin_latencies(counts, values, LATENCY_EDGES_S):
+            self.counts[(key, hop)] = counts
 
     def _add_one(self, key: StreamKey, hop: str, latency_s: float) -> None:
         """`add` of one latency, without arrays (most hops of a transmission are one value)."""
         if latency_s - latency_s != 0.0:  # NaN or infinite
             return
-        counts = self._counts.get((key, hop))
+        counts = self.counts.get((key, hop))
         if counts is None:
-            counts = self._counts[(key, hop)] = np.zeros(len(LATENCY_EDGES_S), dtype=np.int64)
+            counts = self.counts[(key, hop)] = np.zeros(len(LATENCY_EDGES_S), dtype=np.int64)
         counts[bisect_right(_EDGES_S, max(latency_s, 0.0)) - 1] += 1
 
     def quantile_s(self, keys: list[tuple[StreamKey, str]], q: float) -> float | None:
@@ -207,3 +161,28 @@ def histogram_quantile_s(histograms: list[np.ndarray], q: float) -> float | None
 def _extend_key(table, key: StreamKey, **columns) -> None:
     cls, simulated, path, channel, relay = key
     table.extend(cls=cls, simulated=simulated, path=path, channel=channel, relay=relay, **columns)
+
+
+@numba.njit(cache=True)
+def _bin_receptions(counts, distance_m, outcome, bin_m, n_bins):
+    """Count each reception in its (distance bin, outcome) cell of the flat `counts`: bin floor(d / bin_m)
+    of max(d, 0), the last bin open, non-finite distances in row n_bins."""
+    n_out = len(counts) // (n_bins + 1)
+    for i in range(len(distance_m)):
+        d = distance_m[i]
+        row = n_bins
+        if np.isfinite(d):
+            row = int(min(np.floor(max(d, 0.0) / bin_m), n_bins - 1))
+        counts[row * n_out + outcome[i]] += 1
+
+
+@numba.njit(cache=True)
+def _bin_latencies(counts, latency_s, edges_s):
+    """Count the finite latencies in their bins ([edges_s[i], edges_s[i + 1]), negative ones in the first);
+    returns how many were counted."""
+    n = 0
+    for v in latency_s:
+        if np.isfinite(v):
+            counts[np.searchsorted(edges_s, max(v, 0.0), side="right") - 1] += 1
+            n += 1
+    return n

@@ -9,6 +9,7 @@ from desim.config import load_scenario
 from desim.errors import ConfigError
 from desim.net import reception_stats
 from desim.net.delivery import FORGET_AFTER_S, StaleFilter
+from desim.net.frames import OUTCOMES
 from desim.net.reception_stats import LatencyHistograms, histogram_quantile_s
 from desim.net.record_level import RecordLevel
 from desim.recorder import Recorder
@@ -108,30 +109,44 @@ def test_the_stale_filter_reuses_the_slots_of_devices_that_left():
     assert stale._n_slots <= FORGET_AFTER_S + 4
 
 
-def test_aggregates_binned_in_batches_count_as_one_at_a_time(monkeypatch):
-    """Pending arrays binned when PENDING_VALUES wait, or when the counts are read, give the counts of
-    binning each transmission alone."""
+def test_aggregates_count_what_array_binning_counts():
+    """Receptions and latencies added in many small batches (scalars among them) give the counts of
+    binning them all at once with numpy's floor and searchsorted: out-of-range, infinite, NaN and negative
+    values, values on the bin edges, and a latency key with no finite value (no key)."""
     rng = np.random.default_rng(3)
     batches = [
-        (rng.uniform(0, 12_000, 50), rng.integers(0, 4, 50), rng.exponential(1e-3, 50)) for _ in range(40)
+        (rng.uniform(-5, 12_000, 50), rng.integers(0, 4, 50).astype(np.int8), rng.exponential(1e-3, 50))
+        for _ in range(40)
     ]
-    batches[3][0][:5] = np.inf  # out of range: the unknown-distance bin
-    batches[4][2][:5] = np.nan  # not delivered: skipped
-
-    def counted(pending_values: int):
-        monkeypatch.setattr(reception_stats, "PENDING_VALUES", pending_values)
-        counts, histograms = reception_stats.ReceptionCounts(), reception_stats.LatencyHistograms()
-        key = ("bsm", False, "dsrc", 178, "")
-        for d, outcome, latency in batches:
-            counts.add(key, d, outcome)
-            counts.add(("superframe", False, "cellular", 0, ""), None, outcome)
-            histograms.add(key, "end_to_end", latency)
-            histograms.add(key, "access", float(latency[0]))
-        return counts.counts, histograms.counts
-
-    one_at_a_time, batched = counted(1), counted(1 << 20)
-    for a, b in zip(one_at_a_time, batched, strict=True):
-        assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+    batches[3][0][:5] = [np.inf, -np.inf, np.nan, 50.0, 9_950.0]  # edges, and the unknown-distance bin
+    batches[4][2][:5] = [np.nan, np.inf, -1e-3, 0.0, reception_stats.LATENCY_EDGES_S[7]]
+    counts, histograms = reception_stats.ReceptionCounts(), reception_stats.LatencyHistograms()
+    key, cell = ("bsm", False, "dsrc", 178, ""), ("superframe", False, "cellular", 0, "")
+    for d, outcome, latency in batches:
+        counts.add(key, d, outcome)
+        counts.add(cell, None, outcome)
+        histograms.add(key, "end_to_end", latency)
+        histograms.add(key, "access", float(latency[0]))
+    histograms.add(key, "host", np.array([np.nan, np.inf]))
+    d, outcome, latency = (np.concatenate(column) for column in zip(*batches, strict=True))
+    n_out = len(OUTCOMES)
+    bins = reception_stats.DISTANCE_BINS
+    rows = np.minimum(np.floor(np.maximum(d, 0.0) / reception_stats.DISTANCE_BIN_M), bins - 1)
+    rows = np.where(np.isfinite(d), rows, bins).astype(np.int64)
+    expected = np.bincount(rows * n_out + outcome, minlength=(bins + 1) * n_out)
+    assert np.array_equal(counts.counts[key], expected)
+    assert counts.counts[cell].sum() == len(d) and counts.counts[cell][bins * n_out :].sum() == len(d)
+    edges = reception_stats.LATENCY_EDGES_S
+    finite = latency[np.isfinite(latency)]
+    bins_s = np.searchsorted(edges, np.maximum(finite, 0.0), side="right") - 1
+    assert np.array_equal(histograms.counts[(key, "end_to_end")], np.bincount(bins_s, minlength=len(edges)))
+    first = np.array([b[2][0] for b in batches])
+    first = first[np.isfinite(first)]
+    access = np.bincount(
+        np.searchsorted(edges, np.maximum(first, 0.0), side="right") - 1, minlength=len(edges)
+    )
+    assert np.array_equal(histograms.counts[(key, "access")], access)
+    assert (key, "host") not in histograms.counts
 
 
 def test_heard_bsms_keep_only_recent_senders_and_every_fresh_one():
