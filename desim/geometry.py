@@ -34,11 +34,14 @@ def box_distance_pairs_m(points_xy, centers_xy, headings_rad, lengths_m, widths_
     h = np.asarray(headings_rad, float)
     c, s = np.cos(h), np.sin(h)
     half_length, half_width = np.asarray(lengths_m, float) / 2, np.asarray(widths_m, float) / 2
-    shape = np.broadcast_shapes(
-        points.shape[:-1], centres.shape[:-1], h.shape, half_length.shape, half_width.shape
-    )
-    flat = [np.broadcast_to(a, (*shape, 2)).reshape(-1, 2) for a in (points, centres)]
-    flat += [np.broadcast_to(a, shape).reshape(-1) for a in (c, s, half_length, half_width)]
+    shape = points.shape[:-1]
+    if not (centres.shape[:-1] == h.shape == half_length.shape == half_width.shape == shape):
+        shape = np.broadcast_shapes(shape, centres.shape[:-1], h.shape, half_length.shape, half_width.shape)
+        points, centres = (np.broadcast_to(a, (*shape, 2)) for a in (points, centres))
+        c, s, half_length, half_width = (np.broadcast_to(a, shape) for a in (c, s, half_length, half_width))
+    flat = [a.reshape(-1, 2) for a in (points, centres)] + [
+        a.reshape(-1) for a in (c, s, half_length, half_width)
+    ]
     return geometry_core.pairwise(*flat).reshape(shape)
 
 

@@ -19,9 +19,9 @@ class Correction(NamedTuple):
     vel_mps: np.ndarray  # (n, 2)
 
 
-@dataclass(frozen=True, slots=True)
-class Contributor:
-    """A superframe that took part in an evaluation: its sender, its time and the sender's position then."""
+class Contributor(NamedTuple):
+    """A superframe that took part in an evaluation: its sender, its time and the sender's position then
+    (a named tuple: an AV's evaluation makes one per superframe it holds)."""
 
     sender_id: str
     t_s: float
