@@ -4,7 +4,8 @@ Checked: constructible with defaults; pickle round trip equal and giving equal o
 same rng seed -> same outputs; path loss non-decreasing in distance (two_ray_interference only beyond
 the critical distance 4 ht hr / lambda, past its last two-ray minimum [Sommer & Dressler 2011]: its
 oscillation below is physical); fading mean 1 (Monte Carlo, 4 standard errors); reception monotone
-in power and SINR; latency samples >= 0 and consistent with `quantile_s`; fading gains come in a new
+in power and SINR; latency samples >= 0, consistent with `quantile_s`, and drawn in parts the same as
+in one draw (callers draw ahead in blocks); fading gains come in a new
 array (the medium writes into it). Optional declarations and fast paths agree with the general call:
 a path loss declared `finite` never gives inf, a shadowing model's `sample_links_db` draws what
 `sample_db` draws, a reception model's `min_power_dbm` decides as `received` without interference,
@@ -133,6 +134,10 @@ def _check_latency(model) -> None:
     for q, x in zip(np.linspace(0.05, 0.95, 19), model.quantile_s(np.linspace(0.05, 0.95, 19)), strict=True):
         at_most, below = np.mean(samples <= x * (1 + 1e-12)), np.mean(samples < x * (1 - 1e-12))
         _expect(at_most >= q - tolerance and below <= q + tolerance, f"{model.name}: quantile_s({q:.2f}) off")
+    rng = np.random.default_rng(5)
+    parts = np.concatenate([model.sample_s(n, rng) for n in (1, 0, 7, 1, 300, 2)])
+    whole = model.sample_s(311, np.random.default_rng(5))
+    _expect(np.array_equal(parts, whole), f"{model.name}: draws in parts differ from one draw of them all")
 
 
 _CHECKS = {

@@ -1,5 +1,8 @@
 """Cellular / cloud latency models: `sample_s(n, rng)` -> (n,) seconds >= 0 and `quantile_s(q)`.
 
+Draws of n then m values from one stream are the draw of n + m (the contract checks it), so a caller may
+draw ahead in blocks and hand them out in order: the same values.
+
 Defaults are illustrative (unverified) and meet the 3GPP TS 22.186 budget of 25 ms at 90 % [REFERENCE].
 """
 

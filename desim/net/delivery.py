@@ -16,6 +16,8 @@ from desim.net.frames import DECODE_ERROR, DELIVERED, STALE, Message
 RESOLUTION_CODE = {"low": 1, "full": 2}
 
 
+DRAW_BLOCK = 4096
+"""Host latencies drawn at once (our choice: a few frames' worth of a dense road's receptions)."""
 FORGET_AFTER_S = 10.0
 """A device that left is forgotten this long after (its matrix slot reused): longer than any copy of
 its messages takes to arrive on any path (our choice; cellular hops are tens of ms, thesis Table 5)."""
@@ -232,6 +234,23 @@ def filter_delivered(
     return outcome
 
 
+class DrawsAhead:
+    """A latency model's draws from its stream taken n at a time, drawn DRAW_BLOCK ahead: the same values in
+    the same order as a draw per call (a latency model's draws concatenate: radio_models.contract), at one
+    numpy call per block instead of one per frame."""
+
+    def __init__(self, model, rng: np.random.Generator):
+        self.model, self.rng = model, rng
+        self._drawn, self._at = np.zeros(0), 0
+
+    def take(self, n: int) -> np.ndarray:
+        if self._at + n > len(self._drawn):
+            more = self.model.sample_s(max(DRAW_BLOCK, n), self.rng)
+            self._drawn, self._at = np.concatenate((self._drawn[self._at :], more)), 0
+        self._at += n
+        return self._drawn[self._at - n : self._at]
+
+
 class Delivery:
     """Receptions the channel delivered -> accepted deliveries; put(Delivered) passes each one on."""
 
@@ -241,6 +260,7 @@ class Delivery:
         self.kernel, self.devices, self.codec = kernel, devices, codec
         self.subscriptions, self.relay = subscriptions, relay
         self.host_latency, self.host_rng = host_latency, host_rng
+        self._host_draws = DrawsAhead(host_latency, host_rng)
         self.stale = StaleFilter()
 
     def accept(self, message: Message, outcome: np.ndarray, receivers: np.ndarray) -> np.ndarray:
@@ -253,8 +273,8 @@ class Delivery:
         )
 
     def host_latency_s(self, n: int) -> np.ndarray:
-        """OBU -> host latency of n accepted receptions."""
-        return self.host_latency.sample_s(n, self.host_rng)
+        """OBU -> host latency of n accepted receptions (the model's next n draws from host_rng)."""
+        return self._host_draws.take(n)
 
     def wanted(self, cls: str) -> bool:
         """Whether a delivery of this class goes anywhere (an RSU relays, or a part subscribes)."""

@@ -176,3 +176,15 @@ def test_stale_filter_forgets_the_vehicles_of_simulated_bsms_no_longer_heard():
             assert stale.accept_keyed(key, np.array([0, 1]), t_gen_s, "full").all()
         assert not stale.accept_keyed(f"v{k}", np.array([0]), t_s, "full").any()  # same generation: stale
     assert len(stale._keyed) <= 2 * FORGET_AFTER_S + 2
+
+
+def test_host_latencies_drawn_ahead_are_the_draws_one_call_at_a_time():
+    """Takes of 0..5000 values (past a block's end, longer than a block) give what a draw per take gives."""
+    import radio_models
+    from desim.net.delivery import DRAW_BLOCK, DrawsAhead
+
+    model = radio_models.create("shifted_gamma")
+    sizes = [int(n) for n in np.random.default_rng(2).integers(0, 60, 400)] + [DRAW_BLOCK + 7, 0, 3]
+    ahead, rng = DrawsAhead(model, np.random.default_rng(9)), np.random.default_rng(9)
+    for n in sizes:
+        assert np.array_equal(ahead.take(n), model.sample_s(n, rng))
