@@ -8,7 +8,9 @@ the rows only, not on how they were added; `close()` writes what is left. A tabl
 `flush_rows` is written in one piece at close, as `pyarrow.parquet.write_table` would (same bytes as
 an in-memory write). Only string columns are dictionary-encoded (`parquet_options`): floats and ids
 rarely repeat, and trying a dictionary on them before falling back doubled the write time of `messages`
-and made it ~15 % larger (measured on 64 Ki rows, pyarrow 23).
+and made it ~15 % larger (measured on 64 Ki rows, pyarrow 23). Only numeric columns get min/max
+statistics: a string column's took about half of the write time of `messages` (330k rows: 200 -> 110 ms)
+and prune no row group here, as every row group holds rows of every class, event and vehicle.
 
 Buffers keep what they are given, not one Python object per value: a numpy array stays one array
 (copied: the caller may reuse it), an Arrow array stays as it is (for columns with nulls built in
@@ -31,8 +33,10 @@ FLUSH_ROWS = 65_536
 
 
 def parquet_options(schema: pa.Schema) -> dict[str, object]:
-    """Parquet writer options of a table: a dictionary for its string columns only (module docstring)."""
-    return {"use_dictionary": [f.name for f in schema if pa.types.is_string(f.type)]}
+    """Parquet writer options of a table: a dictionary for its string columns, statistics for the others
+    (module docstring)."""
+    strings = [f.name for f in schema if pa.types.is_string(f.type)]
+    return {"use_dictionary": strings, "write_statistics": [f.name for f in schema if f.name not in strings]}
 
 
 _SCALAR_TYPES = frozenset((str, bytes, int, float, bool, type(None), np.float64, np.int64, np.bool_))
