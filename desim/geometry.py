@@ -97,6 +97,15 @@ class Motion:
         for the work of those rows only."""
         return self._at(t_s, rows)
 
+    def at_each(self, t_s: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """Position of row rows[i] at t_s[i], for every i: the values at_rows(t_s[i], rows[i]) gives."""
+        dt_s = np.maximum(np.asarray(t_s, dtype=float) - self.t0_s, 0.0)
+        v, z0 = self.v[rows], self.z0_m[rows]
+        if self.half_a is None:
+            return v * dt_s + z0
+        tau_s = np.minimum(dt_s, self.stop_s[rows])
+        return (self.half_a[rows] * tau_s + v) * tau_s + z0
+
     def _at(self, t_s: float, rows) -> np.ndarray:
         dt_s = max(t_s - self.t0_s, 0.0)
         v, z0 = self.v[rows], self.z0_m[rows]

@@ -46,3 +46,20 @@ def test_box_distances_are_those_of_broadcast_arrays():
     assert np.array_equal(pairs, expected[np.arange(40), np.arange(40)], equal_nan=True)
     one = box_distance_pairs_m(points, centres[:1], heading[:1], length[:1], width[:1])  # one box, broadcast
     assert np.array_equal(one, expected[:, 0], equal_nan=True)
+
+
+def test_positions_at_each_instant_are_those_at_its_own_instant():
+    """Rows at their own instants (before t0, while moving, after some stop): the values at_rows gives for
+    each instant alone, bit for bit, with and without accelerations."""
+    rng = np.random.default_rng(4)
+    n = 50
+    z0 = rng.uniform(-500, 500, n) + 1j * rng.uniform(-500, 500, n)
+    speed, heading = rng.uniform(0, 35, n), rng.uniform(-np.pi, np.pi, n)
+    for accel in (rng.uniform(-8, 3, n), np.zeros(n)):
+        motion = Motion(10.0, z0, speed, accel, heading)
+        rows = rng.integers(0, n, 300)
+        t_s = rng.choice([9.0, 10.0, 10.03, 10.1, 13.0, 20.0], 300)
+        expected = np.array(
+            [motion.at_rows(float(t), np.array([r]))[0] for t, r in zip(t_s, rows, strict=True)]
+        )
+        assert np.array_equal(motion.at_each(t_s, rows), expected)

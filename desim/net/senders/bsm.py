@@ -39,9 +39,8 @@ class BsmSender:
             self._planned = {}
             return
         rows = np.concatenate([r for _, r in plan])
-        t_s = np.concatenate([np.full(len(r), t) for t, r in plan])
-        motion = w.motion()
-        z_m = np.concatenate([motion.at_rows(t, r) for t, r in plan])
+        t_s = np.repeat([t for t, _ in plan], [len(r) for _, r in plan])
+        z_m = w.motion().at_each(t_s, rows)
         ids = [w.ids[r] for r in rows.tolist()]
         counts = [numbering.peek_count(v) for v in ids]
         payloads = self._encode(ids, rows, z_m, t_s, np.array(counts))
