@@ -26,8 +26,9 @@ class DsrcRun:
     """Consecutive DsrcFrames and, per frame, whether the record level keeps its per-receiver rows.
 
     Per frame (F): messages, streams, n_candidates, n_delivered, the times; per candidate (C, frames in
-    order): frame index, device, outcome, arrival at the host where accepted (else the frame's end
-    there), distance, power, SINR; per accepted reception: host latency."""
+    order): frame index, outcome, arrival at the host where accepted (else the frame's end there),
+    distance, and for the kept frames' candidates their device, power and SINR; per accepted
+    reception: host latency."""
 
     def __init__(self, frames: list[DsrcFrame], keep: np.ndarray):
         self.frames, self.keep = frames, keep
@@ -35,7 +36,7 @@ class DsrcRun:
         """Device ids by device index: DeviceTable.ids, one append-only list (the newest frame's)."""
         messages, streams, scalars = [], [], []
         cand, outcome, arrival, distance, power, sinr, host = [], [], [], [], [], [], []
-        for f in frames:
+        for f, kept in zip(frames, keep.tolist(), strict=True):
             a = f.aired
             frame = a.frame
             m = frame.message
@@ -45,12 +46,13 @@ class DsrcRun:
                 (len(a.candidates), len(f.delivered), a.t_start_s, a.t_end_s, frame.t_enqueue_s, m.t_gen_s)
             )
             if len(a.candidates):
-                cand.append(a.candidates)
                 outcome.append(f.outcome)
                 arrival.append(a.arrival_s)
                 distance.append(a.distance_m)
-                power.append(a.rx_power_dbm)
-                sinr.append(a.sinr_db)
+                if kept:  # only the kept frames' rows need their receivers, powers and SINRs
+                    cand.append(a.candidates)
+                    power.append(a.rx_power_dbm)
+                    sinr.append(a.sinr_db)
                 if len(f.delivered):
                     host.append(f.host_s)
         self.messages, self.streams = messages, streams
@@ -61,11 +63,14 @@ class DsrcRun:
         self.n_candidates, self.n_delivered = n_cand.astype(np.int64), n_del.astype(np.int64)
         self.access_s, self.airtime_s = self.t_start_s - t_enqueue_s, self.t_end_s - self.t_start_s
         self.frame_of = np.repeat(np.arange(len(frames)), self.n_candidates)
-        self.candidates = _joined(cand, np.int64)
+        self.kept = keep[self.frame_of]
+        """Per candidate: its frame's per-receiver rows are kept."""
         self.outcome = _joined(outcome, np.int8)
         self.delivered = self.outcome == DELIVERED
-        self.distance_m, self.rx_power_dbm = _joined(distance, float), _joined(power, float)
-        self.sinr_db = _joined(sinr, float)
+        self.distance_m = _joined(distance, float)
+        self.kept_candidates, self.kept_rx_power_dbm = _joined(cand, np.int64), _joined(power, float)
+        self.kept_sinr_db = _joined(sinr, float)
+        """Of the kept candidates only (those where `kept`)."""
         self.host_s = _joined(host, float)
         """Per accepted reception (candidates where `delivered`, in order)."""
         self.end_s = _joined(arrival, float)
@@ -100,18 +105,18 @@ class DsrcRun:
         total = int(per_frame.sum())
         tx_row = np.zeros(total, bool)
         tx_row[np.cumsum(per_frame) - per_frame] = True
-        kept = self.keep[self.frame_of]
+        kept = self.kept
         delivered = self.delivered[kept]
         arrival_s = self.arrival_s[kept]
         t_gen_s = self.t_gen_s[self.frame_of[kept]]
         floats = {
             "t_arrival_s": np.where(delivered, arrival_s, np.nan),
             "distance_m": self.distance_m[kept],
-            "rx_power_dbm": self.rx_power_dbm[kept],
-            "sinr_db": self.sinr_db[kept],
+            "rx_power_dbm": self.kept_rx_power_dbm,
+            "sinr_db": self.kept_sinr_db,
             "latency_s": np.where(delivered, arrival_s - t_gen_s, np.nan),
         }
-        receivers = vocab.receivers(Coded(self.candidates[kept], self.ids))
+        receivers = vocab.receivers(Coded(self.kept_candidates, self.ids))
         outcomes = vocab.outcome_codes[self.outcome[kept]]
         m, frames = self.messages, self.frames
 
@@ -167,7 +172,7 @@ class DsrcRun:
             at_propagation = first[frame] + 2 + rank
             at_host = at_propagation + k
             hop[at_propagation], hop[at_host] = propagation, host
-            codes = vocab.receivers(Coded(self.candidates[self.delivered][kept], self.ids))
+            codes = vocab.receivers(Coded(self.kept_candidates[self.delivered[self.kept]], self.ids))
             receiver[at_propagation], receiver[at_host] = codes, codes
             latency_s[at_propagation] = (self.end_s[self.delivered] - self.t_end_s[accepted_frame])[kept]
             latency_s[at_host] = self.host_s[kept]
