@@ -21,7 +21,7 @@ from desim.apps.host import ApplicationHost
 from desim.config import ScenarioConfig
 from desim.errors import ConfigError
 from desim.experiment.assemble import RunParts, assemble
-from desim.kernel.env import TIME_RESOLUTION_S, Kernel
+from desim.kernel.env import TIME_RESOLUTION_S, Kernel, collector_for_the_event_loop
 from desim.recorder import write_summary
 from desim.sumo import sumocfg
 from desim.sumo.bridge import SumoBridge, sumo_version
@@ -127,7 +127,8 @@ def _run_parts(
     bridge.start()
     try:
         parts.stepper.start()
-        kernel.run(until=parts.stepper.finished)
+        with collector_for_the_event_loop():
+            kernel.run(until=parts.stepper.finished)
     finally:
         bridge.close()
     wall_s = time.perf_counter() - wall_start

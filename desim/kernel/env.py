@@ -1,5 +1,8 @@
 """The SimPy kernel: clock, same-time priorities, RNG streams and an optional event trace."""
 
+import gc
+from collections.abc import Iterator
+from contextlib import contextmanager
 from enum import IntEnum
 
 import simpy
@@ -8,6 +11,30 @@ from desim.kernel.rng import RngStreams
 
 TIME_RESOLUTION_S = 1e-6
 """Scheduled times are rounded to 1 us, so k * 0.1 s and k/10 * 1 s are the same instant."""
+
+
+YOUNG_COLLECTION_ALLOCATIONS = 10_000
+"""Container allocations between two collections of the youngest generation while a run's events are
+processed (Python's default is 700; our choice, measured: see collector_for_the_event_loop)."""
+
+
+@contextmanager
+def collector_for_the_event_loop() -> Iterator[None]:
+    """Python's cyclic garbage collector set for an event loop, restored after: the objects that exist
+    when it starts (modules, the assembled run) are frozen out of the collections, and the youngest
+    generation is collected every YOUNG_COLLECTION_ALLOCATIONS allocations. A run makes millions of
+    short-lived objects with hardly any cycles; with the defaults the collector took ~5 % of a dense
+    200-vehicle run's CPU (0.34 s of 10 s simulated, most of it two full collections re-scanning the
+    long-lived objects), tuned ~0.015 s. Process-wide (runs in threads of one process share it)."""
+    thresholds = gc.get_threshold()
+    gc.collect()
+    gc.freeze()
+    gc.set_threshold(YOUNG_COLLECTION_ALLOCATIONS, *thresholds[1:])
+    try:
+        yield
+    finally:
+        gc.set_threshold(*thresholds)
+        gc.unfreeze()
 
 
 class Priority(IntEnum):

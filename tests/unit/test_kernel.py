@@ -49,3 +49,20 @@ def test_trace_records_processed_events_with_labels():
 
 def test_no_trace_by_default():
     assert Kernel(seed=1).trace is None
+
+
+def test_the_collector_is_set_for_the_event_loop_and_restored_after():
+    import gc
+
+    from desim.kernel.env import YOUNG_COLLECTION_ALLOCATIONS, collector_for_the_event_loop
+
+    before = gc.get_threshold()
+    with collector_for_the_event_loop():
+        assert gc.get_threshold()[0] == YOUNG_COLLECTION_ALLOCATIONS and gc.get_freeze_count() > 0
+    assert gc.get_threshold() == before and gc.get_freeze_count() == 0
+    try:
+        with collector_for_the_event_loop():
+            raise RuntimeError("a failing run")
+    except RuntimeError:
+        pass
+    assert gc.get_threshold() == before and gc.get_freeze_count() == 0
