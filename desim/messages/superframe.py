@@ -7,7 +7,7 @@ from enum import IntEnum
 import numpy as np
 
 from desim.geometry import inv2
-from desim.messages import superframe_uper
+from desim.messages import superframe_core, superframe_uper
 from desim.messages.codec import DecodeError, decode
 from desim.messages.geo import GeoReference
 from desim.messages.units import (
@@ -90,7 +90,14 @@ def encode_superframe(sf: Superframe, geo: GeoReference) -> bytes:
         raise ValueError("a superframe needs a finite reference position")
     ref_lat, ref_lon = position_units(*geo.to_lat_lon(sf.ref_x_m, sf.ref_y_m))
     ref_xy_m = np.array(geo.to_xy(*position_deg(ref_lat, ref_lon)))
-    pos_units = _covariance_units(sf.cov_m2)
+    pos_units = superframe_core.covariance_units(sf.cov_m2)
+    gain_units, vel_units, ok = superframe_core.velocity_given_position_units(
+        pos_units, sf.vel_cov_m2ps2, sf.pos_vel_cov_m2ps
+    )
+    if not ok:  # a singular position covariance: the pseudo-inverse, in numpy
+        gain_units, vel_units = _velocity_given_position_units(
+            pos_units, sf.vel_cov_m2ps2, sf.pos_vel_cov_m2ps
+        )
     table = np.column_stack(
         [
             np.mod(sf.object_ids, 65536),
@@ -99,7 +106,8 @@ def encode_superframe(sf: Superframe, geo: GeoReference) -> bytes:
             quantise(sf.vel_mps, 0.02, -8191, 8191, None),
             pos_units,
             quantise(sf.age_s, 0.001, 0, 65535, 65535),
-            *_velocity_given_position_units(pos_units, sf.vel_cov_m2ps2, sf.pos_vel_cov_m2ps),
+            gain_units,
+            vel_units,
         ]
     )
     if not 0 <= sf.sender_id < 2**32:

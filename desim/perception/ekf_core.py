@@ -10,19 +10,12 @@ einsum sums y_i Sinv_ij y_j in (i, j) order; so the gate sees the same values (t
 
 import numba
 import numpy as np
-from numba.core import types
-from numba.extending import intrinsic
 
+from desim import fused
+from desim.fused import fma
+from desim.numba_cache import depends_on
 
-@intrinsic
-def _fma(typingctx, a, b, c):
-    """a * b + c rounded once (LLVM's fma)."""
-    sig = types.float64(types.float64, types.float64, types.float64)
-
-    def codegen(context, builder, signature, args):
-        return builder.fma(*args)
-
-    return sig, codegen
+depends_on(__file__, fused.__file__)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -41,12 +34,12 @@ def pair_d2(x, P, track, z, R, sensor_xy_m, meas):
         y0 = z[m, 0] - r
         y1 = np.pi - np.mod(np.pi - (z[m, 1] - np.arctan2(dy, dx)), 2.0 * np.pi)
         p00, p01, p10, p11 = P[t, 0, 0], P[t, 0, 1], P[t, 1, 0], P[t, 1, 1]
-        a00, a01 = _fma(h01, p10, h00 * p00), _fma(h01, p11, h00 * p01)
-        a10, a11 = _fma(h11, p10, h10 * p00), _fma(h11, p11, h10 * p01)
-        s00 = _fma(a01, h01, a00 * h00) + R[m, 0, 0]
-        s01 = _fma(a01, h11, a00 * h10) + R[m, 0, 1]
-        s10 = _fma(a11, h01, a10 * h00) + R[m, 1, 0]
-        s11 = _fma(a11, h11, a10 * h10) + R[m, 1, 1]
+        a00, a01 = fma(h01, p10, h00 * p00), fma(h01, p11, h00 * p01)
+        a10, a11 = fma(h11, p10, h10 * p00), fma(h11, p11, h10 * p01)
+        s00 = fma(a01, h01, a00 * h00) + R[m, 0, 0]
+        s01 = fma(a01, h11, a00 * h10) + R[m, 0, 1]
+        s10 = fma(a11, h01, a10 * h00) + R[m, 1, 0]
+        s11 = fma(a11, h11, a10 * h10) + R[m, 1, 1]
         det = s00 * s11 - s01 * s10
         i00, i01, i10, i11 = s11 / det, (s01 * -1.0) / det, (s10 * -1.0) / det, s00 / det
         out[k] = y0 * i00 * y0 + y0 * i01 * y1 + y1 * i10 * y0 + y1 * i11 * y1

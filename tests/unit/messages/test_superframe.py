@@ -189,3 +189,36 @@ def test_decoder_rejects_malformed_frames():
     with pytest.raises(DecodeError) as raised:
         decode_superframe((bits | ((2**31 - 1) << start)).to_bytes(len(data), "big"), GEO)
     assert raised.value.kind == "out_of_range"
+
+
+def test_compiled_covariance_units_are_the_array_ones():
+    """Covariances of every scale, with NaN, infinite and singular ones: the compiled units (position,
+    gains, velocity covariance) are those of the numpy formulation, or the compiled pass declines (a
+    singular sent position covariance, then encoded by the numpy path)."""
+    from desim.messages import superframe as sfm
+    from desim.messages import superframe_core
+
+    rng = np.random.default_rng(1)
+    compared = declined = 0
+    for trial in range(2000):
+        k = int(rng.integers(0, 30))
+        a = rng.normal(0, rng.choice([0.01, 0.3, 2.0, 50.0]), (k, 4, 4))
+        P = a @ a.transpose(0, 2, 1)
+        if k and trial % 5 == 0:
+            P[rng.integers(0, k), 0, 0] = np.nan
+        if k and trial % 7 == 0:
+            P[rng.integers(0, k), 2:, 2:] = np.inf
+        if k and trial % 11 == 0:
+            P[rng.integers(0, k), :2, :2] = 0.0
+        cov, vel_cov, pos_vel = P[:, :2, :2], P[:, 2:, 2:], P[:, :2, 2:]
+        with np.errstate(all="ignore"):
+            pos_units = sfm._covariance_units(cov)
+            gain, vel = sfm._velocity_given_position_units(pos_units, vel_cov, pos_vel)
+        assert np.array_equal(superframe_core.covariance_units(cov), pos_units), trial
+        gain_c, vel_c, ok = superframe_core.velocity_given_position_units(pos_units, vel_cov, pos_vel)
+        if ok:
+            assert np.array_equal(gain_c, gain) and np.array_equal(vel_c, vel), trial
+            compared += 1
+        else:
+            declined += 1
+    assert compared > 1500 and declined > 50
