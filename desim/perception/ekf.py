@@ -18,6 +18,7 @@ import numpy as np
 
 from desim.config import PerceptionSection
 from desim.geometry import inv2, wrap_rad
+from desim.perception import ekf_core
 
 SIGMA_ACCEL_MPS2 = PerceptionSection().accel_sigma_mps2
 """For direct callers: the scenario default (perception.accel_sigma_mps2, with its source)."""
@@ -96,12 +97,11 @@ def mahalanobis2(y: np.ndarray, S: np.ndarray) -> np.ndarray:
 def update(
     x: np.ndarray, P: np.ndarray, z: np.ndarray, R: np.ndarray, sensor_xy_m: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Posterior of the measured subset x[rows] (k,4), P[rows] (k,4,4); the caller writes it back."""
-    h, Hxy = measure(x[:, :2], sensor_xy_m)
-    PHt = P[:, :, :2] @ transposed(Hxy)  # P H^T with H = [Hxy, 0]
-    K = PHt @ inv2(Hxy @ PHt[:, :2] + R)  # S = H P H^T + R
-    P_post = P - K @ transposed(PHt)  # (I - K H) P
-    return x + np.einsum("kij,kj->ki", K, residual(z, h)), 0.5 * (P_post + transposed(P_post))
+    """Posterior of the measured subset x[rows] (k,4), P[rows] (k,4,4); the caller writes it back.
+    K = P H^T (H P H^T + R)^-1 with H = [Hxy, 0], x + K (z - h), (I - K H) P symmetrised; compiled
+    (desim.perception.ekf_core.update, one pass over the tracks)."""
+    as_float = (np.ascontiguousarray(a, dtype=float) for a in (x, P, z, R, sensor_xy_m))
+    return ekf_core.update(*as_float)
 
 
 def update_velocity(

@@ -3,6 +3,7 @@ import pytest
 from filterpy.common import Q_continuous_white_noise
 from filterpy.kalman import ExtendedKalmanFilter
 
+from desim.geometry import inv2
 from desim.perception import ekf
 
 
@@ -117,3 +118,33 @@ def test_the_compiled_gate_is_the_array_innovation_and_mahalanobis_distance():
     expected = ekf.mahalanobis2(y, S)
     assert np.allclose(got, expected, rtol=1e-12, atol=0)
     assert (got <= 9.21).sum() > 1000 and (got > 9.21).sum() > 1000  # both sides of the gate
+
+
+def _array_update(x, P, z, R, sensor_xy_m):
+    """The Kalman update by stacked arrays (the formulation ekf.update's compiled pass repeats)."""
+    h, Hxy = ekf.measure(x[:, :2], sensor_xy_m)
+    PHt = P[:, :, :2] @ ekf.transposed(Hxy)
+    K = PHt @ inv2(Hxy @ PHt[:, :2] + R)
+    P_post = P - K @ ekf.transposed(PHt)
+    return x + np.einsum("kij,kj->ki", K, ekf.residual(z, h)), 0.5 * (P_post + ekf.transposed(P_post))
+
+
+def test_the_compiled_update_is_the_array_formulation():
+    """Tracks of a road scene measured from up to 100 m (bearings wrapped or not): the same posteriors as
+    the stacked-array update (bit for bit where numpy's 2x2 products fuse multiply-adds, as on CI)."""
+    rng = np.random.default_rng(12)
+    n = 3000
+    x = np.column_stack((rng.uniform(0, 2000, n), rng.choice([-3.2, 0.0, 3.2], n), rng.normal(20, 5, (n, 2))))
+    a = rng.normal(0, 0.7, (n, 4, 4))
+    P = a @ a.transpose(0, 2, 1) + 0.01 * np.eye(4)
+    sensor = x[:, :2] + rng.uniform(-100, 100, (n, 2))
+    z, _ = ekf.measure(x[:, :2] + rng.normal(0, 0.5, (n, 2)), sensor)
+    z[::7, 1] += 2 * np.pi
+    R = np.zeros((n, 2, 2))
+    R[:, 0, 0], R[:, 1, 1] = rng.uniform(0.01, 0.2, n), rng.uniform(1e-5, 1e-3, n)
+    x_post, P_post = ekf.update(x, P, z, R, sensor)
+    x_ref, P_ref = _array_update(x, P, z, R, sensor)
+    assert np.allclose(x_post, x_ref, rtol=1e-12, atol=1e-12) and np.allclose(
+        P_post, P_ref, rtol=1e-12, atol=1e-12
+    )
+    assert np.abs(x_post - x).max() > 0.1  # the measurements moved the tracks
