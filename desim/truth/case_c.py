@@ -27,6 +27,9 @@ DECISIONS = {
     Decision.DIVERGED_KEEP_LOCAL: "kept_local",
     Decision.DIVERGED_ACCEPT_FUSED: "accepted_fused",
 }
+_COLUMN = np.full(len(Decision), -1)
+_COLUMN[list(DECISIONS)] = np.arange(len(DECISIONS))
+"""Decision code -> its column in DECISIONS (-1: not a case-c test)."""
 
 
 CASE_C_SCHEMA = {
@@ -57,7 +60,7 @@ class CaseCGrading:
 
     def put(self, ev: Evaluation) -> None:
         code = ev.decisions.code
-        tested = np.flatnonzero(np.isin(code, list(DECISIONS)))
+        tested = np.flatnonzero(_COLUMN[code] >= 0)
         w = self.world
         if not len(tested) or w.n < 2:
             return
@@ -70,7 +73,7 @@ class CaseCGrading:
         vehicle = np.argmin(np.minimum(local_d, fused_d), axis=1)
         k = np.arange(len(tested))
         truth = truth_class(local_d[k, vehicle] <= TOLERANCE_M, fused_d[k, vehicle] <= TOLERANCE_M)
-        column = np.searchsorted(np.array(list(DECISIONS)), code[tested])
+        column = _COLUMN[code[tested]]
         np.add.at(self.confusion, (truth, column), 1)
         self._record(ev, tested, others[vehicle], truth, column)
 
