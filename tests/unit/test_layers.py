@@ -26,18 +26,29 @@ FORBIDDEN = {
 others listed (and itself)."""
 
 
+INFRASTRUCTURE = {"numba_cache", "fused"}
+"""Helpers of compiled code (numba's cache, the fused multiply-add) that every layer may import."""
+
+
+def _layer(name: str) -> str:
+    """A top-level name's layer: a module's compiled part (`geometry_core`) is its module's layer."""
+    return name.removesuffix(".py").removesuffix("_core")
+
+
 def layer_of(path: Path) -> str:
-    return path.relative_to(DESIM).parts[0].removesuffix(".py")
+    return _layer(path.relative_to(DESIM).parts[0])
 
 
 def imported_layers(path: Path) -> set[str]:
     names = set()
     for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("desim."):
+        if isinstance(node, ast.ImportFrom) and node.module == "desim":  # from desim import x, y
+            names |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("desim."):
             names.add(node.module.split(".")[1])
         elif isinstance(node, ast.Import):
             names |= {a.name.split(".")[1] for a in node.names if a.name.startswith("desim.")}
-    return names - {layer_of(path)}
+    return {_layer(n) for n in names} - {layer_of(path)} - INFRASTRUCTURE
 
 
 @pytest.mark.parametrize("path", sorted(DESIM.rglob("*.py")), ids=lambda p: str(p.relative_to(DESIM)))
