@@ -2,10 +2,11 @@
 `_velocity_given_position_units` for all objects in one pass.
 
 In numpy these took some thirty calls per superframe (0.2-0.3 ms for a dozen objects, 4 us here). The
-loops repeat numpy's float64 operations in their order: the 2x2 products as OpenBLAS's dgemm computes them on this
-machine class, c = fma(a1, b1, a0 b0) (checked bit for bit on 21,756 products of a dense run), the
-rest one rounding per operation, the same roundings and clips of `quantise`. A position covariance
-that is singular needs the pseudo-inverse: then `ok` is False and the caller takes the numpy path.
+loops repeat numpy's float64 operations in their order: the 2x2 products as OpenBLAS's dgemm computes
+them on this machine class, c = fma(a1, b1, a0 b0) (checked bit for bit on 21,756 products of a dense
+run), the rest one rounding per operation, the same roundings and clips of `quantise`. A position
+covariance that is singular needs the pseudo-inverse: then `ok` is False and the caller takes the numpy
+path.
 """
 
 import numba
