@@ -194,7 +194,7 @@ class TrackTable:
         self.x, self.P = ekf.predict(self.x, self.P, dt_s, self._q(self.manoeuvre))
         self.age_s += dt_s
         pair_t, pair_m = same_owner_pairs(self.owner, m.owner)
-        d2 = ekf_core.pair_d2(self.x, self.P, pair_t, z, m.R, m.sensor_xy_m, pair_m)  # ekf.innovation's
+        d2 = ekf_core.pair_d2(self.x, self.P, pair_t, z, m.R, m.sensor_xy_m, pair_m)  # NIS of every pair
         gated = d2 <= GATE_CHI2
         gated_t, gated_m, gated_d2 = pair_t[gated], pair_m[gated], d2[gated]
         track, meas = greedy_assign(gated_t, gated_m, gated_d2)
