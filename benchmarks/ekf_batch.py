@@ -16,6 +16,7 @@ import numpy as np
 from filterpy.common import Q_continuous_white_noise
 from filterpy.kalman import ExtendedKalmanFilter
 
+from desim.geometry import wrap_rad
 from desim.perception import ekf
 
 DT_S = 0.1  # thesis 4.1: sensors at 10 Hz
@@ -39,7 +40,7 @@ def h_jacobian(x, sensor_xy):
 def residual(a, b):
     """filterpy residual with the bearing wrapped."""
     y = a - b
-    y[1] = ekf.wrap_rad(y[1])
+    y[1] = wrap_rad(y[1])
     return y
 
 
@@ -58,7 +59,7 @@ def scenario(n_tracks: int, steps: int, seed: int = 0):
         d = truth[:, :2] - sensor
         z = np.column_stack((np.hypot(d[:, 0], d[:, 1]), np.arctan2(d[:, 1], d[:, 0])))
         z = z + rng.normal(0, [0.3, 0.005], z.shape)
-        z[:, 1] = ekf.wrap_rad(z[:, 1])
+        z[:, 1] = wrap_rad(z[:, 1])
         scans.append((z, R, sensor.copy()))
     return x0, P0, scans
 

@@ -1,4 +1,4 @@
-"""a * b + c rounded once (LLVM's fma), for compiled code that repeats numpy's 2x2 matrix products.
+"""2x2 arithmetic for compiled code that repeats numpy's: a * b + c rounded once (LLVM's fma), the inverse.
 
 numpy's stacked 2x2 matmul runs OpenBLAS's dgemm, whose kernel accumulates with fused multiply-adds on
 this machine class: c_ij = fma(a_i1, b_1j, a_i0 b_0j) (checked bit for bit against exact arithmetic, see
@@ -6,6 +6,7 @@ desim.perception.ekf_core and desim.messages.superframe_core). Compiled code tha
 values uses `fma` there.
 """
 
+import numba
 from numba.core import types
 from numba.extending import intrinsic
 
@@ -19,3 +20,10 @@ def fma(typingctx, a, b, c):
         return builder.fma(*args)
 
     return sig, codegen
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def inv2(s00, s01, s10, s11):
+    """The inverse of [[s00, s01], [s10, s11]] by the adjugate, rounded as desim.geometry.inv2 rounds it."""
+    det = s00 * s11 - s01 * s10
+    return s11 / det, (s01 * -1.0) / det, (s10 * -1.0) / det, s00 / det

@@ -13,7 +13,7 @@ import numba
 import numpy as np
 
 from desim import fused
-from desim.fused import fma
+from desim.fused import fma, inv2
 from desim.numba_cache import depends_on
 
 depends_on(__file__, fused.__file__)
@@ -77,8 +77,7 @@ def velocity_given_position_units(pos_units, vel_cov, pos_vel_cov):
         if finite:
             if not s[0, 0] * s[1, 1] - s[0, 1] ** 2 > 0:
                 return gain_units, vel_units, False
-            det = s[0, 0] * s[1, 1] - s[0, 1] * s[1, 0]
-            i00, i01, i10, i11 = s[1, 1] / det, (s[0, 1] * -1.0) / det, (s[1, 0] * -1.0) / det, s[0, 0] / det
+            i00, i01, i10, i11 = inv2(s[0, 0], s[0, 1], s[1, 0], s[1, 1])
             for i in range(2):
                 g[i, 0] = fma(vp[i, 1], i10, vp[i, 0] * i00)
                 g[i, 1] = fma(vp[i, 1], i11, vp[i, 0] * i01)

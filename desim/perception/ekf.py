@@ -17,7 +17,7 @@ Section numbers of Bar-Shalom et al. are from memory, not checked against the bo
 import numpy as np
 
 from desim.config import PerceptionSection
-from desim.geometry import inv2, wrap_rad
+from desim.geometry import inv2
 from desim.perception import ekf_core
 
 SIGMA_ACCEL_MPS2 = PerceptionSection().accel_sigma_mps2
@@ -37,7 +37,6 @@ _Q_TERMS = np.stack(
         for b in ([[1 / 3, 0], [0, 0]], [[0, 1 / 2], [1 / 2, 0]], [[0, 0], [0, 1]])
     ]
 )
-_MINUS_PLUS = np.array([-1.0, 1.0])
 
 
 def predict(
@@ -55,43 +54,9 @@ def predict(
     return x_prior, P_prior
 
 
-def measure(xy_m: np.ndarray, sensor_xy_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """h = [range_m, bearing_rad] (k,2) of positions (k,2) and its Jacobian in x, y (k,2,2)."""
-    d = xy_m - sensor_xy_m
-    dx, dy = d.T
-    r2 = dx**2 + dy**2
-    h = np.empty((len(d), 2))
-    h[:, 0] = r = np.sqrt(r2)
-    h[:, 1] = np.arctan2(dy, dx)
-    Hxy = np.empty((len(d), 2, 2))
-    Hxy[:, 0] = d / r[:, None]
-    Hxy[:, 1] = d[:, ::-1] * _MINUS_PLUS / r2[:, None]  # [-dy, dx] / r2
-    return h, Hxy
-
-
 def transposed(A: np.ndarray) -> np.ndarray:
     """Transposes of stacked matrices, contiguous (matmul on a transposed view is several times slower)."""
     return np.ascontiguousarray(A.transpose(0, 2, 1))
-
-
-def residual(z: np.ndarray, h: np.ndarray) -> np.ndarray:
-    """z - h (k,2) with the bearing difference wrapped to (-pi, pi]."""
-    y = z - h
-    y[:, 1] = wrap_rad(y[:, 1])
-    return y
-
-
-def innovation(
-    xy_m: np.ndarray, P_xy: np.ndarray, z: np.ndarray, R: np.ndarray, sensor_xy_m: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Innovation y (k,2) and its covariance S (k,2,2) from the state's position (h ignores velocity)."""
-    h, Hxy = measure(xy_m, sensor_xy_m)
-    return residual(z, h), Hxy @ P_xy @ transposed(Hxy) + R
-
-
-def mahalanobis2(y: np.ndarray, S: np.ndarray) -> np.ndarray:
-    """Squared Mahalanobis distance y^T S^-1 y per row (k,)."""
-    return np.einsum("ki,kij,kj->k", y, inv2(S), y)
 
 
 def update(

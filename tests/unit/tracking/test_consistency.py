@@ -10,6 +10,7 @@ from scipy.stats import chi2
 from desim.perception import ekf
 from desim.perception.tracking import CONFIRM_HITS, TrackTable
 from desim.truth.consistency import CHI2_2DOF_95, ConsistencyAccumulator, TrackConsistency, nees, one_to_one
+from tests.unit.tracking import array_ekf
 
 
 def test_nees_and_coverage_of_known_errors():
@@ -96,7 +97,7 @@ def test_ekf_is_consistent_on_constant_velocity_targets():
         truth[:, :2] += dt_s * truth[:, 2:]
         truth += rng.standard_normal((n, 4)) @ L_Q.T
         x, P = ekf.predict(x, P, dt_s, q)
-        h, _ = ekf.measure(truth[:, :2], sensor)
+        h, _ = array_ekf.measure(truth[:, :2], sensor)
         x, P = ekf.update(x, P, h + rng.standard_normal((n, 2)) @ L_R.T, R, sensor)
     total = nees(x[:, :2] - truth[:, :2], P[:, :2, :2]).sum()
     assert chi2.ppf(0.001, 2 * n) <= total <= chi2.ppf(0.999, 2 * n)

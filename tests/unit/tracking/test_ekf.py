@@ -3,8 +3,9 @@ import pytest
 from filterpy.common import Q_continuous_white_noise
 from filterpy.kalman import ExtendedKalmanFilter
 
-from desim.geometry import inv2
+from desim.geometry import wrap_rad
 from desim.perception import ekf
+from tests.unit.tracking import array_ekf
 
 
 def hx(x, sensor_xy):
@@ -21,13 +22,15 @@ def h_jacobian(x, sensor_xy):
 
 def residual(a, b):
     y = a - b
-    y[1] = (y[1] + np.pi) % (2 * np.pi) - np.pi  # filterpy-side wrap, written independently of ekf.wrap_rad
+    y[1] = (y[1] + np.pi) % (
+        2 * np.pi
+    ) - np.pi  # filterpy-side wrap, written independently of geometry.wrap_rad
     return y
 
 
 def test_wrap_rad_is_minus_pi_exclusive_pi_inclusive():
     np.testing.assert_allclose(
-        ekf.wrap_rad(np.array([np.pi, -np.pi, 3 * np.pi, 0.5, -4.0])),
+        wrap_rad(np.array([np.pi, -np.pi, 3 * np.pi, 0.5, -4.0])),
         [np.pi, np.pi, np.pi, 0.5, 2 * np.pi - 4.0],
     )
 
@@ -62,7 +65,7 @@ def test_batched_ekf_matches_filterpy_track_by_track():
         R[:, 0, 1] = R[:, 1, 0] = 0.3 * sigma[:, 0] * sigma[:, 1]
         d = truth[rows, :2] - sensor_xy
         z = np.column_stack((np.hypot(d[:, 0], d[:, 1]), np.arctan2(d[:, 1], d[:, 0]))) + rng.normal(0, sigma)
-        z[:, 1] = ekf.wrap_rad(z[:, 1])
+        z[:, 1] = wrap_rad(z[:, 1])
         crossed |= bool(np.any(np.abs(z[rows == 0, 1]) > 3.0))
         x[rows], P[rows] = ekf.update(x[rows], P[rows], z, R, sensor_xy)
         for k, i in enumerate(rows):
@@ -93,8 +96,8 @@ def test_default_q_gives_sigma_a_times_period_of_velocity_noise_per_period():
 
 def test_the_compiled_gate_is_the_array_innovation_and_mahalanobis_distance():
     """Every (track, measurement) pair of AVs among vehicles on a road, tracks off by up to metres, with
-    spread covariances: the tracker's compiled gate (ekf_core.pair_d2) gives ekf.mahalanobis2 of
-    ekf.innovation (bit for bit where numpy's 2x2 products fuse multiply-adds, as on the CI machine)."""
+    spread covariances: the tracker's compiled gate (ekf_core.pair_d2) gives array_ekf.mahalanobis2 of
+    array_ekf.innovation (bit for bit where numpy's 2x2 products fuse multiply-adds, as on the CI machine)."""
     from desim.perception import ekf_core
 
     rng = np.random.default_rng(11)
@@ -107,26 +110,17 @@ def test_the_compiled_gate_is_the_array_innovation_and_mahalanobis_distance():
     seen = rng.integers(0, n_tracks, n_meas)  # each measurement of a tracked vehicle, from up to 100 m
     target = x[seen, :2] + rng.normal(0, 1.5, (n_meas, 2))
     sensor = target + rng.uniform(-100, 100, (n_meas, 2))
-    z, _ = ekf.measure(target, sensor)
+    z, _ = array_ekf.measure(target, sensor)
     z[:, 1] = np.where(rng.random(n_meas) < 0.1, z[:, 1] + 2 * np.pi, z[:, 1])  # unwrapped bearings too
     R = np.zeros((n_meas, 2, 2))
     R[:, 0, 0], R[:, 1, 1] = rng.uniform(0.01, 0.2, n_meas), rng.uniform(1e-5, 1e-3, n_meas)
     meas = rng.integers(0, n_meas, n_tracks * 50)
     track = np.where(rng.random(len(meas)) < 0.5, seen[meas], rng.integers(0, n_tracks, len(meas)))
     got = ekf_core.pair_d2(x, P, track, z, R, sensor, meas)
-    y, S = ekf.innovation(x[track, :2], P[track, :2, :2], z[meas], R[meas], sensor[meas])
-    expected = ekf.mahalanobis2(y, S)
+    y, S = array_ekf.innovation(x[track, :2], P[track, :2, :2], z[meas], R[meas], sensor[meas])
+    expected = array_ekf.mahalanobis2(y, S)
     assert np.allclose(got, expected, rtol=1e-12, atol=0)
     assert (got <= 9.21).sum() > 1000 and (got > 9.21).sum() > 1000  # both sides of the gate
-
-
-def _array_update(x, P, z, R, sensor_xy_m):
-    """The Kalman update by stacked arrays (the formulation ekf.update's compiled pass repeats)."""
-    h, Hxy = ekf.measure(x[:, :2], sensor_xy_m)
-    PHt = P[:, :, :2] @ ekf.transposed(Hxy)
-    K = PHt @ inv2(Hxy @ PHt[:, :2] + R)
-    P_post = P - K @ ekf.transposed(PHt)
-    return x + np.einsum("kij,kj->ki", K, ekf.residual(z, h)), 0.5 * (P_post + ekf.transposed(P_post))
 
 
 def test_the_compiled_update_is_the_array_formulation():
@@ -138,12 +132,12 @@ def test_the_compiled_update_is_the_array_formulation():
     a = rng.normal(0, 0.7, (n, 4, 4))
     P = a @ a.transpose(0, 2, 1) + 0.01 * np.eye(4)
     sensor = x[:, :2] + rng.uniform(-100, 100, (n, 2))
-    z, _ = ekf.measure(x[:, :2] + rng.normal(0, 0.5, (n, 2)), sensor)
+    z, _ = array_ekf.measure(x[:, :2] + rng.normal(0, 0.5, (n, 2)), sensor)
     z[::7, 1] += 2 * np.pi
     R = np.zeros((n, 2, 2))
     R[:, 0, 0], R[:, 1, 1] = rng.uniform(0.01, 0.2, n), rng.uniform(1e-5, 1e-3, n)
     x_post, P_post = ekf.update(x, P, z, R, sensor)
-    x_ref, P_ref = _array_update(x, P, z, R, sensor)
+    x_ref, P_ref = array_ekf.update(x, P, z, R, sensor)
     assert np.allclose(x_post, x_ref, rtol=1e-12, atol=1e-12) and np.allclose(
         P_post, P_ref, rtol=1e-12, atol=1e-12
     )

@@ -4,6 +4,7 @@ import pytest
 from desim.config import PerceptionSection
 from desim.perception import ekf, tracking
 from desim.perception.tracking import Measurements, TrackTable, greedy_assign, same_owner_pairs
+from tests.unit.tracking import array_ekf
 
 Q_M2PS3 = ekf.process_noise_q_m2ps3(0.1)  # the tracker's at 10 Hz sensing (thesis 4.1)
 
@@ -165,8 +166,8 @@ def range_offset_measurement(table, now_s, d2):
     """AV 0's noise-free measurement of its track 0, pushed out in range to squared distance d2."""
     x, P = ekf.predict(table.x[:1], table.P[:1], now_s - table.t_s, Q_M2PS3)
     sensor = np.zeros((1, 2))
-    h, _ = ekf.measure(x[:, :2], sensor)
-    _, S = ekf.innovation(x[:, :2], P[:, :2, :2], h, R[None], sensor)
+    h, _ = array_ekf.measure(x[:, :2], sensor)
+    _, S = array_ekf.innovation(x[:, :2], P[:, :2, :2], h, R[None], sensor)
     dr = np.sqrt(d2 / np.linalg.inv(S[0])[0, 0])
     return Measurements(np.array([0]), h[:, 0] + dr, h[:, 1], R[None], sensor)
 
