@@ -6,19 +6,28 @@ manifest of SHA-256 digests, per file of the raw bytes and per table of the cont
 column), committed beside this file; a change of model on purpose regenerates it and says so in
 the commit.
 
+Bits depend on the machine's floating-point kernels: numpy dispatches exp, sin, hypot... to AVX-512
+code where the CPU has it and OpenBLAS picks its dgemm kernel by CPU (last bits differ, and so, through
+a threshold now and then, do detections), so the reference holds one manifest set per platform it was
+saved on (keyed by a description of the machine), and a case passes if its outputs are those of any of
+them. `save` after a change of model replaces them all by this machine's (the others are stale);
+`save --add` adds this machine's to them (outputs unchanged, another platform).
+
     python tests/golden/golden.py check                  # run the cases, compare with reference.json
     python tests/golden/golden.py check --keep DIR       # ... keep the run folders in DIR to inspect
-    python tests/golden/golden.py save                   # regenerate reference.json
+    python tests/golden/golden.py save [--add]           # regenerate reference.json (or add a platform)
     python tests/golden/golden.py diff DIR_A DIR_B       # first differing rows of two kept folders
 """
 
 import argparse
 import hashlib
 import json
+import platform as platform_module
 import sys
 import tempfile
 from pathlib import Path
 
+import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -112,6 +121,26 @@ def manifest(run_dir: Path) -> dict[str, str]:
     return out
 
 
+def platform() -> str:
+    """This machine's key in the reference: its architecture and numpy's best SIMD dispatch target
+    (our choice: what decides the last bits of the run's numpy kernels)."""
+    from numpy._core import _multiarray_umath as umath
+
+    targets = [t for t in umath.__cpu_dispatch__ if umath.__cpu_features__.get(t)]
+    return f"{platform_module.machine()} numpy {np.__version__} {'+'.join(targets) or 'baseline'}"
+
+
+def references() -> dict[str, dict[str, dict[str, str]]]:
+    """platform -> case -> manifest."""
+    return json.loads(REFERENCE.read_text())
+
+
+def compare_any(name: str, got: dict[str, str], saved: dict[str, dict[str, dict[str, str]]]) -> list[str]:
+    """compare() with the case's manifest of the platform it matches best (no lines: one matches)."""
+    tries = [compare(cases[name], got) for cases in saved.values() if name in cases]
+    return min(tries, key=len) if tries else [f"missing: case {name}"]
+
+
 def compare(expected: dict[str, str], got: dict[str, str]) -> list[str]:
     """Lines naming every file whose digest differs, is missing or is new."""
     lines = [f"differs: {k}" for k in sorted(expected.keys() & got.keys()) if expected[k] != got[k]]
@@ -152,6 +181,8 @@ def main(argv: list[str] | None = None) -> int:
     for command in ("check", "save"):
         p = sub.add_parser(command)
         p.add_argument("--keep", type=Path, help="keep the run folders here")
+        if command == "save":
+            p.add_argument("--add", action="store_true", help="add this platform's outputs to the others")
     d = sub.add_parser("diff")
     d.add_argument("a", type=Path)
     d.add_argument("b", type=Path)
@@ -165,11 +196,13 @@ def main(argv: list[str] | None = None) -> int:
         folder.mkdir(parents=True, exist_ok=True)
         got = run_all(folder)
     if args.command == "save":
-        REFERENCE.write_text(json.dumps(got, indent=1, sort_keys=True) + "\n")
-        print(f"wrote {REFERENCE}")
+        saved = references() if args.add else {}
+        saved[platform()] = got
+        REFERENCE.write_text(json.dumps(saved, indent=1, sort_keys=True) + "\n")
+        print(f"wrote {REFERENCE} ({platform()}; {len(saved)} platform(s))")
         return 0
-    expected = json.loads(REFERENCE.read_text())
-    lines = [f"{name}: {line}" for name in CASES for line in compare(expected[name], got[name])]
+    saved = references()
+    lines = [f"{name}: {line}" for name in CASES for line in compare_any(name, got[name], saved)]
     print("\n".join(lines) or "identical to the reference")
     return 1 if lines else 0
 

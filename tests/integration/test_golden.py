@@ -1,7 +1,5 @@
 """The golden runs (tests/golden/golden.py) give the outputs of the saved reference."""
 
-import json
-
 import pytest
 
 from tests.golden import golden
@@ -10,6 +8,5 @@ from tests.golden import golden
 @pytest.mark.slow
 @pytest.mark.parametrize("name", list(golden.CASES))
 def test_outputs_match_the_saved_reference(tmp_path, name):
-    expected = json.loads(golden.REFERENCE.read_text())[name]
     got = golden.manifest(golden.run_case(name, tmp_path))
-    assert golden.compare(expected, got) == []
+    assert golden.compare_any(name, got, golden.references()) == []
