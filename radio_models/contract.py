@@ -9,8 +9,10 @@ in one draw (callers draw ahead in blocks); fading gains come in a new
 array (the medium writes into it). Optional declarations and fast paths agree with the general call:
 a path loss declared `finite` never gives inf, a shadowing model's `sample_links_db` draws what
 `sample_db` draws, a reception model's `min_power_dbm` decides as `received` without interference,
-compiled forms (radio_models.compiled) give the general call's values bit for bit: a path loss's,
-a shadowing or fading model's (the same draws, the stream left where the general call leaves it).
+compiled forms (radio_models.compiled) give the general call's values (`agree`: bit for bit where
+numpy's elementwise math is libm's, within ULPS in the last place where numpy dispatches it to AVX-512
+kernels): a path loss's, a shadowing or fading model's (the same draws, the stream left where the
+general call leaves it).
 """
 
 import inspect
@@ -24,6 +26,31 @@ from radio_models.registry import create, kind_of
 
 N_MONTE_CARLO = 20_000
 DISTANCES_M = np.geomspace(0.5, 3000.0, 240).reshape(12, 20)
+
+
+ULPS = 16
+"""How far a compiled form may be from the numpy form, in units in the last place: numpy runs log10,
+exp, power... in AVX-512 (SVML-derived) kernels where the CPU has them, which differ from libm's (the
+compiled forms' and numpy's elsewhere) in the last bits (measured here: up to ~1 in 20 values, 1-2 ulp);
+a wrong formula is off by far more."""
+
+
+def agree(a, b) -> bool:
+    """Same shape, NaN and infinities where the other has them, finite values within ULPS ulp."""
+    a, b = np.asarray(a), np.asarray(b)
+    if a.shape != b.shape:
+        return False
+    if np.array_equal(a, b, equal_nan=True):
+        return True
+    if a.dtype.kind != "f" or b.dtype.kind != "f":
+        return False
+    finite = np.isfinite(a)
+    if not (
+        np.array_equal(finite, np.isfinite(b)) and np.array_equal(a[~finite], b[~finite], equal_nan=True)
+    ):
+        return False
+    x, y = a[finite], b[finite]
+    return bool(np.all(np.abs(x - y) <= ULPS * np.spacing(np.maximum(np.abs(x), np.abs(y)))))
 
 
 def _expect(ok, message: str) -> None:
@@ -74,7 +101,7 @@ def _check_pathloss(model) -> None:
     _expect(np.all(loss[1:] >= loss[:-1]), f"{model.name}: loss_db decreases with distance")
     if getattr(model, "compiled", None) is not None:
         d = np.concatenate((DISTANCES_M.ravel(), np.random.default_rng(5).uniform(0.0, 3000.0, 5000)))
-        same = np.array_equal(compiled.loss_db(*model.compiled, d), model.loss_db(d))
+        same = agree(compiled.loss_db(*model.compiled, d), model.loss_db(d))
         _expect(same, f"{model.name}: its compiled form differs from loss_db")
 
 
@@ -88,7 +115,7 @@ def _check_shadowing(model) -> None:
     if hasattr(model, "compiled"):
         rng, again = np.random.default_rng(4), np.random.default_rng(4)
         value = compiled.shadowing_db(*model.compiled, 300, compiled.stream(rng))
-        same = np.array_equal(value, model.sample_links_db(300, again)) and rng.random() == again.random()
+        same = agree(value, model.sample_links_db(300, again)) and rng.random() == again.random()
         _expect(same, f"{model.name}: its compiled form differs from sample_links_db")
 
 
@@ -107,7 +134,7 @@ def _check_fading(model) -> None:
         for d in (DISTANCES_M.ravel(), DISTANCES_M[0, :3], np.zeros(0)):
             rng, again = np.random.default_rng(2), np.random.default_rng(2)
             gains = compiled.fading_gains(*model.compiled, d, compiled.stream(rng))
-            same = np.array_equal(gains, model.sample_gain(d, again)) and rng.random() == again.random()
+            same = agree(gains, model.sample_gain(d, again)) and rng.random() == again.random()
             _expect(same, f"{model.name}: its compiled form differs from sample_gain")
 
 

@@ -10,6 +10,7 @@ import desim.net.medium as medium_module
 from desim.config import ModelSpec
 from desim.kernel import Kernel
 from desim.net.medium import Channel, Medium
+from radio_models.contract import agree
 from tests.unit.net.harness import channel_cfg, moving_devices
 
 MODELS = [
@@ -55,4 +56,4 @@ def test_compiled_links_equal_the_array_links(models, indexed, monkeypatch):
                 b = links(kind, cfg, devices, int(sender), t_s, compiled=False)
                 assert len(a[0]) > 10
                 for x, y in zip(a, b, strict=True):
-                    assert np.array_equal(x, y)
+                    assert agree(x, y)  # bit for bit but where numpy's math differs (radio_models.contract)

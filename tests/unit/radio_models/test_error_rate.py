@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import radio_models
+from radio_models.contract import agree
 from radio_models.error_rate import SIGNAL_BITS, chunk_success, coded_error_event, uncoded_ber
 from radio_models.phy80211p import RATES_MBPS
 
@@ -104,4 +105,6 @@ def test_ns3_table_compiled_frame_success_equals_numpy_interpolation():
     for rate in RATES_MBPS:
         for bits in (24.0, 1234.0, 8 * 236 + 22):
             expected = reference(sinr, SIGNAL_BITS, RATES_MBPS[0]) * reference(sinr, bits, rate)
-            assert np.array_equal(model.frame_success(sinr, bits, rate), expected, equal_nan=True)
+            assert agree(
+                model.frame_success(sinr, bits, rate), expected
+            )  # numpy's exp: radio_models.contract
