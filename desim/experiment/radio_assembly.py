@@ -58,6 +58,8 @@ def assemble_radio(
     )
     reception = DsrcReception(devices=devices, delivery=delivery, tap=tap)
     dsrc = DsrcPath(cfg, kernel=kernel, devices=devices, channels=channels, rngs=rng, tap=tap, out=reception)
+    reception.defer_from(dsrc.engines)  # quiet frames end in the engines' journals
+    delivery.settle = tap.settle = reception.complete
     cellular = CellularPath(
         cfg.cellular,
         kernel=kernel,
@@ -81,7 +83,7 @@ def assemble_radio(
     )
     parts = {"kernel": kernel, "cfg": cfg, "devices": devices, "subscriptions": subscriptions, "tap": tap}
     elements = {"dsrc": dsrc, "senders": senders, "kit": kit, "cellular": cellular}
-    return Radio(**parts, **elements, forget=delivery.stale.forget)
+    return Radio(**parts, **elements, forget=delivery.forget)
 
 
 def _simulated_bsms(cfg: RadioSection, kit: SenderKit, subscriptions: Subscriptions, tracks):

@@ -2,7 +2,8 @@
 
 sender -> Outgoing -> router -> DsrcSend / CellularSend -> DSRC or cellular path -> Delivered ->
 RSU relay or subscribed applications. The recording tap observes Transmitted, Receptions and Hops, and
-a DsrcFrame for each ended DSRC frame (which stands for one of each: it is expanded at the tap's drain).
+a DsrcFrame for each ended DSRC frame (which stands for one of each: it is expanded at the tap's drain)
+or a DsrcFrames for many (the quiet frames a channel engine journaled).
 Named tuples: thousands are made per simulated second, and they are the cheapest typed record to build.
 """
 
@@ -151,3 +152,29 @@ class DsrcFrame(NamedTuple):
     @property
     def message(self) -> Message:
         return self.aired.frame.message
+
+
+class DsrcFrames(NamedTuple):
+    """Ended DSRC frames for the recording tap as columns, each standing for a DsrcFrame (relay ""): the
+    quiet frames of the channel engines (desim.net.engine), completed in bulk (desim.net.dsrc_reception).
+    Per frame (F); per candidate (C, frames in order); per accepted reception (candidates delivered)."""
+
+    frames: list[Frame]
+    channel: np.ndarray
+    """(F,) US DSRC channel numbers."""
+    t_start_s: np.ndarray
+    t_end_s: np.ndarray
+    n_candidates: np.ndarray
+    candidates: np.ndarray
+    """(C,) device indices."""
+    outcome: np.ndarray
+    """(C,) outcome codes after decoding and the stale filter."""
+    end_s: np.ndarray
+    """(C,) end of the frame at each candidate (propagation included)."""
+    distance_m: np.ndarray
+    rx_power_dbm: np.ndarray
+    sinr_db: np.ndarray
+    host_s: np.ndarray
+    """(accepted,) OBU -> host latency of the accepted receptions, s."""
+    ids: list[str]
+    """Device ids by device index (DeviceTable.ids)."""

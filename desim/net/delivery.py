@@ -251,6 +251,10 @@ class DrawsAhead:
         return self._drawn[self._at - n : self._at]
 
 
+def _nothing() -> None:
+    pass
+
+
 class Delivery:
     """Receptions the channel delivered -> accepted deliveries; put(Delivered) passes each one on."""
 
@@ -262,9 +266,13 @@ class Delivery:
         self.host_latency, self.host_rng = host_latency, host_rng
         self._host_draws = DrawsAhead(host_latency, host_rng)
         self.stale = StaleFilter()
+        self.settle = _nothing
+        """Called before the stale filter or the host draws are used: completes the frame ends deferred
+        until then (desim.net.dsrc_reception.DsrcReception.complete)."""
 
     def accept(self, message: Message, outcome: np.ndarray, receivers: np.ndarray) -> np.ndarray:
         """Outcomes after decoding and the stale filter, for receiver device indices `receivers`."""
+        self.settle()
         wanted = self.subscriptions.wants(message.cls)
         decoder = self.codec.decoder(message.cls, self.kernel.now) if wanted else None
         sender = self.devices.index[message.sender_id]
@@ -274,7 +282,13 @@ class Delivery:
 
     def host_latency_s(self, n: int) -> np.ndarray:
         """OBU -> host latency of n accepted receptions (the model's next n draws from host_rng)."""
+        self.settle()
         return self._host_draws.take(n)
+
+    def forget(self, device: int, t_s: float) -> None:
+        """StaleFilter.forget, after the deferred frame ends."""
+        self.settle()
+        self.stale.forget(device, t_s)
 
     def wanted(self, cls: str) -> bool:
         """Whether a delivery of this class goes anywhere (an RSU relays, or a part subscribes)."""

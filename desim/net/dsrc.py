@@ -35,6 +35,8 @@ class DsrcPath:
         edca = any(ch.cfg.mac == "edca" for ch in channels.values())
         self.cca = Cca.of_channels(channels) if edca else None
         self.medium = Medium(kernel, devices, channels, out, cca=self.cca)
+        self._seq = np.zeros(1, np.int64)
+        """Numbers the channel engines' quiet frames in end order (desim.net.engine)."""
         self.macs = {kind: self._mac(kind, ch, rngs, tap) for kind, ch in channels.items()}
 
     def _mac(self, kind: str, channel: Channel, rngs, tap):
@@ -47,7 +49,7 @@ class DsrcPath:
         if engine.serves(channel, self.kernel, modes):  # the same results, compiled (desim.net.engine)
             served = engine.ChannelEngine(
                 self.kernel, self.medium, kind, rng, sense=sense, queue_limit=cfg.queue_limit, tap=tap,
-                contention=cfg.contention,
+                contention=cfg.contention, seq=self._seq,
             )  # fmt: skip
             self.kernel.engines.append(served)
             return served
@@ -87,11 +89,14 @@ class DsrcPath:
         )
 
     @property
+    def engines(self) -> list[engine.ChannelEngine]:
+        """The channels served by a channel engine (desim.net.engine)."""
+        return [mac for mac in self.macs.values() if isinstance(mac, engine.ChannelEngine)]
+
+    @property
     def links_evaluated(self) -> int:
         """Candidate links evaluated over the run (the medium's and the channel engines')."""
-        return self.medium.links_evaluated + sum(
-            mac.links_evaluated for mac in self.macs.values() if isinstance(mac, engine.ChannelEngine)
-        )
+        return self.medium.links_evaluated + sum(mac.links_evaluated for mac in self.engines)
 
     def cbr_cch_mean(self) -> float | None:
         """Control-channel busy ratio (time a device senses a frame above CCA, or sends), over devices."""

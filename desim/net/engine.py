@@ -6,13 +6,17 @@
 events (desim.kernel.env.Kernel.step), so the engine's events (a countdown's expiry at Priority.SEND, a
 frame's end at Priority.DELIVER) interleave with the kernel's exactly as SimPy events would: same time,
 priority, then the kernel's shared event ids. At each frame's end the engine returns and the frame is
-passed on as an Aired, at its time, as Medium._end does.
+passed on as an Aired, at its time, as Medium._end does; except a quiet frame (one whose end no part
+receives: `defer`), which ends into the engine's journal, completed in bulk later by whoever deferred it
+(desim.net.dsrc_reception).
 
 Used where its compiled parts cover the channel (`serves`): the EDCA MAC (either contention), a table
 reception model (ns3_table), path loss, shadowing and fading with compiled forms, continuous access for
 every device (no IEEE 1609.4 alternating radios) and no event trace; any other channel keeps EdcaMac and
 Medium's Python path (design choice: the engine covers the default radio and the ns-3 presets).
 """
+
+from typing import NamedTuple
 
 import numpy as np
 
@@ -30,6 +34,25 @@ from radio_models.phy80211p import SERVICE_BITS, TAIL_BITS
 
 FIRST_FRAMES = 64
 """Frame slots at first (frames queued or on the air at once); doubled when all are taken."""
+JOURNAL_FRAMES = 1024
+"""Quiet frames the journal holds before they are completed (our choice: the tap's block)."""
+
+
+class Journal(NamedTuple):
+    """Quiet frames of one engine in end order: per frame (F), per candidate (C, frames in order)."""
+
+    frames: list[Frame]
+    channel: int
+    n_candidates: np.ndarray
+    seq: np.ndarray
+    """(F,) the frames' numbers in end order across the medium's engines."""
+    times_s: np.ndarray
+    """(F, 2) start and end."""
+    candidates: np.ndarray
+    outcome: np.ndarray
+    """(C,) the medium's outcome codes."""
+    links: np.ndarray
+    """(3, C) distance (m), received power (dBm, fading included), SINR (dB)."""
 
 
 def serves(channel: Channel, kernel: Kernel, access_modes: tuple[str, ...]) -> bool:
@@ -48,7 +71,8 @@ class ChannelEngine:
 
     def __init__(self, kernel: Kernel, medium: Medium, channel_kind: str, rng, *, sense: ChannelSense, **kw):
         """`rng`: numpy Generator of the backoffs. Keywords as EdcaMac's: `queue_limit`, `tap` (takes the
-        Transmitted record of a frame dropped at a full queue), `contention` (CONTENTIONS)."""
+        Transmitted record of a frame dropped at a full queue), `contention` (CONTENTIONS); `seq`: a (1,)
+        int64 cell shared by the medium's engines (numbers their quiet frames in end order)."""
         self.kernel, self.medium, self.kind, self.rng, self.sense = kernel, medium, channel_kind, rng, sense
         self.channel = channel = medium.channels[channel_kind]
         self.queue_limit, self.tap = kw["queue_limit"], kw["tap"]
@@ -72,6 +96,7 @@ class ChannelEngine:
             ints, reals, np.array([aifs_us(p) for p in params.values()], np.int64),
             np.array([p.cw_min for p in params.values()], np.int64), compiled.stream(rng), pathloss_params,
             bounds, shapes, channel.stream, xp0, fp0, xp1, fp1, self.queue_limit, len(params), BACKOFF_BLOCK,
+            kw.get("seq", np.zeros(1, np.int64)),
         )  # fmt: skip
         self.consts = channel.consts(sense)
         self.frames: list[Frame | None] = []
@@ -85,6 +110,29 @@ class ChannelEngine:
         """(devices, frame slots) the engine has room for."""
         self._key: tuple = ()
         """What `_sync` last bound for (device table, World step, air arrays, frame slots)."""
+        self._quiet = self._complete = None
+
+    def defer(self, quiet, complete) -> None:
+        """Frames of the classes `quiet(cls)` names end into the journal (no Python at their end);
+        `complete()` takes them (`journal`) when it holds JOURNAL_FRAMES."""
+        self._quiet, self._complete = quiet, complete
+
+    @property
+    def journal_frames(self) -> int:
+        """Quiet frames in the journal."""
+        return int(self.ints[core.I_JOURNAL_FRAMES])
+
+    def journal(self) -> "Journal | None":
+        """The quiet frames ended since the last call (None: none), their frame slots freed."""
+        if not self.journal_frames:
+            return None
+        slots, times, cand, outcome, links = core.journal(self.state)
+        fs = slots[:, 0].tolist()
+        frames = [self.frames[i] for i in fs]
+        for i in fs:
+            self.frames[i] = None
+        self._free.extend(fs)
+        return Journal(frames, self.channel_number, slots[:, 1], slots[:, 2], times, cand, outcome, links)
 
     @property
     def links_evaluated(self) -> int:
@@ -103,8 +151,8 @@ class ChannelEngine:
         ids = kernel._eid
         code, ids.value, self.head = core.enqueue(
             self.state, frame.device, self.function_of[frame.ac], fs,
-            float(8 * frame.mpdu_bytes + SERVICE_BITS + TAIL_BITS), self.duration_s(frame), kernel.now,
-            ids.value,
+            float(8 * frame.mpdu_bytes + SERVICE_BITS + TAIL_BITS), self.duration_s(frame),
+            self._quiet is not None and self._quiet(frame.message.cls), kernel.now, ids.value,
         )  # fmt: skip
         if code == core.DROPPED:
             self.frames[fs] = None
@@ -126,6 +174,8 @@ class ChannelEngine:
         if slot != core.DONE:
             kernel._now = t_s
             self._put(slot, fs)
+        elif self.journal_frames >= JOURNAL_FRAMES:
+            self._complete()
         self._forget_cleared()
 
     def _put(self, slot: int, fs: int) -> None:

@@ -5,7 +5,8 @@ in the order the SimPy kernel would process them (time, priority, then the kerne
 State (`EngineType`, one struct so that a call takes one argument for it): per (device, EDCA function)
 the backoff counter, the instant its AIFS counts from and a generation (an outdated expiry is skipped), a
 FIFO ring of queued frames; the backoff pools; the heap; and, bound from Python, the channel's air
-(desim.net.air), CCA rows, per-device arrays, model inputs and the listeners of the World step. Every
+(desim.net.air), CCA rows, per-device arrays, model inputs and the listeners of the World step; the
+journal of quiet frames (their end needs no Python: ChannelEngine.enqueue says which). Every
 step is EdcaMac's / Medium's in their order, with the same arithmetic and draws from the same streams
 (the MAC's for backoffs, the channel's for the models), so results are identical (desim.net.engine).
 Continuous access only (no IEEE 1609.4 alternating devices).
@@ -47,8 +48,8 @@ H_PRIORITY, H_EID, H_KIND, H_A, H_B, H_GEN = range(6)
 """Columns of the heap's integer part (its times are `ht`)."""
 # ints: the struct's integer scalars
 I_FIRST_BOUNDARY, I_QUEUE_LIMIT, I_TX_ID, I_LINKS, I_HEAP_N, I_CLEARED, I_OUT_OF_RANGE = range(7)
-I_PATHLOSS, I_SHADOWING, I_FADING = range(7, 10)
-N_INTS = 10
+I_PATHLOSS, I_SHADOWING, I_FADING, I_JOURNAL_FRAMES, I_JOURNAL_CANDIDATES = range(7, 12)
+N_INTS = 12
 # reals: the struct's float scalars
 R_TX_POWER, R_MAX_DURATION, R_AIR_UNTIL, R_RANGE, R_T0, R_FLOOR, R_SIGMA = range(7)
 N_REALS = 7
@@ -69,8 +70,9 @@ FIELDS = (
     # EDCA, per (device, function) (functions highest priority first); grown here
     "counter", "ref_us", "generation", "aifs_us", "cw", "queue", "q_head", "q_len", "queued", "watching",
     "pool", "pool_next", "mac_stream",
-    # frames queued, per frame slot: payload bits, duration (s); frame slots cleared with a departed device
-    "frame_f", "cleared",
+    # frames queued, per frame slot: payload bits, duration (s), quiet; frame slots cleared with a departed
+    # device
+    "frame_f", "quiet", "cleared",
     # the heap
     "ht", "hi",
     # bound from Python (bind): devices, channel, CCA, air
@@ -81,14 +83,17 @@ FIELDS = (
     "pathloss_params", "fading_bounds", "fading_shapes", "stream", "xp0", "fp0", "xp1", "fp1",
     # listeners over the current World step (bind_listeners)
     "z0_m", "v", "half_a", "stop_s", "rows", "index", "row_of",
+    # the journal of quiet frames (`_journal`); `seq` is one cell shared by a medium's engines
+    "seq", "j_frames", "j_times", "j_cand", "j_outcome", "j_links",
 )  # fmt: skip
 structref.define_proxy(EngineState, EngineType, list(FIELDS))
 
 
 @numba.njit(cache=True)
 def make(ints, reals, aifs_us, cw, mac_stream, pathloss_params, fading_bounds, fading_shapes, stream, xp0,
-         fp0, xp1, fp1, queue_limit, n_functions, backoff_block):  # fmt: skip
-    """A new engine (no devices yet: `grow` and `bind` before use); backoffs drawn backoff_block at a time."""
+         fp0, xp1, fp1, queue_limit, n_functions, backoff_block, seq):  # fmt: skip
+    """A new engine (no devices yet: `grow` and `bind` before use); backoffs drawn backoff_block at a time;
+    `seq`: the (1,) int64 cell numbering the quiet frames of all engines of the medium in end order."""
     pool, pool_next = np.zeros((n_functions, backoff_block), np.int64), np.full(n_functions, backoff_block)
     c1, z1, b1 = np.zeros(1, np.complex128), np.zeros(1), np.zeros(1, np.bool_)
     i1 = np.zeros(1, np.int64)
@@ -96,7 +101,7 @@ def make(ints, reals, aifs_us, cw, mac_stream, pathloss_params, fading_bounds, f
         ints, reals, np.zeros((0, n_functions), np.int64), np.zeros((0, n_functions), np.int64),
         np.zeros((0, n_functions), np.int64), aifs_us, cw, np.zeros((0, n_functions, queue_limit), np.int64),
         np.zeros((0, n_functions), np.int64), np.zeros((0, n_functions), np.int64), np.zeros(0, np.int64),
-        np.zeros(0, np.bool_), pool, pool_next, mac_stream, np.zeros((0, 2)),
+        np.zeros(0, np.bool_), pool, pool_next, mac_stream, np.zeros((0, 2)), np.zeros(0, np.bool_),
         np.zeros(0, np.int64), np.zeros(64), np.zeros((64, 6), np.int64),
         b1, z1, np.zeros((3, 1)), i1, np.zeros((4, 1)), np.zeros((3, 1), np.int32), b1, z1,
         np.zeros((1, 2)), np.zeros((1, 3), np.int64), np.zeros((1, 1), np.int64), np.zeros((1, 1)),
@@ -104,6 +109,8 @@ def make(ints, reals, aifs_us, cw, mac_stream, pathloss_params, fading_bounds, f
         np.zeros((1, 1), np.int8),
         pathloss_params, fading_bounds, fading_shapes, stream, xp0, fp0, xp1, fp1,
         c1, c1, c1, z1, i1, i1, i1,
+        seq, np.zeros((64, 3), np.int64), np.zeros((64, 2)), np.zeros(1024, np.int64),
+        np.zeros(1024, np.int8), np.zeros((3, 1024)),
     )  # fmt: skip
 
 
@@ -126,9 +133,9 @@ def grow(st, n_devices, n_frames):
     k = len(st.frame_f)
     if n_frames > k:
         n = max(n_frames, 2 * k)
-        frame_f, cleared = np.zeros((n, 2)), np.zeros(n, np.int64)
-        frame_f[:k], cleared[:k] = st.frame_f, st.cleared
-        st.frame_f, st.cleared = frame_f, cleared
+        frame_f, quiet, cleared = np.zeros((n, 2)), np.zeros(n, np.bool_), np.zeros(n, np.int64)
+        frame_f[:k], quiet[:k], cleared[:k] = st.frame_f, st.quiet, st.cleared
+        st.frame_f, st.quiet, st.cleared = frame_f, quiet, cleared
 
 
 @numba.njit(cache=True)
@@ -463,18 +470,57 @@ def _end(st, slot, fs, now, eid):
     return _on_idle(st, changed, now, now, eid)
 
 
+@numba.njit(cache=True)
+def _journal(st, slot, fs):
+    """Keep what Aired holds of the quiet frame that ended in air slot `slot` (frame slot fs, its number
+    in end order from the shared `seq`), for `journal`."""
+    j, c, n = st.ints[I_JOURNAL_FRAMES], st.ints[I_JOURNAL_CANDIDATES], st.air_ids[slot, 2]
+    if j == len(st.j_frames):
+        frames, times = np.zeros((2 * j, 3), np.int64), np.zeros((2 * j, 2))
+        frames[:j], times[:j] = st.j_frames, st.j_times
+        st.j_frames, st.j_times = frames, times
+    if c + n > len(st.j_cand):
+        size = max(2 * len(st.j_cand), c + n)
+        cand, outcome, links = np.zeros(size, np.int64), np.zeros(size, np.int8), np.zeros((3, size))
+        cand[:c], outcome[:c], links[:, :c] = st.j_cand[:c], st.j_outcome[:c], st.j_links[:, :c]
+        st.j_cand, st.j_outcome, st.j_links = cand, outcome, links
+    st.j_frames[j, 0], st.j_frames[j, 1], st.j_frames[j, 2] = fs, n, st.seq[0]
+    st.seq[0] += 1
+    st.j_times[j, 0], st.j_times[j, 1] = st.air_times[slot, 0], st.air_times[slot, 1]
+    st.j_cand[c : c + n] = st.air_cand[slot, :n]
+    st.j_outcome[c : c + n] = st.air_outcome[slot, :n]
+    st.j_links[0, c : c + n] = st.air_links[slot, 0, :n]  # distance
+    st.j_links[1, c : c + n] = st.air_links[slot, 2, :n]  # received power (fading included)
+    st.j_links[2, c : c + n] = st.air_links[slot, 3, :n]  # SINR
+    st.ints[I_JOURNAL_FRAMES], st.ints[I_JOURNAL_CANDIDATES] = j + 1, c + n
+
+
 # --- the calls from Python ------------------------------------------------------------------------------
 
 
 @numba.njit(cache=True)
-def enqueue(st, d, f, fs, payload_bits, duration_s, now, eid):
-    """EdcaMac.enqueue of a frame (frame slot fs) of device d on function f: dropped at a full queue;
+def journal(st):
+    """The quiet frames ended since the last call, emptied: per frame (frame slot, candidates, seq) and
+    (t_start, t_end); per candidate, frames in order: device, outcome and (distance, received power,
+    SINR)."""
+    j, c = st.ints[I_JOURNAL_FRAMES], st.ints[I_JOURNAL_CANDIDATES]
+    st.ints[I_JOURNAL_FRAMES], st.ints[I_JOURNAL_CANDIDATES] = 0, 0
+    return (
+        st.j_frames[:j].copy(), st.j_times[:j].copy(), st.j_cand[:c].copy(), st.j_outcome[:c].copy(),
+        st.j_links[:, :c].copy(),
+    )  # fmt: skip
+
+
+@numba.njit(cache=True)
+def enqueue(st, d, f, fs, payload_bits, duration_s, quiet, now, eid):
+    """EdcaMac.enqueue of a frame (frame slot fs) of device d on function f (`quiet`: its end goes to the
+    journal, not to Python): dropped at a full queue;
     sent at once if the function has no backoff pending and the device sensed the medium idle for AIFS;
     else queued, with a new countdown if none was pending. Returns (QUEUED / SENT / DROPPED, the next eid,
     the next event's (t, priority, eid))."""
     if st.queued[d] >= st.ints[I_QUEUE_LIMIT]:
         return DROPPED, eid, head(st)
-    st.frame_f[fs, 0], st.frame_f[fs, 1] = payload_bits, duration_s
+    st.frame_f[fs, 0], st.frame_f[fs, 1], st.quiet[fs] = payload_bits, duration_s, quiet
     st.queue[d, f, (st.q_head[d, f] + st.q_len[d, f]) % st.queue.shape[2]] = fs
     st.q_len[d, f] += 1
     st.queued[d] += 1
@@ -494,8 +540,9 @@ def enqueue(st, d, f, fs, payload_bits, duration_s, now, eid):
 @numba.njit(cache=True)
 def advance(st, until_t, until_priority, until_eid, eid):
     """Process the engine's events before (until_t, until_priority, until_eid) in order, returning after a
-    frame's end. Returns (its air slot, or DONE / NEED_SLOTS (the air has no free slot: add some and call
-    again), its frame slot, its time, the next eid, the next event's (t, priority, eid))."""
+    frame's end that is not quiet (a quiet one goes to the journal). Returns (its air slot, or DONE /
+    NEED_SLOTS (the air has no free slot: add some and call again), its frame slot, its time, the next eid,
+    the next event's (t, priority, eid))."""
     while st.ints[I_HEAP_N]:
         t, p, e = st.ht[0], st.hi[0, H_PRIORITY], st.hi[0, H_EID]
         if t > until_t or (t == until_t and (p > until_priority or (p == until_priority and e >= until_eid))):
@@ -509,5 +556,8 @@ def advance(st, until_t, until_priority, until_eid, eid):
             eid = _expire(st, a, b, gen, t, eid)
             continue
         eid = _end(st, a, b, t, eid)
+        if st.quiet[b]:
+            _journal(st, a, b)
+            continue
         return a, b, t, eid, head(st)
     return DONE, -1, 0.0, eid, head(st)

@@ -1,8 +1,8 @@
 """The recording tap of the radio: the `messages` and `latency` tables and the radio keys of summary.json.
 
 Every element of the radio pipeline puts what it did into the tap (Transmitted, Receptions, Hops from
-desim.net.batches; the DSRC reception one DsrcFrame per ended frame, which stands for one of each); the
-tap alone writes rows and keeps the counters.
+desim.net.batches; the DSRC reception one DsrcFrame per ended frame, which stands for one of each, or
+one DsrcFrames for many journaled ones); the tap alone writes rows and keeps the counters.
 
 messages: one row per transmission (event "tx") and per candidate reception (event "rx"):
 msg_id, cls, path (dsrc/cellular), channel (178, 172... or 0 for cellular), event, sender,
@@ -27,7 +27,7 @@ receptions, then read from its latency histogram (bounded memory; error within o
 import numpy as np
 import pyarrow as pa
 
-from desim.net.batches import DsrcFrame, Hops, Receptions, Transmitted
+from desim.net.batches import DsrcFrame, DsrcFrames, Hops, Receptions, Transmitted
 from desim.net.frames import DELIVERED, OUTCOMES, QUEUE_DROP
 from desim.net.reception_stats import (
     END_TO_END,
@@ -71,7 +71,8 @@ LATENCY_SCHEMA = {
 }
 BLOCK_RECORDS = 1024
 """Records put before their rows are written and their receptions counted, together (our choice: about
-half a second of a dense 200-vehicle road, a few MB; a DsrcFrame is one record)."""
+half a second of a dense 200-vehicle road, a few MB; a DsrcFrame is one record, a DsrcFrames one per
+frame)."""
 ALL = RecordLevel(level="all")
 EXACT_LATENCIES = 2_000_000
 """Delivered latencies kept per counting class for exact summary quantiles (16 MB; our choice)."""
@@ -100,9 +101,13 @@ class RecordingTap:
         """Delivered latencies per counting class while at most EXACT_LATENCIES, then None."""
         self._n_latencies = dict.fromkeys(self.tx, 0)
         self.outcome_counts = np.zeros(len(OUTCOMES), dtype=np.int64)
-        self._block: list[Transmitted | Receptions | Hops | DsrcFrame] = []
+        self._block: list[Transmitted | Receptions | Hops | DsrcFrame | DsrcFrames] = []
         """Records put since the last drain, in order: counted and written together at the next drain."""
+        self._block_records = 0
         self._vocabulary = Vocabulary()
+        self.settle = _nothing
+        """Called before a record is put or the block drained: completes the frame ends deferred until
+        then, whose records come first (desim.net.dsrc_reception.DsrcReception.complete)."""
 
     def add_class(self, cls: str) -> None:
         """Count an application's message class (its rows are written like any other; desim.apps)."""
@@ -115,28 +120,40 @@ class RecordingTap:
             self.latencies_s.setdefault(key, [])
             self._n_latencies.setdefault(key, 0)
 
-    def put(self, record: Transmitted | Receptions | Hops | DsrcFrame) -> None:
+    def put(self, record: Transmitted | Receptions | Hops | DsrcFrame | DsrcFrames) -> None:
+        self.settle()
         self._block.append(record)
-        if len(self._block) >= BLOCK_RECORDS:
+        self._block_records += len(record.frames) if type(record) is DsrcFrames else 1
+        if self._block_records >= BLOCK_RECORDS:
             self.drain()
 
     def drain(self) -> None:
-        """Count and write the records put since the last drain, in order. Consecutive DsrcFrames are one
-        run (desim.net.tap_dsrc), its rows and counts built at once; other records one by one."""
-        block, self._block = self._block, []
+        """Count and write the records put since the last drain, in order. Consecutive DsrcFrame records
+        are one run (desim.net.tap_dsrc), its rows and counts built at once, and so is each DsrcFrames;
+        other records one by one."""
+        self.settle()
+        block, self._block, self._block_records = self._block, [], 0
         start = 0
         for i in range(len(block) + 1):
-            if i == len(block) or (type(block[i]) is DsrcFrame) != (type(block[start]) is DsrcFrame):
+            if i == len(block) or _segment(block[i]) != _segment(block[start]):
                 if i > start:
-                    segment = block[start:i]
-                    (self._dsrc_run if type(segment[0]) is DsrcFrame else self._records)(segment)
+                    segment, kind = block[start:i], _segment(block[start])
+                    if kind is DsrcFrame:
+                        self._dsrc_run(DsrcRun.of_records(segment, self._keeps(segment)))
+                    elif kind is DsrcFrames:
+                        for record in segment:
+                            self._dsrc_run(DsrcRun.of_columns(record, self._keeps(record.frames)))
+                    else:
+                        self._records(segment)
                 start = i
 
-    def _dsrc_run(self, frames: list[DsrcFrame]) -> None:
-        """Count and write consecutive DsrcFrames by array operations over them (desim.net.tap_dsrc)."""
-        run = DsrcRun(frames, self.level.keeps_all([f.aired.frame.message.msg_id for f in frames]))
-        for m, f in zip(run.messages, frames, strict=True):
-            if not f.relay:
+    def _keeps(self, frames: list) -> np.ndarray:
+        return self.level.keeps_all([f.message.msg_id for f in frames])
+
+    def _dsrc_run(self, run: DsrcRun) -> None:
+        """Count and write a run of ended DSRC frames by array operations over them (desim.net.tap_dsrc)."""
+        for m, relay in zip(run.messages, run.relays, strict=True):
+            if not relay:
                 self.tx[(kind_of(m), "dsrc")] += 1
         for stream, hops in run.hop_values().items():
             for hop, values in hops.items():
@@ -298,6 +315,16 @@ class RecordingTap:
         self.drain()
         self.reception_counts.write(self.recorder.table("reception_counts", RECEPTION_COUNTS_SCHEMA))
         self.histograms.write(self.recorder.table("latency_histograms", LATENCY_HISTOGRAMS_SCHEMA))
+
+
+def _nothing() -> None:
+    pass
+
+
+def _segment(record) -> type:
+    """The kind of drain segment a record belongs to: DsrcFrame, DsrcFrames, or other records."""
+    kind = type(record)
+    return kind if kind is DsrcFrame or kind is DsrcFrames else Transmitted
 
 
 def _distance(r: Receptions) -> np.ndarray:

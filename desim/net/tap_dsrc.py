@@ -10,8 +10,8 @@ placed by masks and offsets), not numpy calls per frame.
 
 import numpy as np
 
-from desim.net.batches import DsrcFrame
-from desim.net.frames import DELIVERED
+from desim.net.batches import DsrcFrame, DsrcFrames
+from desim.net.frames import DELIVERED, Frame
 from desim.net.tap_rows import Vocabulary, nullable
 from desim.recorder import Coded
 
@@ -23,60 +23,86 @@ def _joined(parts: list[np.ndarray], dtype) -> np.ndarray:
 
 
 class DsrcRun:
-    """Consecutive DsrcFrames and, per frame, whether the record level keeps its per-receiver rows.
+    """Consecutive ended DSRC frames and, per frame, whether the record level keeps its per-receiver rows
+    (`of_records`: from DsrcFrame records; `of_columns`: from a DsrcFrames).
 
     Per frame (F): messages, streams, n_candidates, n_delivered, the times; per candidate (C, frames in
     order): frame index, outcome, arrival at the host where accepted (else the frame's end there),
     distance, and for the kept frames' candidates their device, power and SINR; per accepted
     reception: host latency."""
 
-    def __init__(self, frames: list[DsrcFrame], keep: np.ndarray):
-        self.frames, self.keep = frames, keep
-        self.ids = frames[-1].ids
-        """Device ids by device index: DeviceTable.ids, one append-only list (the newest frame's)."""
-        messages, streams, scalars = [], [], []
-        cand, outcome, arrival, distance, power, sinr, host = [], [], [], [], [], [], []
-        for f, kept in zip(frames, keep.tolist(), strict=True):
+    def __init__(self, frames: list[Frame], relays: list[str], channel, times, per_candidate, keep, ids):
+        """`times`: (t_start_s, t_end_s) per frame; `per_candidate`: (n_candidates, outcome, end_s,
+        distance_m, kept_candidates, kept_rx_power_dbm, kept_sinr_db, host_s)."""
+        self.keep, self.ids, self.relays = keep, ids, relays
+        """ids: device ids by device index (DeviceTable.ids, one append-only list)."""
+        m = [f.message for f in frames]
+        self.messages = m
+        self.streams = [
+            (x.cls, x.simulated, "dsrc", c, r) for x, c, r in zip(m, channel, relays, strict=True)
+        ]
+        """Each frame's key in the online aggregates: (cls, simulated, path, channel, relay)."""
+        self.frame_bytes = [f.mpdu_bytes for f in frames]
+        self.t_start_s, self.t_end_s = times
+        self.t_gen_s = np.fromiter((x.t_gen_s for x in m), float, len(m))
+        t_enqueue_s = np.fromiter((f.t_enqueue_s for f in frames), float, len(frames))
+        n_cand, outcome, end_s, distance_m, kept_cand, kept_power, kept_sinr, host_s = per_candidate
+        self.n_candidates = np.asarray(n_cand, np.int64)
+        self.access_s, self.airtime_s = self.t_start_s - t_enqueue_s, self.t_end_s - self.t_start_s
+        self.frame_of = np.repeat(np.arange(len(frames)), self.n_candidates)
+        self.kept = keep[self.frame_of]
+        """Per candidate: its frame's per-receiver rows are kept."""
+        self.outcome, self.distance_m = outcome, distance_m
+        self.delivered = self.outcome == DELIVERED
+        self.n_delivered = np.bincount(self.frame_of[self.delivered], minlength=len(frames))
+        self.kept_candidates, self.kept_rx_power_dbm, self.kept_sinr_db = kept_cand, kept_power, kept_sinr
+        """Of the kept candidates only (those where `kept`)."""
+        self.host_s = host_s
+        """Per accepted reception (candidates where `delivered`, in order)."""
+        self.end_s = end_s
+        """The frame's end at each candidate (propagation included)."""
+        self.arrival_s = self.end_s.copy()
+        self.arrival_s[self.delivered] += self.host_s
+
+    @classmethod
+    def of_records(cls, records: list[DsrcFrame], keep: np.ndarray) -> "DsrcRun":
+        """Each record's scalars read in one pass, its per-candidate arrays concatenated once (receivers,
+        powers and SINRs only of the kept frames)."""
+        frames, relays, channel, times = [], [], [], []
+        n_cand, cand, outcome, end_s, distance, power, sinr, host = [], [], [], [], [], [], [], []
+        for f, kept in zip(records, keep.tolist(), strict=True):
             a = f.aired
-            frame = a.frame
-            m = frame.message
-            messages.append(m)
-            streams.append((m.cls, m.simulated, "dsrc", a.channel, f.relay))
-            scalars.append(
-                (len(a.candidates), len(f.delivered), a.t_start_s, a.t_end_s, frame.t_enqueue_s, m.t_gen_s)
-            )
+            frames.append(a.frame)
+            relays.append(f.relay)
+            channel.append(a.channel)
+            times.append((a.t_start_s, a.t_end_s))
+            n_cand.append(len(a.candidates))
             if len(a.candidates):
                 outcome.append(f.outcome)
-                arrival.append(a.arrival_s)
+                end_s.append(a.arrival_s)
                 distance.append(a.distance_m)
-                if kept:  # only the kept frames' rows need their receivers, powers and SINRs
+                if kept:
                     cand.append(a.candidates)
                     power.append(a.rx_power_dbm)
                     sinr.append(a.sinr_db)
                 if len(f.delivered):
                     host.append(f.host_s)
-        self.messages, self.streams = messages, streams
-        """Each frame's message and key in the online aggregates: (cls, simulated, path, channel, relay)."""
-        n_cand, n_del, self.t_start_s, self.t_end_s, t_enqueue_s, self.t_gen_s = (
-            np.array(column) for column in zip(*scalars, strict=True)
-        )
-        self.n_candidates, self.n_delivered = n_cand.astype(np.int64), n_del.astype(np.int64)
-        self.access_s, self.airtime_s = self.t_start_s - t_enqueue_s, self.t_end_s - self.t_start_s
-        self.frame_of = np.repeat(np.arange(len(frames)), self.n_candidates)
-        self.kept = keep[self.frame_of]
-        """Per candidate: its frame's per-receiver rows are kept."""
-        self.outcome = _joined(outcome, np.int8)
-        self.delivered = self.outcome == DELIVERED
-        self.distance_m = _joined(distance, float)
-        self.kept_candidates, self.kept_rx_power_dbm = _joined(cand, np.int64), _joined(power, float)
-        self.kept_sinr_db = _joined(sinr, float)
-        """Of the kept candidates only (those where `kept`)."""
-        self.host_s = _joined(host, float)
-        """Per accepted reception (candidates where `delivered`, in order)."""
-        self.end_s = _joined(arrival, float)
-        """The frame's end at each candidate (propagation included)."""
-        self.arrival_s = self.end_s.copy()
-        self.arrival_s[self.delivered] += self.host_s
+        t_start_s, t_end_s = (np.array(column) for column in zip(*times, strict=True))
+        per_candidate = (
+            n_cand, _joined(outcome, np.int8), _joined(end_s, float), _joined(distance, float),
+            _joined(cand, np.int64), _joined(power, float), _joined(sinr, float), _joined(host, float),
+        )  # fmt: skip
+        return cls(frames, relays, channel, (t_start_s, t_end_s), per_candidate, keep, records[-1].ids)
+
+    @classmethod
+    def of_columns(cls, f: DsrcFrames, keep: np.ndarray) -> "DsrcRun":
+        kept = keep[np.repeat(np.arange(len(f.frames)), f.n_candidates)]
+        per_candidate = (
+            f.n_candidates, f.outcome, f.end_s, f.distance_m, f.candidates[kept], f.rx_power_dbm[kept],
+            f.sinr_db[kept], f.host_s,
+        )  # fmt: skip
+        relays = [""] * len(f.frames)
+        return cls(f.frames, relays, f.channel.tolist(), (f.t_start_s, f.t_end_s), per_candidate, keep, f.ids)
 
     def hop_values(self) -> dict[tuple, dict[str, np.ndarray]]:
         """stream -> hop -> the run's latencies of that hop (access and airtime per frame; propagation
@@ -118,7 +144,7 @@ class DsrcRun:
         }
         receivers = vocab.receivers(Coded(self.kept_candidates, self.ids))
         outcomes = vocab.outcome_codes[self.outcome[kept]]
-        m, frames = self.messages, self.frames
+        m = self.messages
 
         def per_row(tx_value, rx_values: np.ndarray, dtype) -> np.ndarray:
             column = np.full(total, tx_value, dtype)
@@ -143,9 +169,9 @@ class DsrcRun:
             "t_gen_s": np.repeat(self.t_gen_s, per_frame),
             "t_start_s": np.repeat(self.t_start_s, per_frame),
             "payload_bytes": repeat([len(x.payload) for x in m], np.int32),
-            "frame_bytes": repeat([f.aired.frame.mpdu_bytes for f in frames], np.int32),
+            "frame_bytes": repeat(self.frame_bytes, np.int32),
             "outcome": vocab.column(per_row(vocab.code("sent"), outcomes, np.int64)),
-            "relay": strings([f.relay for f in frames]),
+            "relay": strings(self.relays),
             "simulated": repeat([s[1] for s in self.streams], bool),
         } | {name: nullable(per_row(np.nan, floats[name], float), tx_row) for name in _FLOAT_COLUMNS}
 

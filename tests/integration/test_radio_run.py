@@ -203,3 +203,33 @@ def test_simulated_bsms_are_sent_by_avs_for_the_non_connected_vehicles_they_trac
     assert np.mean([role == Role.LEGACY for _, _, role, _ in got]) >= 0.95
     d = got[0][3]
     assert np.isnan(d["accel_mps2"]) and d["length_m"] == 0.0 and d["width_m"] == 0.0  # "unavailable"
+
+
+def test_quiet_frames_completed_in_bulk_give_the_same_run(tmp_path, monkeypatch):
+    """BSM frames nobody receives end in the channel engine's journal and are completed in bulk
+    (desim.net.dsrc_reception): every table and the summary are those of the same run with each frame's
+    end in Python, here with BSMs on both paths too (their cellular copies stale-filtered and timed at
+    the host between the journaled ones) and vehicles leaving, at the sampled record level."""
+    from desim.net.dsrc_reception import DsrcReception
+    from tests.golden.golden import manifest
+
+    overrides = [
+        "simulation.duration_s=40",
+        "roles.connected_share=0.3",
+        "radio.router.bsm='both'",
+        "radio.cellular.loss_probability=0.05",
+        "output.receptions='sample'",
+    ]
+    completed, complete = [], DsrcReception.complete
+
+    def counted(self):
+        completed.append(sum(engine.journal_frames for engine in self.engines))
+        complete(self)
+
+    config, _ = load_scenario("lane_change/setting1", overrides)
+    monkeypatch.setattr(DsrcReception, "complete", counted)
+    run_one(config, tmp_path / "quiet")
+    monkeypatch.setattr(DsrcReception, "defer_from", lambda self, engines: None)
+    run_one(config, tmp_path / "python")
+    assert sum(completed) > 500  # frames went through the journal
+    assert manifest(tmp_path / "quiet") == manifest(tmp_path / "python")

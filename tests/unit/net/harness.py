@@ -104,6 +104,7 @@ class Harness:
         self.cca = Cca.of_channels(self.channels) if mac != "legacy" else None
         self.medium = Medium(self.kernel, self.devices, self.channels, self, cca=self.cca)
         self.drops = []
+        self.seq = np.zeros(1, np.int64)  # the engines' quiet frames in end order (desim.net.dsrc)
         self.macs = {k: self._mac(k, mac, rng.stream(f"mac.{k}")) for k in ("cch", "sch")}
         self._ids = 0
 
@@ -113,8 +114,9 @@ class Harness:
         sense = self.cca.sense[kind]
         if self.engine and serves(self.channels[kind], self.kernel, ("continuous",)):
             served = ChannelEngine(
-                self.kernel, self.medium, kind, rng, sense=sense, queue_limit=4, tap=self, contention=mac
-            )
+                self.kernel, self.medium, kind, rng, sense=sense, queue_limit=4, tap=self, contention=mac,
+                seq=self.seq,
+            )  # fmt: skip
             self.kernel.engines.append(served)
             return served
         sense.listener = EdcaMac(

@@ -17,7 +17,28 @@ from tests.unit.net.harness import Harness, channel_cfg
 ACS = ("AC_VO", "AC_VI", "AC_BE", "AC_BK")
 
 
-def _run(engine: bool, contention: str, fading: str, capture_margin_db, seed: int):
+def _journaled(h: Harness) -> list:
+    """The engines' quiet frames as `_run` lists ended ones, both journals taken whenever one is full and
+    at the end, merged by their numbers in end order."""
+    taken = []
+
+    def take():
+        for mac in h.macs.values():
+            j = mac.journal()
+            if j is not None:
+                rows = np.cumsum(j.n_candidates) - j.n_candidates
+                for k, (frame, n, seq) in enumerate(zip(j.frames, j.n_candidates, j.seq, strict=True)):
+                    c = slice(rows[k], rows[k] + n)
+                    t_start_s, t_end_s = j.times_s[k].tolist()
+                    ended = (frame.device, j.channel, t_start_s, t_end_s, j.candidates[c], j.outcome[c])
+                    taken.append((seq, (*ended, j.links[2, c], j.links[1, c])))
+
+    for mac in h.macs.values():
+        mac.defer(lambda cls: True, take)
+    return taken, take
+
+
+def _run(engine: bool, contention: str, fading: str, capture_margin_db, seed: int, quiet: bool = False):
     """60 devices on 300 m x 300 m; 2,500 frames enqueued over 0.25 s, twice what the channels carry (random
     senders, categories, sizes, a fifth on the service channel; some at instants shared with kernel events
     that record the order they ran in); device 7 leaves at 0.15 s.
@@ -33,6 +54,8 @@ def _run(engine: bool, contention: str, fading: str, capture_margin_db, seed: in
     sch = channel_cfg(172, pathloss=ModelSpec(type="free_space"), reception=reception)
     h = Harness(g.uniform(0.0, 300.0, (60, 2)), cch=cfg, sch=sch, mac=contention, engine=engine)
     assert all(isinstance(mac, ChannelEngine) == engine for mac in h.macs.values())
+    if quiet:  # every frame ends into the journals
+        journaled, take = _journaled(h)
     order = []
     times = np.round(np.sort(g.uniform(0.0, 0.25, 2500)), 5)  # 10 us grid: many shared instants
     for i, t_s in enumerate(times):
@@ -50,6 +73,10 @@ def _run(engine: bool, contention: str, fading: str, capture_margin_db, seed: in
         h.kernel.at(0.1499, Priority.SEND).callbacks.append(lambda _e: h.macs["cch"].enqueue(h.frame(7)))
     h.kernel.at(0.15).callbacks.append(lambda _e: h.devices.remove("d7", 0.15))
     h.kernel.run()
+    if quiet:
+        assert not h.ended
+        take()
+        return [ended for _, ended in sorted(journaled, key=lambda x: x[0])]
     ended = [
         (
             a.frame.device,
@@ -95,3 +122,16 @@ def test_the_engine_gives_what_the_python_path_gives(contention, fading, capture
     assert {x[1] for x in e_ended} == {178, 172}
     outcomes = {OUTCOMES[o] for x in e_ended for o in x[5]}
     assert {"delivered", "collision", "receiver_busy", "half_duplex"} <= outcomes
+
+
+def test_quiet_frames_end_in_the_journal_with_what_they_would_pass_on():
+    """Frames no part receives end in the engines' journals (desim.net.engine.ChannelEngine.defer): the
+    same frames, in the same order across both channels' engines, with the same candidates, outcomes,
+    SINRs and powers as the Aired records they would have been."""
+    expected, _, _, _ = _run(True, "edca", "nakagami", None, seed=5)
+    got = _run(True, "edca", "nakagami", None, seed=5, quiet=True)
+    assert len(got) == len(expected) > 1000
+    for x, y in zip(got, expected, strict=True):
+        assert x[:4] == y[:4]
+        for a, b in zip(x[4:], y[4:], strict=True):
+            assert np.array_equal(a, b)
