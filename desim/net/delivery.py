@@ -121,6 +121,34 @@ class StaleFilter:
             return outcome
         return _mark_stale(outcome, slots, sender_t, sender_r, t_gen_s, code)
 
+    def mark_stale_all(
+        self, outcome: np.ndarray, receivers: np.ndarray, n: np.ndarray, messages: list[Message], senders
+    ) -> np.ndarray:
+        """`mark_stale` of consecutive messages' receptions (n per message, in order; `senders` their
+        device indices), as one call per message marks them; a copy. Runs of a class whose senders and
+        receivers all have slots take one compiled call."""
+        out = outcome.copy()
+        bounds = np.zeros(len(n) + 1, np.int64)
+        np.cumsum(n, out=bounds[1:])
+        t_gen_s = np.fromiter((m.t_gen_s for m in messages), float, len(messages))
+        codes = np.fromiter((RESOLUTION_CODE[m.resolution] for m in messages), np.int8, len(messages))
+        k = 0
+        while k < len(messages):
+            cls = messages[k].cls
+            t = self._t_gen.get(cls)
+            if t is not None:
+                end = k + 1
+                while end < len(messages) and messages[end].cls == cls:
+                    end += 1
+                k = _mark_stale_run(out, receivers, bounds, k, end, senders, t_gen_s, codes, self._slot_of, t,
+                                    self._res[cls])  # fmt: skip
+                if k == end:
+                    continue
+            m, at = messages[k], slice(bounds[k], bounds[k + 1])
+            out[at] = self.mark_stale(out[at], cls, int(senders[k]), receivers[at], m.t_gen_s, m.resolution)
+            k += 1
+        return out
+
     def _rows(
         self, cls: str, sender: int, receivers: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -191,6 +219,33 @@ def _mark_stale_known(outcome, receivers, slot_of, sender_t, sender_r, t_gen_s, 
     if k == 0:
         return outcome, True
     return _mark_stale(outcome, slots[:k], sender_t, sender_r, t_gen_s, code), True
+
+
+@numba.njit(cache=True)
+def _mark_stale_run(out, receivers, bounds, k0, k1, senders, t_gen_s, codes, slot_of, t, r):
+    """`_mark_stale_known` of messages k0..k1-1 in order (receptions bounds[k]:bounds[k + 1] of `out`,
+    marked in place), up to the first whose sender or a delivered receiver has no slot within the
+    class's matrices `t`, `r`: returns its index (k1: all done)."""
+    for k in range(k0, k1):
+        sender = senders[k]
+        if sender >= len(slot_of) or slot_of[sender] < 0 or slot_of[sender] >= len(t):
+            return k
+        for i in range(bounds[k], bounds[k + 1]):
+            if out[i] == DELIVERED:
+                d = receivers[i]
+                if d >= len(slot_of) or slot_of[d] < 0 or slot_of[d] >= len(t):
+                    return k
+        row_t, row_r = t[slot_of[sender]], r[slot_of[sender]]
+        t_gen, code = t_gen_s[k], codes[k]
+        for i in range(bounds[k], bounds[k + 1]):
+            if out[i] == DELIVERED:
+                s = slot_of[receivers[i]]
+                if t_gen > row_t[s] or (t_gen == row_t[s] and code > row_r[s]):
+                    row_t[s] = t_gen
+                    row_r[s] = code
+                else:
+                    out[i] = STALE
+    return k1
 
 
 def decode_once(message: Message, decoder) -> bool:
@@ -279,6 +334,20 @@ class Delivery:
         return filter_delivered(
             outcome, message, self.stale, sender=sender, receivers=receivers, decoder=decoder
         )
+
+    def accept_all(self, messages: list[Message], outcome: np.ndarray, receivers, n) -> np.ndarray:
+        """`accept` of consecutive messages' receptions (n per message, in order), as one call per message
+        gives them: in bulk (StaleFilter.mark_stale_all) when no part decodes them and none is simulated."""
+        self.settle()
+        if any(m.simulated or self.subscriptions.wants(m.cls) for m in messages):
+            ends = np.cumsum(n).tolist()
+            parts = [outcome[:0]]
+            for m, start, end in zip(messages, [0, *ends[:-1]], ends, strict=True):
+                parts.append(self.accept(m, outcome[start:end], receivers[start:end]))
+            return np.concatenate(parts)
+        index = self.devices.index
+        senders = np.fromiter((index[m.sender_id] for m in messages), np.int64, len(messages))
+        return self.stale.mark_stale_all(outcome, receivers, n, messages, senders)
 
     def host_latency_s(self, n: int) -> np.ndarray:
         """OBU -> host latency of n accepted receptions (the model's next n draws from host_rng)."""

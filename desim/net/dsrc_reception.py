@@ -75,14 +75,9 @@ class DsrcReception:
                 times_s[order],
             )
             cand, outcome, links = cand[rows], outcome[rows], links[:, rows]
-        accept = self.delivery.accept
-        ends = np.cumsum(n).tolist()
-        accepted, start = [], 0
-        for frame, t_start_s, end in zip(frames, times_s[:, 0].tolist(), ends, strict=True):
+        for frame, t_start_s in zip(frames, times_s[:, 0].tolist(), strict=True):
             frame.t_access_s = t_start_s
-            accepted.append(accept(frame.message, outcome[start:end], cand[start:end]))
-            start = end
-        outcome = np.concatenate(accepted) if accepted else outcome
+        outcome = self.delivery.accept_all([f.message for f in frames], outcome, cand, n)
         host_s = np.asarray(self.delivery.host_latency_s(int(np.count_nonzero(outcome == DELIVERED))), float)
         end_s = np.divide(links[0], SPEED_OF_LIGHT_MPS)
         end_s += np.repeat(times_s[:, 1], n)

@@ -238,18 +238,19 @@ class RecordingTap:
         delivered = outcome == DELIVERED
         latency_s = np.where(delivered, arrival_s - t_gen_s, np.nan)
         for stream, g in groups.items():
-            rows = row_group == g
+            rows = row_group == g if len(groups) > 1 else slice(None)  # one stream: every row, no copies
             cls, simulated, path, _, relay = stream
             d, o = distance_m[rows], outcome[rows]
             ok = delivered[rows]
+            delivered_latency_s = latency_s[rows][ok]
             self.reception_counts.add(stream, d, o)
-            self.histograms.add(stream, END_TO_END, latency_s[rows][ok])
+            self.histograms.add(stream, END_TO_END, delivered_latency_s)
             if relay:
                 continue
             key = ("simulated_bsm" if simulated else cls, path)
             self.rx_candidates[key] += len(o)
             self.rx_delivered[key] += int(np.count_nonzero(ok))
-            self._keep_latencies(key, latency_s[rows][ok])
+            self._keep_latencies(key, delivered_latency_s)
             if path == "dsrc":
                 in_range = d <= self.pdr_range_m
                 self.pdr_counts[key][0] += int(np.count_nonzero(ok & in_range))
@@ -272,14 +273,17 @@ class RecordingTap:
             delivered, n = self.pdr_counts[key]
             return round(delivered / n, 6) if n else None
 
-        def quantile_ms(keys, q):
+        def quantiles_ms(keys, qs):
             if any(self.latencies_s[k] is None for k in keys):
-                value_s = self.histograms.quantile_s(self._direct_streams(keys), q)
-                return None if value_s is None else round(value_s * 1e3, 3)
+                values_s = [self.histograms.quantile_s(self._direct_streams(keys), q) for q in qs]
+                return [None if v is None else round(v * 1e3, 3) for v in values_s]
             values = np.concatenate([v for k in keys for v in self.latencies_s[k]] or [np.empty(0)])
-            return round(float(np.quantile(values, q)) * 1e3, 3) if values.size else None
+            if not values.size:
+                return [None] * len(qs)
+            return [round(float(v) * 1e3, 3) for v in np.quantile(values, qs)]  # one selection for all
 
         cell = [("bsm", "cellular"), ("superframe", "cellular")]
+        cch_p50_ms, cch_p99_ms = quantiles_ms([("bsm", "dsrc")], [0.5, 0.99])
         return {
             "bsm_tx": self.tx[("bsm", "dsrc")],
             "bsm_rx": self.rx_delivered[("bsm", "dsrc")],
@@ -288,11 +292,11 @@ class RecordingTap:
             "superframe_rx": self.rx_delivered[("superframe", "dsrc")],
             "pdr_sch": pdr(("superframe", "dsrc")),
             "cbr_cch_mean": None if cbr_cch_mean is None else round(cbr_cch_mean, 6),
-            "latency_cch_p50_ms": quantile_ms([("bsm", "dsrc")], 0.5),
-            "latency_cch_p99_ms": quantile_ms([("bsm", "dsrc")], 0.99),
+            "latency_cch_p50_ms": cch_p50_ms,
+            "latency_cch_p99_ms": cch_p99_ms,
             "cellular_tx": sum(self.tx[k] for k in cell),
             "cellular_rx": sum(self.rx_delivered[k] for k in cell),
-            "latency_cellular_p50_ms": quantile_ms(cell, 0.5),
+            "latency_cellular_p50_ms": quantiles_ms(cell, [0.5])[0],
             "simulated_bsm_tx": self.tx[("simulated_bsm", "dsrc")],
             "simulated_bsm_rx": self.rx_delivered[("simulated_bsm", "dsrc")],
             **{f"rx_{name}": int(count) for name, count in zip(OUTCOMES, self.outcome_counts, strict=True)},

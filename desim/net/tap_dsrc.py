@@ -31,9 +31,11 @@ class DsrcRun:
     distance, and for the kept frames' candidates their device, power and SINR; per accepted
     reception: host latency."""
 
-    def __init__(self, frames: list[Frame], relays: list[str], channel, times, per_candidate, keep, ids):
+    def __init__(self, frames: list[Frame], relays: list[str], channel, times, per_candidate, keep, ids,
+                 every_candidate: bool = False):  # fmt: skip
         """`times`: (t_start_s, t_end_s) per frame; `per_candidate`: (n_candidates, outcome, end_s,
-        distance_m, kept_candidates, kept_rx_power_dbm, kept_sinr_db, host_s)."""
+        distance_m, candidates, rx_power_dbm, sinr_db, host_s), the middle three of the kept frames'
+        candidates only unless `every_candidate`."""
         self.keep, self.ids, self.relays = keep, ids, relays
         """ids: device ids by device index (DeviceTable.ids, one append-only list)."""
         m = [f.message for f in frames]
@@ -55,6 +57,12 @@ class DsrcRun:
         self.outcome, self.distance_m = outcome, distance_m
         self.delivered = self.outcome == DELIVERED
         self.n_delivered = np.bincount(self.frame_of[self.delivered], minlength=len(frames))
+        if every_candidate:
+            kept_cand, kept_power, kept_sinr = (
+                kept_cand[self.kept],
+                kept_power[self.kept],
+                kept_sinr[self.kept],
+            )
         self.kept_candidates, self.kept_rx_power_dbm, self.kept_sinr_db = kept_cand, kept_power, kept_sinr
         """Of the kept candidates only (those where `kept`)."""
         self.host_s = host_s
@@ -96,13 +104,14 @@ class DsrcRun:
 
     @classmethod
     def of_columns(cls, f: DsrcFrames, keep: np.ndarray) -> "DsrcRun":
-        kept = keep[np.repeat(np.arange(len(f.frames)), f.n_candidates)]
         per_candidate = (
-            f.n_candidates, f.outcome, f.end_s, f.distance_m, f.candidates[kept], f.rx_power_dbm[kept],
-            f.sinr_db[kept], f.host_s,
+            f.n_candidates, f.outcome, f.end_s, f.distance_m, f.candidates, f.rx_power_dbm, f.sinr_db,
+            f.host_s,
         )  # fmt: skip
-        relays = [""] * len(f.frames)
-        return cls(f.frames, relays, f.channel.tolist(), (f.t_start_s, f.t_end_s), per_candidate, keep, f.ids)
+        relays, times = [""] * len(f.frames), (f.t_start_s, f.t_end_s)
+        return cls(
+            f.frames, relays, f.channel.tolist(), times, per_candidate, keep, f.ids, every_candidate=True
+        )
 
     def hop_values(self) -> dict[tuple, dict[str, np.ndarray]]:
         """stream -> hop -> the run's latencies of that hop (access and airtime per frame; propagation
