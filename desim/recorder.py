@@ -82,11 +82,65 @@ class Coded:
         return len(self.codes)
 
 
+_NUMPY_TYPES = {
+    pa.int8(): np.int8, pa.int16(): np.int16, pa.int32(): np.int32, pa.int64(): np.int64,
+    pa.uint8(): np.uint8, pa.uint16(): np.uint16, pa.uint32(): np.uint32, pa.uint64(): np.uint64,
+    pa.float32(): np.float32, pa.float64(): np.float64,
+}  # fmt: skip
+"""Arrow numeric types and the numpy dtype of the same bits."""
+
+
 def _numeric_array(values: np.ndarray, type_: pa.DataType) -> pa.Array:
+    """An Arrow array of `type_` on a numpy array's buffer (bools packed to bits), cast by Arrow (safe:
+    an out-of-range value raises) when the dtype differs; pa.array (which imports pandas on its first
+    call, ~0.3 s of a process) only for what that cannot take."""
+    values = np.ascontiguousarray(values)
     try:
-        return pa.array(values, type=type_)
-    except (pa.ArrowInvalid, pa.ArrowTypeError, TypeError):
-        return pa.array(values.tolist(), type=type_)
+        if values.dtype == np.bool_:
+            bits = pa.py_buffer(np.packbits(values, bitorder="little"))
+            array = pa.Array.from_buffers(pa.bool_(), len(values), [None, bits])
+        else:
+            source = pa.from_numpy_dtype(values.dtype)
+            if source not in _NUMPY_TYPES:
+                raise TypeError(values.dtype)
+            array = pa.Array.from_buffers(source, len(values), [None, pa.py_buffer(values)])
+        return array if array.type == type_ else array.cast(type_)
+    except (pa.ArrowInvalid, pa.ArrowTypeError, pa.ArrowNotImplementedError, TypeError):
+        try:
+            return pa.array(values, type=type_)
+        except (pa.ArrowInvalid, pa.ArrowTypeError, TypeError):
+            return pa.array(values.tolist(), type=type_)
+
+
+def _python_array(values: list, type_: pa.DataType) -> pa.Array:
+    """An Arrow array of Python values, None as null: strings straight into a string array's buffers,
+    floats, ints or bools of one kind through numpy (`_numeric_array`); anything else by pa.array."""
+    kinds = set(map(type, values))
+    missing = type(None) in kinds
+    kinds.discard(type(None))
+    if not kinds:
+        return pa.nulls(len(values), type_)
+    given = values
+    if missing:
+        present = np.fromiter((v is not None for v in values), bool, len(values))
+        fill = "" if kinds == {str} else False if kinds == {bool} else 0
+        values = [fill if v is None else v for v in values]
+    if type_ == pa.string() and kinds == {str}:
+        data = [v.encode() for v in values]
+        ends = np.cumsum(np.fromiter(map(len, data), np.int64, len(data)))
+        if ends[-1] >= 2**31:  # past a string array's int32 offsets
+            return pa.array(given, type=type_)
+        offsets = np.zeros(len(data) + 1, np.int32)
+        offsets[1:] = ends
+        buffers = [pa.py_buffer(offsets), pa.py_buffer(b"".join(data))]
+    elif (type_ in _NUMPY_TYPES and (kinds == {float} or kinds == {int})) or (
+        type_ == pa.bool_() and kinds == {bool}
+    ):
+        buffers = _numeric_array(np.array(values), type_).buffers()[1:]
+    else:
+        return pa.array(given, type=type_)
+    validity = pa.py_buffer(np.packbits(present, bitorder="little")) if missing else None
+    return pa.Array.from_buffers(type_, len(values), [validity, *buffers])
 
 
 class _Pools:
@@ -128,8 +182,8 @@ class _Pools:
         """The pools as Arrow arrays of `type_`, and each pool's offset in their concatenation."""
         arrays, offsets, at = [], {}, 0
         pools = [(("numeric", k), _numeric_array(np.concatenate(v), type_)) for k, v in self.numeric.items()]
-        pools.append((("python", None), pa.array(self.python, type=type_)))
-        pools += [(("coded", k), pa.array(list(v), type=type_)) for k, v in self.coded.items()]
+        pools.append((("python", None), _python_array(self.python, type_)))
+        pools += [(("coded", k), _python_array(list(v), type_)) for k, v in self.coded.items()]
         for key, array in pools:
             offsets[key] = at
             at += len(array)
@@ -175,7 +229,7 @@ def column_array(chunks: list, type_: pa.DataType) -> pa.Array:
             start = offsets[(kind, key if kind == "numeric" else None)] + where
             index[row : row + n] = np.arange(start, start + n)
         row += n
-    return pa.concat_arrays(arrays).take(index)
+    return pa.concat_arrays(arrays).take(_numeric_array(index, pa.int64()))
 
 
 class Table:

@@ -1,3 +1,6 @@
+import subprocess
+import sys
+
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -77,3 +80,76 @@ def test_coded_and_repeated_chunks_give_the_bytes_of_python_values(tmp_path):
     pq.write_table(got, tmp_path / "got.parquet")
     pq.write_table(plain, tmp_path / "plain.parquet")
     assert (tmp_path / "got.parquet").read_bytes() == (tmp_path / "plain.parquet").read_bytes()
+
+
+def _pq_bytes(array: pa.Array, path) -> bytes:
+    pq.write_table(pa.table({"c": array}), path)
+    return path.read_bytes()
+
+
+@pytest.mark.parametrize(
+    ("values", "type_"),
+    [
+        (np.arange(-50, 50), pa.int16()),  # cast by Arrow
+        (np.arange(10, dtype=np.int8), pa.int64()),
+        (np.array([0.5, np.nan, -np.inf, 1e300]), pa.float64()),
+        (np.array([1.0, 2.0]), pa.int32()),  # integral floats into an int column
+        (np.random.default_rng(3).random(37) < 0.5, pa.bool_()),  # bits not a multiple of 8
+        (["a", "", "é", "v12"], pa.string()),
+        (["a", None], pa.string()),
+        ([None, None], pa.float64()),
+        ([], pa.int32()),
+        ([1.5, float("nan")], pa.float64()),
+        ([3, -4], pa.int16()),
+        ([True, False, True], pa.bool_()),
+        ([1.5, None, 2.0], pa.float64()),
+        ([None, 3, -2], pa.int16()),
+        ([True, None, False] * 5, pa.bool_()),
+        ([None, "é", "b"] * 4, pa.string()),
+        ([1, 2.5], pa.float64()),  # mixed: pa.array's own conversion
+    ],
+)
+def test_columns_built_on_buffers_are_pa_arrays_values(tmp_path, values, type_):
+    """The recorder builds Arrow arrays on numpy buffers (and string buffers) instead of pa.array (which
+    imports pandas on its first call): the same type, nulls and Parquet bytes as pa.array gives."""
+    rec = Recorder()
+    t = rec.table("t", {"c": type_})
+    t.extend(c=values if isinstance(values, np.ndarray) else list(values))
+    if not len(values):
+        t.extend(c=[])
+    got, expected = t.to_arrow().column("c").combine_chunks(), pa.array(values, type=type_)
+    assert got.type == expected.type and got.null_count == expected.null_count
+    assert _pq_bytes(got, tmp_path / "a.parquet") == _pq_bytes(expected, tmp_path / "b.parquet")
+
+
+def test_an_out_of_range_value_is_refused_as_pa_array_refuses_it():
+    t = Recorder().table("t", {"c": pa.int16()})
+    t.extend(c=np.array([1, 40_000]))
+    with pytest.raises(pa.ArrowInvalid):
+        t.to_arrow()
+
+
+def test_writing_tables_does_not_import_pandas(tmp_path):
+    """pa.array imports pandas on its first call (~0.3 s of a process): a run's tables are written
+    without it."""
+    code = f"""
+import sys
+import subprocess
+import sys
+
+import numpy as np
+import pyarrow as pa
+from desim.recorder import Coded, Recorder
+from pathlib import Path
+rec = Recorder(Path({str(tmp_path)!r}))
+t = rec.table("t", {{"s": pa.string(), "x": pa.float64(), "k": pa.int16(), "b": pa.bool_()}})
+for i in range(3):
+    t.extend(s=Coded(np.array([0, 1]), ["a", "b"]), x=np.array([0.5, np.nan]), k=np.array([1, 2]),
+             b=np.array([True, False]))
+    t.append(s="c", x=None, k=3, b=False)
+    t.extend(s="d", x=1.0, k=4, b=True)
+rec.close()
+print("pandas" in sys.modules)
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
