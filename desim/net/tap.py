@@ -128,21 +128,19 @@ class RecordingTap:
             self.drain()
 
     def drain(self) -> None:
-        """Count and write the records put since the last drain, in order. Consecutive DsrcFrame records
-        are one run (desim.net.tap_dsrc), its rows and counts built at once, and so is each DsrcFrames;
-        other records one by one."""
+        """Count and write the records put since the last drain, in order. Consecutive DsrcFrame and
+        DsrcFrames records are one run (desim.net.tap_dsrc), its rows and counts built at once; other
+        records one by one."""
         self.settle()
         block, self._block, self._block_records = self._block, [], 0
         start = 0
         for i in range(len(block) + 1):
-            if i == len(block) or _segment(block[i]) != _segment(block[start]):
+            if i == len(block) or _is_dsrc(block[i]) != _is_dsrc(block[start]):
                 if i > start:
-                    segment, kind = block[start:i], _segment(block[start])
-                    if kind is DsrcFrame:
-                        self._dsrc_run(DsrcRun.of_records(segment, self._keeps(segment)))
-                    elif kind is DsrcFrames:
-                        for record in segment:
-                            self._dsrc_run(DsrcRun.of_columns(record, self._keeps(record.frames)))
+                    segment = block[start:i]
+                    if _is_dsrc(segment[0]):
+                        frames = [f for r in segment for f in (r.frames if type(r) is DsrcFrames else (r,))]
+                        self._dsrc_run(DsrcRun.of_records(segment, self._keeps(frames)))
                     else:
                         self._records(segment)
                 start = i
@@ -325,10 +323,10 @@ def _nothing() -> None:
     pass
 
 
-def _segment(record) -> type:
-    """The kind of drain segment a record belongs to: DsrcFrame, DsrcFrames, or other records."""
+def _is_dsrc(record) -> bool:
+    """Whether a record is one or more ended DSRC frames (a run of them is counted and written at once)."""
     kind = type(record)
-    return kind if kind is DsrcFrame or kind is DsrcFrames else Transmitted
+    return kind is DsrcFrame or kind is DsrcFrames
 
 
 def _distance(r: Receptions) -> np.ndarray:

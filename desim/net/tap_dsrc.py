@@ -24,18 +24,17 @@ def _joined(parts: list[np.ndarray], dtype) -> np.ndarray:
 
 class DsrcRun:
     """Consecutive ended DSRC frames and, per frame, whether the record level keeps its per-receiver rows
-    (`of_records`: from DsrcFrame records; `of_columns`: from a DsrcFrames).
+    (`of_records`: from DsrcFrame and DsrcFrames records).
 
     Per frame (F): messages, streams, n_candidates, n_delivered, the times; per candidate (C, frames in
     order): frame index, outcome, arrival at the host where accepted (else the frame's end there),
     distance, and for the kept frames' candidates their device, power and SINR; per accepted
     reception: host latency."""
 
-    def __init__(self, frames: list[Frame], relays: list[str], channel, times, per_candidate, keep, ids,
-                 every_candidate: bool = False):  # fmt: skip
+    def __init__(self, frames: list[Frame], relays: list[str], channel, times, per_candidate, keep, ids):
         """`times`: (t_start_s, t_end_s) per frame; `per_candidate`: (n_candidates, outcome, end_s,
         distance_m, candidates, rx_power_dbm, sinr_db, host_s), the middle three of the kept frames'
-        candidates only unless `every_candidate`."""
+        candidates only."""
         self.keep, self.ids, self.relays = keep, ids, relays
         """ids: device ids by device index (DeviceTable.ids, one append-only list)."""
         m = [f.message for f in frames]
@@ -57,12 +56,6 @@ class DsrcRun:
         self.outcome, self.distance_m = outcome, distance_m
         self.delivered = self.outcome == DELIVERED
         self.n_delivered = np.bincount(self.frame_of[self.delivered], minlength=len(frames))
-        if every_candidate:
-            kept_cand, kept_power, kept_sinr = (
-                kept_cand[self.kept],
-                kept_power[self.kept],
-                kept_sinr[self.kept],
-            )
         self.kept_candidates, self.kept_rx_power_dbm, self.kept_sinr_db = kept_cand, kept_power, kept_sinr
         """Of the kept candidates only (those where `kept`)."""
         self.host_s = host_s
@@ -73,45 +66,63 @@ class DsrcRun:
         self.arrival_s[self.delivered] += self.host_s
 
     @classmethod
-    def of_records(cls, records: list[DsrcFrame], keep: np.ndarray) -> "DsrcRun":
-        """Each record's scalars read in one pass, its per-candidate arrays concatenated once (receivers,
+    def of_records(cls, records: list[DsrcFrame | DsrcFrames], keep: np.ndarray) -> "DsrcRun":
+        """The frames of consecutive records (a DsrcFrame is one, a DsrcFrames many; `keep` per frame):
+        each record's scalars read in one pass, the per-candidate arrays concatenated once (receivers,
         powers and SINRs only of the kept frames)."""
-        frames, relays, channel, times = [], [], [], []
-        n_cand, cand, outcome, end_s, distance, power, sinr, host = [], [], [], [], [], [], [], []
-        for f, kept in zip(records, keep.tolist(), strict=True):
-            a = f.aired
+        frames, relays, channel, t_start_s, t_end_s, n_cand = [], [], [], [], [], []
+        cand, outcome, end_s, distance, power, sinr, host = [], [], [], [], [], [], []
+        at = 0
+        kept_frames = keep.tolist()
+        for r in records:
+            if type(r) is DsrcFrames:
+                k = len(r.frames)
+                frames.extend(r.frames)
+                relays.extend([""] * k)
+                channel.extend(r.channel.tolist())
+                t_start_s.extend(r.t_start_s.tolist())
+                t_end_s.extend(r.t_end_s.tolist())
+                n_cand.extend(r.n_candidates.tolist())
+                outcome.append(r.outcome)
+                end_s.append(r.end_s)
+                distance.append(r.distance_m)
+                host.append(r.host_s)
+                kept = keep[at : at + k]
+                if kept.all():
+                    cand.append(r.candidates)
+                    power.append(r.rx_power_dbm)
+                    sinr.append(r.sinr_db)
+                elif kept.any():
+                    rows = np.repeat(kept, r.n_candidates)
+                    cand.append(r.candidates[rows])
+                    power.append(r.rx_power_dbm[rows])
+                    sinr.append(r.sinr_db[rows])
+                at += k
+                continue
+            a = r.aired
             frames.append(a.frame)
-            relays.append(f.relay)
+            relays.append(r.relay)
             channel.append(a.channel)
-            times.append((a.t_start_s, a.t_end_s))
+            t_start_s.append(a.t_start_s)
+            t_end_s.append(a.t_end_s)
             n_cand.append(len(a.candidates))
             if len(a.candidates):
-                outcome.append(f.outcome)
+                outcome.append(r.outcome)
                 end_s.append(a.arrival_s)
                 distance.append(a.distance_m)
-                if kept:
+                if kept_frames[at]:
                     cand.append(a.candidates)
                     power.append(a.rx_power_dbm)
                     sinr.append(a.sinr_db)
-                if len(f.delivered):
-                    host.append(f.host_s)
-        t_start_s, t_end_s = (np.array(column) for column in zip(*times, strict=True))
+                if len(r.delivered):
+                    host.append(r.host_s)
+            at += 1
         per_candidate = (
             n_cand, _joined(outcome, np.int8), _joined(end_s, float), _joined(distance, float),
             _joined(cand, np.int64), _joined(power, float), _joined(sinr, float), _joined(host, float),
         )  # fmt: skip
-        return cls(frames, relays, channel, (t_start_s, t_end_s), per_candidate, keep, records[-1].ids)
-
-    @classmethod
-    def of_columns(cls, f: DsrcFrames, keep: np.ndarray) -> "DsrcRun":
-        per_candidate = (
-            f.n_candidates, f.outcome, f.end_s, f.distance_m, f.candidates, f.rx_power_dbm, f.sinr_db,
-            f.host_s,
-        )  # fmt: skip
-        relays, times = [""] * len(f.frames), (f.t_start_s, f.t_end_s)
-        return cls(
-            f.frames, relays, f.channel.tolist(), times, per_candidate, keep, f.ids, every_candidate=True
-        )
+        times = (np.array(t_start_s, float), np.array(t_end_s, float))
+        return cls(frames, relays, channel, times, per_candidate, keep, records[-1].ids)
 
     def hop_values(self) -> dict[tuple, dict[str, np.ndarray]]:
         """stream -> hop -> the run's latencies of that hop (access and airtime per frame; propagation
