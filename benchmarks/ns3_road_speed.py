@@ -5,13 +5,18 @@ constant speeds, LogDistance n = 2 + Nakagami, ns-3's PHY/MAC attributes, every 
 candidate of every frame), at the default record level ("sample"; `--receptions all` writes every
 reception). ns-3.37 takes 67 s for this case on this machine class (issue 13); the target is >= 20x
 faster: <= 3.3 s. Wall and CPU time of the run are reported with bare libsumo stepping of the same
-configuration, measured in the same process.
+configuration, measured in the same process, and, given `--ns3` (a build of
+benchmarks/validation/ns3_road.cc, its header has the build line), ns-3.37's own run of the same case
+timed in the same process (its CPU time as a child), so the ratio holds on whatever machine it runs.
 
     .venv/bin/python benchmarks/ns3_road_speed.py [--vehicles 200] [--seed 1] [--receptions none]
+        [--ns3 path/to/ns3_road]
 """
 
 import argparse
 import json
+import resource
+import subprocess
 import sys
 import tempfile
 import time
@@ -34,6 +39,7 @@ def main() -> None:
     parser.add_argument("--vehicles", type=int, default=200)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--receptions", choices=["all", "sample", "none"], help="default: the run's default")
+    parser.add_argument("--ns3", type=Path, help="an ns3_road build: time ns-3.37 on the same case here too")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -51,6 +57,7 @@ def main() -> None:
         wall0, cpu0 = time.perf_counter(), time.process_time()
         summary = run_one(config, tmp / "run")
         wall_s, cpu_s = time.perf_counter() - wall0, time.process_time() - cpu0
+        ns3 = _time_ns3(args.ns3, args.vehicles, args.seed, DURATION_S, tmp) if args.ns3 else {}
     result = {
         "vehicles": args.vehicles,
         "receptions": config.output.receptions,
@@ -65,8 +72,25 @@ def main() -> None:
         "bsm_tx": summary["bsm_tx"],
         "bsm_rx": summary["bsm_rx"],
         "dsrc_links_evaluated": summary["dsrc_links_evaluated"],
+        **ns3,
     }
+    if ns3:
+        result["speed_up_vs_ns3_same_run_cpu"] = round(ns3["ns3_cpu_s"] / cpu_s, 1)
     print(json.dumps(result, indent=2))
+
+
+def _time_ns3(binary: Path, vehicles: int, seed: int, duration_s: float, tmp: Path) -> dict[str, float]:
+    """ns-3.37's run of the same case (LogDistance n = 2 + Nakagami): its wall and CPU time (a child)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    wall0 = time.perf_counter()
+    subprocess.run(
+        [str(binary), f"--vehicles={vehicles}", "--loss=logdistance_nakagami", f"--seed={seed}",
+         f"--duration={duration_s:g}", f"--out={tmp / 'ns3.json'}"],
+        check=True, capture_output=True,
+    )  # fmt: skip
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu_s = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return {"ns3_wall_s": round(time.perf_counter() - wall0, 3), "ns3_cpu_s": round(cpu_s, 3)}
 
 
 if __name__ == "__main__":
