@@ -193,14 +193,20 @@ def _mark_stale(outcome, slots, sender_t, sender_r, t_gen_s, code):
     for i in range(len(out)):
         if out[i] != DELIVERED:
             continue
-        s = slots[j]
+        _judge(out, i, slots[j], sender_t, sender_r, t_gen_s, code)
         j += 1
-        if t_gen_s > sender_t[s] or (t_gen_s == sender_t[s] and code > sender_r[s]):
-            sender_t[s] = t_gen_s
-            sender_r[s] = code
-        else:
-            out[i] = STALE
     return out
+
+
+@numba.njit(cache=True)
+def _judge(out, i, s, sender_t, sender_r, t_gen_s, code):
+    """Delivered reception i at the receiver of slot s: remembered if newer than the sender's last
+    accepted there (or its full-resolution correction), else STALE."""
+    if t_gen_s > sender_t[s] or (t_gen_s == sender_t[s] and code > sender_r[s]):
+        sender_t[s] = t_gen_s
+        sender_r[s] = code
+    else:
+        out[i] = STALE
 
 
 @numba.njit(cache=True)
@@ -239,12 +245,7 @@ def _mark_stale_run(out, receivers, bounds, k0, k1, senders, t_gen_s, codes, slo
         t_gen, code = t_gen_s[k], codes[k]
         for i in range(bounds[k], bounds[k + 1]):
             if out[i] == DELIVERED:
-                s = slot_of[receivers[i]]
-                if t_gen > row_t[s] or (t_gen == row_t[s] and code > row_r[s]):
-                    row_t[s] = t_gen
-                    row_r[s] = code
-                else:
-                    out[i] = STALE
+                _judge(out, i, slot_of[receivers[i]], row_t, row_r, t_gen, code)
     return k1
 
 
