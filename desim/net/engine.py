@@ -111,6 +111,8 @@ class ChannelEngine:
         self._key: tuple = ()
         """What `_sync` last bound for (device table, World step, air arrays, frame slots)."""
         self._quiet = self._complete = None
+        self._devices, self._world, self._air = medium.devices, medium.devices.world, channel.air
+        """What `_sync` reads (the objects stay; their arrays and versions change)."""
 
     def defer(self, quiet, complete) -> None:
         """Frames of the classes `quiet(cls)` names end into the journal (no Python at their end);
@@ -147,19 +149,18 @@ class ChannelEngine:
         tap."""
         fs = self._frame_slot(frame)
         self._sync()
-        kernel = self.kernel
-        ids = kernel._eid
+        now, ids = self.kernel.now, self.kernel._eid
         code, ids.value, self.head = core.enqueue(
             self.state, frame.device, self.function_of[frame.ac], fs,
-            float(8 * frame.mpdu_bytes + SERVICE_BITS + TAIL_BITS), self.duration_s(frame),
-            self._quiet is not None and self._quiet(frame.message.cls), kernel.now, ids.value,
+            float(8 * frame.mpdu_bytes + SERVICE_BITS + TAIL_BITS), self.airtimes.of(frame.mpdu_bytes),
+            self._quiet is not None and self._quiet(frame.message.cls), now, ids.value,
         )  # fmt: skip
         if code == core.DROPPED:
             self.frames[fs] = None
             self._free.append(fs)
-            self.tap.put(queue_drop(frame, self.channel_number, kernel.now))
+            self.tap.put(queue_drop(frame, self.channel_number, now))
         elif code == core.SENT:
-            frame.t_access_s = kernel.now
+            frame.t_access_s = now
         self._forget_cleared()
 
     def advance(self, until: tuple) -> None:
@@ -217,13 +218,12 @@ class ChannelEngine:
         """Give the engine room for every device and frame slot, a free slot on the air, the arrays Python
         reallocated since the last call and the listeners of the current World step (all unchanged while
         the device table, the World step, the air's arrays and the frame slots are)."""
-        devices = self.medium.devices
-        world = devices.world
-        key = (devices.version, world.version, world.t_s, self.channel.air.version, len(self.frames))
-        if key == self._key and self.channel.air.meta[1]:
+        devices, world, air = self._devices, self._world, self._air
+        key = (devices.version, world.version, world.t_s, air.version, len(self.frames))
+        if key == self._key and air.meta[1]:
             return
         self._resync()
-        self._key = (devices.version, world.version, world.t_s, self.channel.air.version, len(self.frames))
+        self._key = (devices.version, world.version, world.t_s, air.version, len(self.frames))
 
     def _resync(self) -> None:
         channel, devices, sense = self.channel, self.medium.devices, self.sense

@@ -71,15 +71,16 @@ class BsmSender:
             devices = np.array([self.kit.devices.index[w.ids[r]] for r in rows])
             xy = np.column_stack((w.x_m, w.y_m))
             rows = rows[self.congestion.admit(now_s, devices, xy[rows], xy)]
-        ids = [w.ids[r] for r in rows]
+        row_list = rows.tolist()
+        ids = [w.ids[r] for r in row_list]
         counts = [numbering.next_count(v) for v in ids]
-        payloads = [self._planned_payload(r, now_s, c) for r, c in zip(rows.tolist(), counts, strict=True)]
+        payloads = [self._planned_payload(r, now_s, c) for r, c in zip(row_list, counts, strict=True)]
         if None in payloads:  # not (or differently) planned, or SUMO stepped since the plan: encode here
             z_m = w.motion().at_rows(now_s, rows)  # positions at the generation instant, between SUMO steps
             payloads = self._encode(ids, rows, z_m, now_s, np.array(counts))
-        for i, vid in enumerate(ids):
-            message = Message(numbering.next_id(), "bsm", vid, now_s, payloads[i])
-            self.kit.out.put(Outgoing(message, self.kit.devices.index[vid], int(rows[i])))
+        out, index = self.kit.out, self.kit.devices.index
+        for vid, row, payload in zip(ids, row_list, payloads, strict=True):
+            out.put(Outgoing(Message(numbering.next_id(), "bsm", vid, now_s, payload), index[vid], row))
         if self.simulated is not None:
             self.simulated.on_schedule(now_s, rows[w.role[rows] == int(Role.AV)])
 
