@@ -43,8 +43,9 @@ def main() -> None:
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        cfg = build_twin(tmp, args.seed, args.vehicles)
+        cfg = build_twin(tmp, args.seed, args.vehicles, all_at_start=True)  # ns-3's nodes all send from t = 0
         overrides = [
+            "sumo.collision_action='none'",
             *(s for s in NS3_SETTINGS if not s.startswith("output.receptions=")),  # the PDR check's "all"
             *loss_settings("logdistance_nakagami"),
             f"simulation.duration_s={DURATION_S}",

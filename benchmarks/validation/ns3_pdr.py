@@ -85,8 +85,16 @@ LOSS_MODELS = {
 """Reference file -> the loss models that mirror its ns-3 chain (LogDistance n=2 + Nakagami; TwoRayGround)."""
 
 
-def build_twin(folder: Path, seed: int, vehicles: int = VEHICLES) -> Path:
-    """The road, its vehicles (seeded positions, lanes and speeds) and a .sumocfg; returns it."""
+def build_twin(folder: Path, seed: int, vehicles: int = VEHICLES, all_at_start: bool = False) -> Path:
+    """The road, its vehicles (seeded positions, lanes and speeds) and a .sumocfg; returns it.
+
+    SUMO holds back a vehicle whose departure position is too close to another's (its insertion checks),
+    so by default some enter seconds late (at 100 vehicles 14-52 of 100 at t = 0, ~5 % fewer BSMs than
+    ns-3's nodes send; at 200, 52 of 200 and 26 % fewer). `all_at_start` inserts every vehicle at its
+    position at the first step (insertionChecks="none"; run it with sumo.collision_action = "none", as
+    ns-3's nodes never collide): the PDR check measured so (2026-12-18) gives max gaps Nakagami
+    0.018 / 0.011 / 0.009 and two-ray 0.053 / 0.016 / 0.035 for seeds 1-3, against 0.015 / 0.009 / 0.014
+    and 0.041 / 0.014 / 0.042 with the default (issue 13 notes: which the check should use is open)."""
     length_m = ROAD_M + EXTRA_M
     (folder / "road.nod.xml").write_text(
         f'<nodes><node id="a" x="0" y="0"/><node id="b" x="{length_m}" y="0"/></nodes>\n'
@@ -115,11 +123,12 @@ def build_twin(folder: Path, seed: int, vehicles: int = VEHICLES) -> Path:
     x_m = np.sort(rng.uniform(0.0, ROAD_M, vehicles))
     lane = rng.integers(0, LANES, vehicles)
     speed = rng.uniform(25.0, 33.0, vehicles)
+    checks = ' insertionChecks="none"' if all_at_start else ""
     vehicles = "\n".join(
         f'  <vType id="t{i}" length="4.5" minGap="0.1" tau="0.05" decel="9" emergencyDecel="9" '
         f'maxSpeed="{v:.3f}" speedDev="0" sigma="0"/>\n'
         f'  <vehicle id="v{i:03d}" type="t{i}" depart="0" departPos="{x:.2f}" departLane="{k}" '
-        f'departSpeed="{v:.3f}" route="r"/>'
+        f'departSpeed="{v:.3f}" route="r"{checks}/>'
         for i, (x, k, v) in enumerate(zip(x_m, lane, speed, strict=True))
     )
     (folder / "road.rou.xml").write_text(f'<routes>\n  <route id="r" edges="road"/>\n{vehicles}\n</routes>\n')
