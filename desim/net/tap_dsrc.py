@@ -33,8 +33,8 @@ class DsrcRun:
 
     def __init__(self, frames: list[Frame], relays: list[str], channel, times, per_candidate, keep, ids):
         """`times`: (t_start_s, t_end_s) per frame; `per_candidate`: (n_candidates, outcome, end_s,
-        distance_m, candidates, rx_power_dbm, sinr_db, host_s), the middle three of the kept frames'
-        candidates only."""
+        distance_m, candidates, rx_power_dbm, sinr_db, host_s) of every candidate (host_s: of every
+        accepted reception)."""
         self.keep, self.ids, self.relays = keep, ids, relays
         """ids: device ids by device index (DeviceTable.ids, one append-only list)."""
         m = [f.message for f in frames]
@@ -47,7 +47,7 @@ class DsrcRun:
         self.t_start_s, self.t_end_s = times
         self.t_gen_s = np.fromiter((x.t_gen_s for x in m), float, len(m))
         t_enqueue_s = np.fromiter((f.t_enqueue_s for f in frames), float, len(frames))
-        n_cand, outcome, end_s, distance_m, kept_cand, kept_power, kept_sinr, host_s = per_candidate
+        n_cand, outcome, end_s, distance_m, candidates, rx_power_dbm, sinr_db, host_s = per_candidate
         self.n_candidates = np.asarray(n_cand, np.int64)
         self.access_s, self.airtime_s = self.t_start_s - t_enqueue_s, self.t_end_s - self.t_start_s
         self.frame_of = np.repeat(np.arange(len(frames)), self.n_candidates)
@@ -56,7 +56,12 @@ class DsrcRun:
         self.outcome, self.distance_m = outcome, distance_m
         self.delivered = self.outcome == DELIVERED
         self.n_delivered = np.bincount(self.frame_of[self.delivered], minlength=len(frames))
-        self.kept_candidates, self.kept_rx_power_dbm, self.kept_sinr_db = kept_cand, kept_power, kept_sinr
+        kept = self.kept
+        self.kept_candidates, self.kept_rx_power_dbm, self.kept_sinr_db = (
+            (candidates, rx_power_dbm, sinr_db)
+            if kept.all()
+            else (candidates[kept], rx_power_dbm[kept], sinr_db[kept])
+        )
         """Of the kept candidates only (those where `kept`)."""
         self.host_s = host_s
         """Per accepted reception (candidates where `delivered`, in order)."""
@@ -68,12 +73,10 @@ class DsrcRun:
     @classmethod
     def of_records(cls, records: list[DsrcFrame | DsrcFrames], keep: np.ndarray) -> "DsrcRun":
         """The frames of consecutive records (a DsrcFrame is one, a DsrcFrames many; `keep` per frame):
-        each record's scalars read in one pass, the per-candidate arrays concatenated once (receivers,
-        powers and SINRs only of the kept frames)."""
+        each record's scalars read in one pass, the per-candidate arrays concatenated once (the kept
+        frames' receivers, powers and SINRs then taken in one gather)."""
         frames, relays, channel, t_start_s, t_end_s, n_cand = [], [], [], [], [], []
         cand, outcome, end_s, distance, power, sinr, host = [], [], [], [], [], [], []
-        at = 0
-        kept_frames = keep.tolist()
         for r in records:
             if type(r) is DsrcFrames:
                 k = len(r.frames)
@@ -87,17 +90,9 @@ class DsrcRun:
                 end_s.append(r.end_s)
                 distance.append(r.distance_m)
                 host.append(r.host_s)
-                kept = keep[at : at + k]
-                if kept.all():
-                    cand.append(r.candidates)
-                    power.append(r.rx_power_dbm)
-                    sinr.append(r.sinr_db)
-                elif kept.any():
-                    rows = np.repeat(kept, r.n_candidates)
-                    cand.append(r.candidates[rows])
-                    power.append(r.rx_power_dbm[rows])
-                    sinr.append(r.sinr_db[rows])
-                at += k
+                cand.append(r.candidates)
+                power.append(r.rx_power_dbm)
+                sinr.append(r.sinr_db)
                 continue
             a = r.aired
             frames.append(a.frame)
@@ -110,13 +105,11 @@ class DsrcRun:
                 outcome.append(r.outcome)
                 end_s.append(a.arrival_s)
                 distance.append(a.distance_m)
-                if kept_frames[at]:
-                    cand.append(a.candidates)
-                    power.append(a.rx_power_dbm)
-                    sinr.append(a.sinr_db)
+                cand.append(a.candidates)
+                power.append(a.rx_power_dbm)
+                sinr.append(a.sinr_db)
                 if len(r.delivered):
                     host.append(r.host_s)
-            at += 1
         per_candidate = (
             n_cand, _joined(outcome, np.int8), _joined(end_s, float), _joined(distance, float),
             _joined(cand, np.int64), _joined(power, float), _joined(sinr, float), _joined(host, float),
