@@ -140,10 +140,6 @@ class ChannelEngine:
     def links_evaluated(self) -> int:
         return int(self.ints[core.I_LINKS])
 
-    def duration_s(self, frame: Frame) -> float:
-        """Airtime of the frame at this channel's rate."""
-        return self.airtimes.of(frame.mpdu_bytes)
-
     def enqueue(self, frame: Frame) -> None:
         """EdcaMac.enqueue (desim.net.engine_core.enqueue); a frame dropped at a full queue goes to the
         tap."""

@@ -233,3 +233,32 @@ def test_quiet_frames_completed_in_bulk_give_the_same_run(tmp_path, monkeypatch)
     run_one(config, tmp_path / "python")
     assert sum(completed) > 500  # frames went through the journal
     assert manifest(tmp_path / "quiet") == manifest(tmp_path / "python")
+
+
+def test_quiet_frames_of_both_channels_are_recorded_in_end_order(tmp_path, monkeypatch):
+    """With perception off nobody receives the (oracle) superframes either: both channels' engines
+    journal their frames, completed together in end order across the two journals; every table and the
+    summary are those of the same run with each frame's end in Python."""
+    from desim.net.dsrc_reception import DsrcReception
+    from tests.golden.golden import manifest
+
+    overrides = [
+        "simulation.duration_s=60",
+        "roles.connected_share=0.3",
+        "roles.av_share=0.5",
+        "perception.enabled=false",
+        "output.receptions='sample'",
+    ]
+    merged, complete = [], DsrcReception.complete
+
+    def counted(self):
+        merged.append(sum(engine.journal_frames > 0 for engine in self.engines) > 1)
+        complete(self)
+
+    config, _ = load_scenario("lane_change/setting1", overrides)
+    monkeypatch.setattr(DsrcReception, "complete", counted)
+    run_one(config, tmp_path / "quiet")
+    monkeypatch.setattr(DsrcReception, "defer_from", lambda self, engines: None)
+    run_one(config, tmp_path / "python")
+    assert any(merged)  # some completions took frames of both channels
+    assert manifest(tmp_path / "quiet") == manifest(tmp_path / "python")
