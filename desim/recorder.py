@@ -82,12 +82,11 @@ class Coded:
         return len(self.codes)
 
 
-_NUMPY_TYPES = {
-    pa.int8(): np.int8, pa.int16(): np.int16, pa.int32(): np.int32, pa.int64(): np.int64,
-    pa.uint8(): np.uint8, pa.uint16(): np.uint16, pa.uint32(): np.uint32, pa.uint64(): np.uint64,
-    pa.float32(): np.float32, pa.float64(): np.float64,
-}  # fmt: skip
-"""Arrow numeric types and the numpy dtype of the same bits."""
+_NUMPY_TYPES = frozenset(
+    (pa.int8(), pa.int16(), pa.int32(), pa.int64(), pa.uint8(), pa.uint16(), pa.uint32(), pa.uint64(),
+     pa.float32(), pa.float64())
+)  # fmt: skip
+"""Arrow types whose values are a numpy array's bytes as they are."""
 
 
 def _numeric_array(values: np.ndarray, type_: pa.DataType) -> pa.Array:
