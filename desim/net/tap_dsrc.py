@@ -75,8 +75,14 @@ class DsrcRun:
         """The frames of consecutive records (a DsrcFrame is one, a DsrcFrames many; `keep` per frame):
         each record's scalars read in one pass, the per-candidate arrays concatenated once (the kept
         frames' receivers, powers and SINRs then taken in one gather)."""
-        frames, relays, channel, t_start_s, t_end_s, n_cand = [], [], [], [], [], []
-        cand, outcome, end_s, distance, power, sinr, host = [], [], [], [], [], [], []
+        frames, relays, channel, t_start_s, t_end_s, n_cand, host = [], [], [], [], [], [], []
+        columns = ([], [], [], [], [], [])
+        """Per candidate: outcome, end at the candidate, distance, device, power, SINR."""
+
+        def add(*arrays) -> None:
+            for column, values in zip(columns, arrays, strict=True):
+                column.append(values)
+
         for r in records:
             if type(r) is DsrcFrames:
                 k = len(r.frames)
@@ -86,13 +92,8 @@ class DsrcRun:
                 t_start_s.extend(r.t_start_s.tolist())
                 t_end_s.extend(r.t_end_s.tolist())
                 n_cand.extend(r.n_candidates.tolist())
-                outcome.append(r.outcome)
-                end_s.append(r.end_s)
-                distance.append(r.distance_m)
+                add(r.outcome, r.end_s, r.distance_m, r.candidates, r.rx_power_dbm, r.sinr_db)
                 host.append(r.host_s)
-                cand.append(r.candidates)
-                power.append(r.rx_power_dbm)
-                sinr.append(r.sinr_db)
                 continue
             a = r.aired
             frames.append(a.frame)
@@ -102,18 +103,14 @@ class DsrcRun:
             t_end_s.append(a.t_end_s)
             n_cand.append(len(a.candidates))
             if len(a.candidates):
-                outcome.append(r.outcome)
-                end_s.append(a.arrival_s)
-                distance.append(a.distance_m)
-                cand.append(a.candidates)
-                power.append(a.rx_power_dbm)
-                sinr.append(a.sinr_db)
+                add(r.outcome, a.arrival_s, a.distance_m, a.candidates, a.rx_power_dbm, a.sinr_db)
                 if len(r.delivered):
                     host.append(r.host_s)
-        per_candidate = (
-            n_cand, _joined(outcome, np.int8), _joined(end_s, float), _joined(distance, float),
-            _joined(cand, np.int64), _joined(power, float), _joined(sinr, float), _joined(host, float),
-        )  # fmt: skip
+        outcome, end_s, distance, cand, power, sinr = (
+            _joined(c, t)
+            for c, t in zip(columns, (np.int8, float, float, np.int64, float, float), strict=True)
+        )
+        per_candidate = (n_cand, outcome, end_s, distance, cand, power, sinr, _joined(host, float))
         times = (np.array(t_start_s, float), np.array(t_end_s, float))
         return cls(frames, relays, channel, times, per_candidate, keep, records[-1].ids)
 

@@ -205,14 +205,31 @@ def test_simulated_bsms_are_sent_by_avs_for_the_non_connected_vehicles_they_trac
     assert np.isnan(d["accel_mps2"]) and d["length_m"] == 0.0 and d["width_m"] == 0.0  # "unavailable"
 
 
+def _with_and_without_journal(tmp_path, monkeypatch, overrides):
+    """The run with quiet frames journaled and again with every frame's end in Python: the journal's
+    frames per engine at each completion, and both runs' manifests (tests.golden)."""
+    from desim.net.dsrc_reception import DsrcReception
+    from tests.golden.golden import manifest
+
+    journaled, complete = [], DsrcReception.complete
+
+    def counted(self):
+        journaled.append([engine.journal_frames for engine in self.engines])
+        complete(self)
+
+    config, _ = load_scenario("lane_change/setting1", overrides)
+    monkeypatch.setattr(DsrcReception, "complete", counted)
+    run_one(config, tmp_path / "quiet")
+    monkeypatch.setattr(DsrcReception, "defer_from", lambda self, engines: None)
+    run_one(config, tmp_path / "python")
+    return journaled, manifest(tmp_path / "quiet"), manifest(tmp_path / "python")
+
+
 def test_quiet_frames_completed_in_bulk_give_the_same_run(tmp_path, monkeypatch):
     """BSM frames nobody receives end in the channel engine's journal and are completed in bulk
     (desim.net.dsrc_reception): every table and the summary are those of the same run with each frame's
     end in Python, here with BSMs on both paths too (their cellular copies stale-filtered and timed at
     the host between the journaled ones) and vehicles leaving, at the sampled record level."""
-    from desim.net.dsrc_reception import DsrcReception
-    from tests.golden.golden import manifest
-
     overrides = [
         "simulation.duration_s=40",
         "roles.connected_share=0.3",
@@ -220,28 +237,15 @@ def test_quiet_frames_completed_in_bulk_give_the_same_run(tmp_path, monkeypatch)
         "radio.cellular.loss_probability=0.05",
         "output.receptions='sample'",
     ]
-    completed, complete = [], DsrcReception.complete
-
-    def counted(self):
-        completed.append(sum(engine.journal_frames for engine in self.engines))
-        complete(self)
-
-    config, _ = load_scenario("lane_change/setting1", overrides)
-    monkeypatch.setattr(DsrcReception, "complete", counted)
-    run_one(config, tmp_path / "quiet")
-    monkeypatch.setattr(DsrcReception, "defer_from", lambda self, engines: None)
-    run_one(config, tmp_path / "python")
-    assert sum(completed) > 500  # frames went through the journal
-    assert manifest(tmp_path / "quiet") == manifest(tmp_path / "python")
+    journaled, quiet, python = _with_and_without_journal(tmp_path, monkeypatch, overrides)
+    assert sum(map(sum, journaled)) > 500  # frames went through the journal
+    assert quiet == python
 
 
 def test_quiet_frames_of_both_channels_are_recorded_in_end_order(tmp_path, monkeypatch):
     """With perception off nobody receives the (oracle) superframes either: both channels' engines
     journal their frames, completed together in end order across the two journals; every table and the
     summary are those of the same run with each frame's end in Python."""
-    from desim.net.dsrc_reception import DsrcReception
-    from tests.golden.golden import manifest
-
     overrides = [
         "simulation.duration_s=60",
         "roles.connected_share=0.3",
@@ -249,16 +253,6 @@ def test_quiet_frames_of_both_channels_are_recorded_in_end_order(tmp_path, monke
         "perception.enabled=false",
         "output.receptions='sample'",
     ]
-    merged, complete = [], DsrcReception.complete
-
-    def counted(self):
-        merged.append(sum(engine.journal_frames > 0 for engine in self.engines) > 1)
-        complete(self)
-
-    config, _ = load_scenario("lane_change/setting1", overrides)
-    monkeypatch.setattr(DsrcReception, "complete", counted)
-    run_one(config, tmp_path / "quiet")
-    monkeypatch.setattr(DsrcReception, "defer_from", lambda self, engines: None)
-    run_one(config, tmp_path / "python")
-    assert any(merged)  # some completions took frames of both channels
-    assert manifest(tmp_path / "quiet") == manifest(tmp_path / "python")
+    journaled, quiet, python = _with_and_without_journal(tmp_path, monkeypatch, overrides)
+    assert any(all(n > 0 for n in counts) for counts in journaled)  # completions with both channels' frames
+    assert quiet == python
