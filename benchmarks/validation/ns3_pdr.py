@@ -94,7 +94,10 @@ def build_twin(folder: Path, seed: int, vehicles: int = VEHICLES, all_at_start: 
     position at the first step (insertionChecks="none"; run it with sumo.collision_action = "none", as
     ns-3's nodes never collide): the PDR check measured so (2026-12-18) gives max gaps Nakagami
     0.018 / 0.011 / 0.009 and two-ray 0.053 / 0.016 / 0.035 for seeds 1-3, against 0.015 / 0.009 / 0.014
-    and 0.041 / 0.014 / 0.042 with the default (issue 13 notes: which the check should use is open)."""
+    and 0.041 / 0.014 / 0.042 with the default (issue 13 notes: which the check should use is open).
+    ns-3.37's own runs of five placements (seeds 1-5, 100 vehicles) spread by 0.055-0.073 in the two-ray
+    bins from 300 to 450 m (by <= 0.015 with Nakagami): a two-ray gap near 0.05 there is placement
+    variance, not a model difference."""
     length_m = ROAD_M + EXTRA_M
     (folder / "road.nod.xml").write_text(
         f'<nodes><node id="a" x="0" y="0"/><node id="b" x="{length_m}" y="0"/></nodes>\n'
