@@ -18,6 +18,9 @@ name the file, its vehicle count and loss chain (the twin then has that many veh
 
     .venv/bin/python benchmarks/validation/ns3_pdr.py --reference FILE --vehicles 200 \
         --loss logdistance_nakagami --exponent 2.5 [--seed 1]
+
+On the same road as ns-3 (ns3_cases/twin_*: ns3_road.cc run on the twin's own placements, written by
+`--write-placements FILE`): `--all-at-start` (every vehicle from the first step, as ns-3's nodes).
 """
 
 import argparse
@@ -85,6 +88,21 @@ LOSS_MODELS = {
 """Reference file -> the loss models that mirror its ns-3 chain (LogDistance n=2 + Nakagami; TwoRayGround)."""
 
 
+def placements(seed: int, vehicles: int = VEHICLES) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The twin's vehicles: x (m, ascending), lane and speed (m/s), drawn as ns-3's are (uniform)."""
+    rng = np.random.default_rng(seed)
+    x_m = np.sort(rng.uniform(0.0, ROAD_M, vehicles))
+    return x_m, rng.integers(0, LANES, vehicles), rng.uniform(25.0, 33.0, vehicles)
+
+
+def write_placements(path: Path, seed: int, vehicles: int = VEHICLES) -> None:
+    """The twin's placements as ns3_road.cc's --placements file ("x lane speed" lines)."""
+    x_m, lane, speed = placements(seed, vehicles)
+    path.write_text(
+        "".join(f"{float(x)!r} {int(k)} {float(v)!r}\n" for x, k, v in zip(x_m, lane, speed, strict=True))
+    )
+
+
 def build_twin(folder: Path, seed: int, vehicles: int = VEHICLES, all_at_start: bool = False) -> Path:
     """The road, its vehicles (seeded positions, lanes and speeds) and a .sumocfg; returns it.
 
@@ -92,12 +110,12 @@ def build_twin(folder: Path, seed: int, vehicles: int = VEHICLES, all_at_start: 
     so by default some enter seconds late (at 100 vehicles 14-52 of 100 at t = 0, ~5 % fewer BSMs than
     ns-3's nodes send; at 200, 52 of 200 and 26 % fewer). `all_at_start` inserts every vehicle at its
     position at the first step (insertionChecks="none"; run it with sumo.collision_action = "none", as
-    ns-3's nodes never collide): the PDR check measured so (2026-12-18) gives max gaps Nakagami
-    0.018 / 0.011 / 0.009 and two-ray 0.053 / 0.016 / 0.035 for seeds 1-3, against 0.015 / 0.009 / 0.014
-    and 0.041 / 0.014 / 0.042 with the default (issue 13 notes: which the check should use is open).
-    ns-3.37's own runs of five placements (seeds 1-5, 100 vehicles) spread by 0.055-0.073 in the two-ray
-    bins from 300 to 450 m (by <= 0.015 with Nakagami): a two-ray gap near 0.05 there is placement
-    variance, not a model difference."""
+    ns-3's nodes never collide), as the comparison on the same road does (ns3_cases/README.md). Against
+    the shipped reference (other placements) it gives max gaps Nakagami 0.018 / 0.011 / 0.009 and two-ray
+    0.053 / 0.016 / 0.035 for seeds 1-3 (default 0.015 / 0.009 / 0.014 and 0.041 / 0.014 / 0.042; the
+    check against it keeps the default): ns-3.37's own runs of five placements spread by 0.055-0.073 in
+    the two-ray bins from 300 to 450 m (<= 0.015 with Nakagami), so a two-ray gap near 0.05 there is
+    placement variance, not a model difference."""
     length_m = ROAD_M + EXTRA_M
     (folder / "road.nod.xml").write_text(
         f'<nodes><node id="a" x="0" y="0"/><node id="b" x="{length_m}" y="0"/></nodes>\n'
@@ -122,10 +140,7 @@ def build_twin(folder: Path, seed: int, vehicles: int = VEHICLES, all_at_start: 
         check=True,
         capture_output=True,
     )
-    rng = np.random.default_rng(seed)
-    x_m = np.sort(rng.uniform(0.0, ROAD_M, vehicles))
-    lane = rng.integers(0, LANES, vehicles)
-    speed = rng.uniform(25.0, 33.0, vehicles)
+    x_m, lane, speed = placements(seed, vehicles)
     checks = ' insertionChecks="none"' if all_at_start else ""
     vehicles = "\n".join(
         f'  <vType id="t{i}" length="4.5" minGap="0.1" tau="0.05" decel="9" emergencyDecel="9" '
@@ -164,15 +179,18 @@ def compare(
     reference_path: Path | None = None,
     vehicles: int = VEHICLES,
     loss: list[str] | None = None,
+    all_at_start: bool = False,
 ) -> list[dict]:
     """Run desim on the twin with the settings of one reference file (default: the shipped `name`.json
-    with its LOSS_MODELS entry and 100 vehicles); one row per 50 m bin."""
+    with its LOSS_MODELS entry and 100 vehicles); one row per 50 m bin. `all_at_start`: build_twin's."""
     reference_path = reference_path or REFERENCE / f"{name}.json"
     reference = json.loads(reference_path.read_text())["pdr_by_distance"]
     (folder / name).mkdir(parents=True, exist_ok=True)
-    cfg = build_twin(folder / name, seed, vehicles)
+    cfg = build_twin(folder / name, seed, vehicles, all_at_start)
     loss = LOSS_MODELS[name] if loss is None else loss
     overrides = [*NS3_SETTINGS, *loss, f"simulation.duration_s={DURATION_S}"]
+    if all_at_start:
+        overrides.append("sumo.collision_action='none'")  # ns-3's nodes never collide
     config, _ = load_scenario(str(cfg), [*overrides, f"simulation.seed={seed}", *extra])
     run = folder / name / "run"
     run_one(config, run, overwrite=True)
@@ -215,17 +233,35 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--vehicles", type=int, default=VEHICLES, help="vehicles of --reference's run")
     parser.add_argument("--loss", choices=["tworay", "logdistance_nakagami"], help="--reference's loss chain")
     parser.add_argument("--exponent", type=float, default=2.0, help="LogDistance exponent of --reference")
+    parser.add_argument("--all-at-start", action="store_true", help="every vehicle from the first step")
+    parser.add_argument(
+        "--write-placements", type=Path, help="write the twin's placements (ns3_road.cc) and stop"
+    )
     args = parser.parse_args(argv)
+    if args.write_placements is not None:
+        write_placements(args.write_placements, args.seed, args.vehicles)
+        return 0
     if args.reference is not None and args.loss is None:
         parser.error("--reference needs --loss")
     args.out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
         if args.reference is None:
-            rows = [row for name in LOSS_MODELS for row in compare(name, Path(tmp), args.seed, args.set)]
+            rows = [
+                row
+                for name in LOSS_MODELS
+                for row in compare(name, Path(tmp), args.seed, args.set, all_at_start=args.all_at_start)
+            ]
         else:
             loss = loss_settings(args.loss, args.exponent)
             rows = compare(
-                args.reference.stem, Path(tmp), args.seed, args.set, args.reference, args.vehicles, loss
+                args.reference.stem,
+                Path(tmp),
+                args.seed,
+                args.set,
+                args.reference,
+                args.vehicles,
+                loss,
+                args.all_at_start,
             )
     names = list(dict.fromkeys(r["file"] for r in rows))
     with (args.out / "pdr_vs_ns3.csv").open("w", newline="") as f:

@@ -19,6 +19,10 @@
 //   g++ -O2 -std=c++17 ns3_road.cc -o ns3_road $(pkg-config --cflags --libs ns3-core ns3-network \
 //       ns3-mobility ns3-propagation ns3-wifi ns3-wave)
 //   ./ns3_road --vehicles=100 --loss=tworay --seed=1 --duration=20 --out=tworay_n100_seed1.json
+//   --placements=FILE            the vehicles' x (m), lane (0-2) and speed (m/s), one "x lane speed" line each,
+//                                instead of the drawn ones (the draws are still made, so start times and fading
+//                                streams stay those of --seed): desim's twin's own placements
+//                                (../validation/ns3_pdr.py --write-placements), for a comparison on the same road
 #include "ns3/core-module.h"
 #include "ns3/mobility-module.h"
 #include "ns3/network-module.h"
@@ -120,6 +124,8 @@ int main(int argc, char** argv) {
   cmd.AddValue("duration", "simulated seconds", g_duration_s);
   cmd.AddValue("warmup", "packets generated before this time (s) are not counted", g_warmup_s);
   cmd.AddValue("out", "output JSON file", out);
+  std::string placements;
+  cmd.AddValue("placements", "file of 'x lane speed' lines, one per vehicle (default: drawn)", placements);
   cmd.AddValue("rxSensitivity", "WifiPhy RxSensitivity (dBm; diagnostics only, the references use -101)",
                rx_sensitivity_dbm);
   cmd.AddValue("ccaSensitivity", "WifiPhy CcaSensitivity (dBm; diagnostics only, the references use -82)",
@@ -137,15 +143,22 @@ int main(int argc, char** argv) {
   Ptr<UniformRandomVariable> u = CreateObject<UniformRandomVariable>();
   u->SetStream(1);  // placements depend on RngRun only
   std::vector<double> start_s(vehicles);
+  FILE* given = placements.empty() ? nullptr : fopen(placements.c_str(), "r");
+  NS_ABORT_MSG_IF(!placements.empty() && !given, "cannot read --placements " << placements);
   for (uint32_t i = 0; i < vehicles; i++) {
-    const double x = u->GetValue(0.0, kRoadM);
-    const int lane = static_cast<int>(u->GetInteger(0, 2));
-    const double v = u->GetValue(25.0, 33.0);
+    double x = u->GetValue(0.0, kRoadM);
+    int lane = static_cast<int>(u->GetInteger(0, 2));
+    double v = u->GetValue(25.0, 33.0);
+    if (given) {
+      NS_ABORT_MSG_IF(fscanf(given, "%lf %d %lf", &x, &lane, &v) != 3 || lane < 0 || lane > 2,
+                      "--placements: expected " << vehicles << " lines of 'x lane(0-2) speed'");
+    }
     start_s[i] = u->GetValue(0.0, kPeriodS);
     auto m = g_nodes.Get(i)->GetObject<ConstantVelocityMobilityModel>();
     m->SetPosition(Vector(x, kLaneY[lane], kAntennaM));
     m->SetVelocity(Vector(v, 0.0, 0.0));
   }
+  if (given) fclose(given);
 
   YansWifiChannelHelper channel;
   channel.SetPropagationDelay("ns3::ConstantSpeedPropagationDelayModel");
