@@ -34,7 +34,7 @@ class Chromium:
         self._id = 0
 
     def __enter__(self):
-        self._profile = tempfile.TemporaryDirectory()
+        self._profile = tempfile.TemporaryDirectory(ignore_cleanup_errors=True)
         args = [browser_path(), "--headless", "--no-sandbox", "--disable-gpu", "--remote-debugging-port=0"]
         args += [f"--user-data-dir={self._profile.name}", f"--window-size={self.size[0]},{self.size[1]}"]
         self._proc = subprocess.Popen(
@@ -64,6 +64,14 @@ class Chromium:
     def _stop(self) -> None:
         self._proc.terminate()
         self._proc.wait(timeout=10)
+        for _ in range(50):  # Chromium's helper processes may write to the profile a moment after it exits
+            try:
+                shutil.rmtree(self._profile.name)
+                break
+            except FileNotFoundError:
+                break
+            except OSError:
+                time.sleep(0.1)
         self._profile.cleanup()
 
     def _run(self, start):
