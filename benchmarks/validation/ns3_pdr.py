@@ -107,7 +107,7 @@ def build_twin(folder: Path, seed: int, vehicles: int = VEHICLES, all_at_start: 
     """The road, its vehicles (seeded positions, lanes and speeds) and a .sumocfg; returns it.
 
     SUMO holds back a vehicle whose departure position is too close to another's (its insertion checks),
-    so by default some enter seconds late (at 100 vehicles 14-52 of 100 at t = 0, ~5 % fewer BSMs than
+    so by default some enter seconds late (at 100 vehicles 14-52 of 100 at t = 0, 2-5 % fewer BSMs than
     ns-3's nodes send; at 200, 52 of 200 and 26 % fewer). `all_at_start` inserts every vehicle at its
     position at the first step (insertionChecks="none"; run it with sumo.collision_action = "none", as
     ns-3's nodes never collide), as the comparison on the same road does (ns3_cases/README.md). Against
