@@ -57,13 +57,17 @@ class DsrcReception:
         parts = [j for j in (engine.journal() for engine in self.engines) if j is not None]
         if not parts:
             return
-        frames = [f for j in parts for f in j.frames]
-        channel = np.concatenate([np.full(len(j.frames), j.channel, np.int16) for j in parts])
-        n, times_s, cand, outcome, links = (
-            np.concatenate([getattr(j, name) for j in parts], axis=-1 if name == "links" else 0)
-            for name in ("n_candidates", "times_s", "candidates", "outcome", "links")
-        )
-        if len(parts) > 1:  # frames of several engines: in end order
+        if len(parts) == 1:  # one engine's frames: in end order already, its arrays taken as they are
+            (j,) = parts
+            frames, channel = j.frames, np.full(len(j.frames), j.channel, np.int16)
+            n, times_s, cand, outcome, links = j.n_candidates, j.times_s, j.candidates, j.outcome, j.links
+        else:  # frames of several engines: in end order
+            frames = [f for j in parts for f in j.frames]
+            channel = np.concatenate([np.full(len(j.frames), j.channel, np.int16) for j in parts])
+            n, times_s, cand, outcome, links = (
+                np.concatenate([getattr(j, name) for j in parts], axis=-1 if name == "links" else 0)
+                for name in ("n_candidates", "times_s", "candidates", "outcome", "links")
+            )
             order = np.argsort(np.concatenate([j.seq for j in parts]), kind="stable")
             first = np.cumsum(n) - n
             rows = np.repeat(first[order] - (np.cumsum(n[order]) - n[order]), n[order])
@@ -75,8 +79,6 @@ class DsrcReception:
                 times_s[order],
             )
             cand, outcome, links = cand[rows], outcome[rows], links[:, rows]
-        for frame, t_start_s in zip(frames, times_s[:, 0].tolist(), strict=True):
-            frame.t_access_s = t_start_s
         outcome = self.delivery.accept_all([f.message for f in frames], outcome, cand, n)
         host_s = np.asarray(self.delivery.host_latency_s(int(np.count_nonzero(outcome == DELIVERED))), float)
         end_s = np.divide(links[0], SPEED_OF_LIGHT_MPS)

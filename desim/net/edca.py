@@ -289,7 +289,7 @@ class EdcaMac(SenseListener):
         """Put the function's head frame on the air now and draw its post-transmission backoff (counted
         from the next idle); the device's other countdowns freeze."""
         frame = b.queue.pop(0)
-        frame.t_access_s = now = self.kernel.now
+        now = self.kernel.now
         self._draw(b)
         for f in self.functions[b.device].values():
             if f is not b and f.counter is not None and f.counting:

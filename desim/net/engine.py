@@ -155,8 +155,6 @@ class ChannelEngine:
             self.frames[fs] = None
             self._free.append(fs)
             self.tap.put(queue_drop(frame, self.channel_number, now))
-        elif code == core.SENT:
-            frame.t_access_s = now
         self._forget_cleared()
 
     def advance(self, until: tuple) -> None:
@@ -183,7 +181,6 @@ class ChannelEngine:
         self._free.append(fs)
         n = air.ids[slot, 2]
         t_start_s, t_end_s = air.times[slot].tolist()
-        frame.t_access_s = t_start_s
         links = air.links[slot, :, :n].copy()
         arrival_s = np.divide(links[0], SPEED_OF_LIGHT_MPS)
         arrival_s += t_end_s

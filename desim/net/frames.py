@@ -65,4 +65,3 @@ class Frame:
     ac: str
     mpdu_bytes: int
     t_enqueue_s: float
-    t_access_s: float = 0.0

@@ -129,7 +129,6 @@ class ChannelMac:
             self._contend(device, busy_until_s)
             return
         frame = queue.pop(0)
-        frame.t_access_s = now
         duration = self.duration_s(frame)
         self.medium.start(frame, duration)
         end_s = now + duration

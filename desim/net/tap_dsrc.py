@@ -74,7 +74,16 @@ class DsrcRun:
     def of_records(cls, records: list[DsrcFrame | DsrcFrames], keep: np.ndarray) -> "DsrcRun":
         """The frames of consecutive records (a DsrcFrame is one, a DsrcFrames many; `keep` per frame):
         each record's scalars read in one pass, the per-candidate arrays concatenated once (the kept
-        frames' receivers, powers and SINRs then taken in one gather)."""
+        frames' receivers, powers and SINRs then taken in one gather); one DsrcFrames: its arrays as
+        they are."""
+        if len(records) == 1 and type(records[0]) is DsrcFrames:
+            r = records[0]
+            per_candidate = (
+                r.n_candidates, r.outcome, r.end_s, r.distance_m, r.candidates, r.rx_power_dbm, r.sinr_db,
+                r.host_s,
+            )  # fmt: skip
+            times = (r.t_start_s, r.t_end_s)
+            return cls(r.frames, [""] * len(r.frames), r.channel.tolist(), times, per_candidate, keep, r.ids)
         frames, relays, channel, t_start_s, t_end_s, n_cand, host = [], [], [], [], [], [], []
         columns = ([], [], [], [], [], [])
         """Per candidate: outcome, end at the candidate, distance, device, power, SINR."""
@@ -123,6 +132,11 @@ class DsrcRun:
         )
         accepted_group = group[self.frame_of[self.delivered]]
         propagation_s = self.end_s[self.delivered] - self.t_end_s[self.frame_of[self.delivered]]
+        if len(by_stream) == 1:  # one stream: every frame and accepted reception, no masks
+            hops = {"access": self.access_s, "airtime": self.airtime_s}
+            if len(accepted_group):
+                hops |= {"propagation": propagation_s, "host": self.host_s}
+            return {self.streams[0]: hops}
         out = {}
         for stream, g in by_stream.items():
             frames = group == g

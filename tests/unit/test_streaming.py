@@ -149,6 +149,21 @@ def test_aggregates_count_what_array_binning_counts():
     assert (key, "host") not in histograms.counts
 
 
+def test_latency_bins_are_searchsorted_bins_on_every_edge_and_across_all_decades():
+    """Every bin edge, the floats either side of it and log-uniform latencies from 10 ns to 1,000 s fall
+    in the bins np.searchsorted gives (the binning guesses a bin from log10 and then moves to it)."""
+    edges = reception_stats.LATENCY_EDGES_S
+    rng = np.random.default_rng(11)
+    values = np.concatenate(
+        (edges, np.nextafter(edges, -np.inf), np.nextafter(edges, np.inf), 10 ** rng.uniform(-8, 3, 20_000))
+    )
+    histograms = reception_stats.LatencyHistograms()
+    histograms.add(("bsm", False, "dsrc", 178, ""), "host", values)
+    bins_s = np.searchsorted(edges, np.maximum(values, 0.0), side="right") - 1
+    expected = np.bincount(bins_s, minlength=len(edges))
+    assert np.array_equal(histograms.counts[(("bsm", False, "dsrc", 178, ""), "host")], expected)
+
+
 def test_heard_bsms_keep_only_recent_senders_and_every_fresh_one():
     from types import SimpleNamespace
 
