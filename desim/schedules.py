@@ -6,6 +6,8 @@ the period and hands the handlers only the rows due then; phases are quantized t
 `phase_resolution_s` (schedules.phase_resolution_s). A planner (`subscribe_plan`) is shown each plan
 when it is made: every instant of the period still to come with its rows, while the World stays as it
 is (a change of rows makes a new plan), so that a handler can do the work of the whole period at once.
+An `executor` may then serve a plan's instants itself, without an event per instant (the BSMs:
+desim.net.senders.planned_bsm), as the schedule would, or decline.
 """
 
 import math
@@ -13,6 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+import simpy
 
 from desim.kernel.env import Kernel, Priority, quantize_s
 from desim.roles import Role
@@ -24,6 +27,9 @@ Handler = Callable[[float, np.ndarray], None]
 Plan = list[tuple[float, np.ndarray]]
 """(instant s, World rows due then), by instant."""
 Planner = Callable[[Plan], None]
+Executor = Callable[[float, Plan, bool], simpy.Event | None]
+"""(period start s, plan by phase, whether its first instant is still to be waited for) -> an event whose
+value is how many instants it served, or None (it does not serve this plan)."""
 
 
 class PeriodicSchedule:
@@ -54,6 +60,8 @@ class PeriodicSchedule:
         self.column = f"phase.{name}"
         self.handlers: list[Handler] = []
         self.planners: list[Planner] = []
+        self.executor: Executor | None = None
+        """Serves plans in the handlers' stead where it can (module docstring)."""
         if phased:
             world.add_static_column(self.column, np.float64, 0.0)
         self._process = None
@@ -91,9 +99,19 @@ class PeriodicSchedule:
                     ]
                     for planner in self.planners:
                         planner(instants)
-                for phase_s, rows in plan:
-                    if phase_s > 0.0 and self.kernel.now < t0_s + phase_s:
+                start, woken = 0, False
+                done = self._executed(t0_s, plan)
+                if done is not None:
+                    start = yield done
+                    if start:
+                        done_phase_s = plan[start - 1][0]
+                    if start == len(plan):
+                        break
+                    woken = True  # instant `start` came (its wait is over) but was not served
+                for phase_s, rows in plan[start:]:
+                    if not woken and phase_s > 0.0 and self.kernel.now < t0_s + phase_s:
                         yield self.kernel.at(t0_s + phase_s, self.priority, self.name)
+                    woken = False
                     if self.world.version != version:
                         break  # rows moved while waiting: plan again from here (this phase not served)
                     for handler in self.handlers:
@@ -102,6 +120,13 @@ class PeriodicSchedule:
                 else:
                     break
             k += 1
+
+    def _executed(self, t0_s: float, plan: Plan) -> simpy.Event | None:
+        """The executor's event for the plan (None: no executor, no plan, or it declined)."""
+        if self.executor is None or not plan:
+            return None
+        phase_s = plan[0][0]
+        return self.executor(t0_s, plan, phase_s > 0.0 and self.kernel.now < t0_s + phase_s)
 
     def _plan(self, after_phase_s: float, elapsed_s: float) -> list[tuple[float, np.ndarray]]:
         """(phase, rows due then) of the member rows with a phase after `after_phase_s` and not already

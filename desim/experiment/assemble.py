@@ -22,6 +22,7 @@ from desim.fusion.loop import CooperativeFusion
 from desim.kernel.env import Kernel
 from desim.net.radio import Radio
 from desim.net.record_level import RecordLevel
+from desim.net.senders.planned_bsm import PlannedBsms
 from desim.perception.ekf import process_noise_q_m2ps3
 from desim.perception.oracle import OracleObjects
 from desim.perception.pipeline import Perception
@@ -192,6 +193,13 @@ def _radio(core: Core, perception: Perception) -> Radio:
         core.stepper.arrival_hooks.append(radio.on_arrival)
         core.schedules.bsm.subscribe(radio.bsm_sender.on_schedule)
         core.schedules.bsm.subscribe_plan(radio.bsm_sender.on_plan)
+        core.schedules.bsm.executor = PlannedBsms(
+            kernel=kernel,
+            schedule=core.schedules.bsm,
+            sender=radio.bsm_sender,
+            router=radio.kit.out,
+            dsrc=radio.dsrc,
+        )
         core.schedules.superframe.subscribe(radio.superframe_sender.on_schedule)
     return radio
 

@@ -73,20 +73,25 @@ class DsrcPath:
 
     def put(self, item: DsrcSend) -> None:
         message = item.message
-        n_bytes = self._mpdu_bytes.get((message.cls, len(message.payload)))
-        if n_bytes is None:
-            n_bytes = self._mpdu_bytes[(message.cls, len(message.payload))] = int(
-                messages.frame_bytes(
-                    len(message.payload),
-                    security=self.cfg.security,
-                    certificate_bytes=self.cfg.certificate_bytes,
-                    psid=self.psid[message.cls],
-                )
-            )
+        n_bytes = self.mpdu_bytes(message.cls, len(message.payload))
         kind = self.class_channel[message.cls]
         self.macs[kind].enqueue(
             Frame(message, item.device, kind, self.ac[message.cls], n_bytes, self.kernel.now)
         )
+
+    def mpdu_bytes(self, cls: str, payload_bytes: int) -> int:
+        """The MPDU of a payload of the class (security, WSMP, LLC: messages.frame_bytes), memoised."""
+        n_bytes = self._mpdu_bytes.get((cls, payload_bytes))
+        if n_bytes is None:
+            n_bytes = self._mpdu_bytes[(cls, payload_bytes)] = int(
+                messages.frame_bytes(
+                    payload_bytes,
+                    security=self.cfg.security,
+                    certificate_bytes=self.cfg.certificate_bytes,
+                    psid=self.psid[cls],
+                )
+            )
+        return n_bytes
 
     @property
     def engines(self) -> list[engine.ChannelEngine]:

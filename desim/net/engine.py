@@ -8,7 +8,8 @@ frame's end at Priority.DELIVER) interleave with the kernel's exactly as SimPy e
 priority, then the kernel's shared event ids. At each frame's end the engine returns and the frame is
 passed on as an Aired, at its time, as Medium._end does; except a quiet frame (one whose end no part
 receives: `defer`), which ends into the engine's journal, completed in bulk later by whoever deferred it
-(desim.net.dsrc_reception).
+(desim.net.dsrc_reception). A plan of quiet BSMs (`plan`, desim.net.senders.planned_bsm) is served by
+the engine at its instants, each an event of its own with the eid the BSM schedule's wait would take.
 
 Used where its compiled parts cover the channel (`serves`): the EDCA MAC (either contention), a table
 reception model (ns3_table), path loss, shadowing and fading with compiled forms, continuous access for
@@ -16,6 +17,7 @@ every device (no IEEE 1609.4 alternating radios) and no event trace; any other c
 Medium's Python path (design choice: the engine covers the default radio and the ns-3 presets).
 """
 
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -25,7 +27,7 @@ from desim.net import engine_core as core
 from desim.net.batches import Aired
 from desim.net.cca import ChannelSense
 from desim.net.edca import BACKOFF_BLOCK, aifs_us, functions
-from desim.net.frames import Frame
+from desim.net.frames import Frame, Message
 from desim.net.mac import Airtimes, queue_drop
 from desim.net.medium import SPEED_OF_LIGHT_MPS, Channel, Medium
 from radio_models import compiled
@@ -53,6 +55,21 @@ class Journal(NamedTuple):
     """(C,) the medium's outcome codes."""
     links: np.ndarray
     """(3, C) distance (m), received power (dBm, fading included), SINR (dB)."""
+
+
+class PlannedFrame(NamedTuple):
+    """A BSM of a plan, in its frame slot until its instant gives it a message id (`frame`)."""
+
+    vehicle_id: str
+    device: int
+    payload: bytes
+    mpdu_bytes: int
+    ac: str
+
+    def frame(self, msg_id: int, t_s: float, kind: str) -> Frame:
+        """The Frame the BSM schedule's handler would have queued at t_s (desim.net.senders.bsm)."""
+        return Frame(Message(msg_id, "bsm", self.vehicle_id, t_s, self.payload), self.device, kind, self.ac,
+                     self.mpdu_bytes, t_s)  # fmt: skip
 
 
 def serves(channel: Channel, kernel: Kernel, access_modes: tuple[str, ...]) -> bool:
@@ -113,6 +130,11 @@ class ChannelEngine:
         self._quiet = self._complete = None
         self._devices, self._world, self._air = medium.devices, medium.devices.world, channel.air
         """What `_sync` reads (the objects stay; their arrays and versions change)."""
+        self._world_key: tuple = ()
+        """(World version, World time) the I_WORLD_STAMP was counted at (a plan stops where it changes)."""
+        self._plan_slots = np.zeros(0, np.int64)
+        self._plan_first = np.zeros(1, np.int64)
+        self._returned: Callable[[int, int], None] | None = None
 
     def defer(self, quiet, complete) -> None:
         """Frames of the classes `quiet(cls)` names end into the journal (no Python at their end);
@@ -131,6 +153,11 @@ class ChannelEngine:
         slots, times, cand, outcome, links = core.journal(self.state)
         fs = slots[:, 0].tolist()
         frames = [self.frames[i] for i in fs]
+        planned = [k for k, f in enumerate(frames) if type(f) is PlannedFrame]
+        if planned:
+            msg_ids, t_s = core.planned(self.state, slots[planned, 0])
+            for k, msg_id, t in zip(planned, msg_ids.tolist(), t_s.tolist(), strict=True):
+                frames[k] = frames[k].frame(msg_id, t, self.kind)
         for i in fs:
             self.frames[i] = None
         self._free.extend(fs)
@@ -157,19 +184,81 @@ class ChannelEngine:
             self.tap.put(queue_drop(frame, self.channel_number, now))
         self._forget_cleared()
 
+    def plan(self, bsms: list[PlannedFrame], first: np.ndarray, times_s: np.ndarray, msg_ids: np.ndarray,
+             serve_first: bool, returned: Callable[[int, int], None]) -> None:  # fmt: skip
+        """Serve quiet BSMs at their instants (instant j: `times_s[j]` as given to Kernel.at, its BSMs
+        bsms[first[j]:first[j + 1]] in order), message ids from the (1,) cell `msg_ids`; the first at once
+        if `serve_first`. `returned(code, j)` hears core.PLAN_RETURN after the last instant and
+        core.PLAN_STOP at an instant reached after the World changed (not served; the plan's frames
+        from it on are given up)."""
+        slots = np.array([self._frame_slot(b) for b in bsms], np.int64)
+        self._plan_slots, self._plan_first, self._returned = slots, first, returned
+        p_bsm = np.column_stack((
+            np.fromiter((b.device for b in bsms), np.int64, len(bsms)),
+            np.fromiter((self.function_of[b.ac] for b in bsms), np.int64, len(bsms)),
+            slots,
+        ))  # fmt: skip
+        p_f = np.array(
+            [
+                (float(8 * b.mpdu_bytes + SERVICE_BITS + TAIL_BITS), self.airtimes.of(b.mpdu_bytes))
+                for b in bsms
+            ]
+        ).reshape(-1, 2)
+        self._sync()
+        while serve_first and self._air.meta[1] < first[1] - first[0]:  # each may go on the air at once
+            self._air.more_slots()
+            self._sync()
+        ids = self.kernel._eid
+        ids.value, self.head = core.plan(
+            self.state, p_bsm, p_f, first, times_s, msg_ids, self.kernel.now, ids.value, serve_first
+        )
+        if serve_first:
+            self._served(0)
+        self._forget_cleared()
+
+    def _served(self, j: int) -> None:
+        """After instant j of the plan: its dropped BSMs recorded (as `enqueue` does), the last one heard."""
+        dropped = core.drops(self.state)
+        if len(dropped):
+            slots = self._plan_slots[dropped]
+            msg_ids, t_s = core.planned(self.state, slots)
+            for fs, msg_id, t in zip(slots.tolist(), msg_ids.tolist(), t_s.tolist(), strict=True):
+                frame = self.frames[fs].frame(msg_id, t, self.kind)
+                self.frames[fs] = None
+                self._free.append(fs)
+                self.tap.put(queue_drop(frame, self.channel_number, t))
+        if j + 1 == len(self._plan_first) - 1:
+            self._returned(core.PLAN_RETURN, j)
+
+    def _stopped(self, j: int) -> None:
+        """Instant j came after the World changed: its frame slots and the later ones freed, heard."""
+        for fs in self._plan_slots[self._plan_first[j] :].tolist():
+            self.frames[fs] = None
+            self._free.append(fs)
+        self._returned(core.PLAN_STOP, j)
+
     def advance(self, until: tuple) -> None:
         """Process the engine's events before `until` (a (t, priority, eid) key) up to the first frame's end,
-        passed on (Medium.out) at its time."""
+        passed on (Medium.out) at its time, or a plan's instant Python must see."""
         kernel = self.kernel
         ids = kernel._eid
-        slot = core.NEED_SLOTS
+        slot, short = core.NEED_SLOTS, False
         while slot == core.NEED_SLOTS:
+            if short:  # a plan's instant needs more free slots than _sync keeps
+                self._air.more_slots()
             self._sync()  # a free slot on the air
             slot, fs, t_s, ids.value, self.head = core.advance(self.state, *until, ids.value)
-        if slot != core.DONE:
+            short = True
+        if slot >= 0:
             kernel._now = t_s
             self._put(slot, fs)
-        elif self.journal_frames >= JOURNAL_FRAMES:
+        elif slot == core.PLAN_RETURN:
+            kernel._now = t_s
+            self._served(fs)
+        elif slot == core.PLAN_STOP:
+            kernel._now = t_s
+            self._stopped(fs)
+        if self.journal_frames >= JOURNAL_FRAMES:  # (a plan's instants may fill it with no return else)
             self._complete()
         self._forget_cleared()
 
@@ -219,6 +308,10 @@ class ChannelEngine:
         self._key = (devices.version, world.version, world.t_s, air.version, len(self.frames))
 
     def _resync(self) -> None:
+        world = self._world
+        if (world.version, world.t_s) != self._world_key:
+            self._world_key = (world.version, world.t_s)
+            self.ints[core.I_WORLD_STAMP] += 1
         channel, devices, sense = self.channel, self.medium.devices, self.sense
         n = devices.n
         channel.ensure_devices(n)

@@ -6,7 +6,9 @@ State (`EngineType`, one struct so that a call takes one argument for it): per (
 the backoff counter, the instant its AIFS counts from and a generation (an outdated expiry is skipped), a
 FIFO ring of queued frames; the backoff pools; the heap; and, bound from Python, the channel's air
 (desim.net.air), CCA rows, per-device arrays, model inputs and the listeners of the World step; the
-journal of quiet frames (their end needs no Python: ChannelEngine.enqueue says which). Every
+journal of quiet frames (their end needs no Python: ChannelEngine.enqueue says which); a plan of BSMs
+(`plan`: each instant an event of the engine's own, its frames enqueued there, as the BSM schedule's
+handler would, with message ids from the run's counter cell). Every
 step is EdcaMac's / Medium's in their order, with the same arithmetic and draws from the same streams
 (the MAC's for backoffs, the channel's for the models), so results are identical (desim.net.engine).
 Continuous access only (no IEEE 1609.4 alternating devices).
@@ -35,21 +37,25 @@ depends_on(
 
 SEND, DELIVER = int(Priority.SEND), int(Priority.DELIVER)
 """The kernel's priorities of an expiry and of a frame's end."""
-ACCESS, END = 0, 1
-"""Event kinds: a (device, function, generation) countdown reaches 0; the frame of an air slot ends."""
+ACCESS, END, PLANNED = 0, 1, 2
+"""Event kinds: a (device, function, generation) countdown reaches 0; the frame of an air slot ends; an
+instant of the plan comes (`plan`)."""
 NO_REF = -(2**62)
 """ref_us of a function that is not counting down (frozen, or no backoff pending)."""
 QUEUED, SENT, DROPPED = range(3)
 """What `enqueue` did with a frame."""
-DONE, NEED_SLOTS = -1, -2
-"""`advance` without an ended frame: nothing left before the bound; the air needs free slots first."""
+DONE, NEED_SLOTS, PLAN_RETURN, PLAN_STOP = -1, -2, -3, -4
+"""`advance` without an ended frame: nothing left before the bound; the air needs free slots first; a
+plan's instant was served and Python has something to do (its last one, or frames dropped at a full
+queue: `drops`); a plan's instant came after the World changed (not served)."""
 HEADER_BITS = float(SIGNAL_BITS)
 H_PRIORITY, H_EID, H_KIND, H_A, H_B, H_GEN = range(6)
 """Columns of the heap's integer part (its times are `ht`)."""
 # ints: the struct's integer scalars
 I_FIRST_BOUNDARY, I_QUEUE_LIMIT, I_TX_ID, I_LINKS, I_HEAP_N, I_CLEARED, I_OUT_OF_RANGE = range(7)
 I_PATHLOSS, I_SHADOWING, I_FADING, I_JOURNAL_FRAMES, I_JOURNAL_CANDIDATES = range(7, 12)
-N_INTS = 12
+I_PLAN_INSTANTS, I_PLAN_STAMP, I_WORLD_STAMP, I_DROPS = range(12, 16)
+N_INTS = 16
 # reals: the struct's float scalars
 R_TX_POWER, R_MAX_DURATION, R_AIR_UNTIL, R_RANGE, R_T0, R_FLOOR, R_SIGMA = range(7)
 N_REALS = 7
@@ -85,6 +91,10 @@ FIELDS = (
     "z0_m", "v", "half_a", "stop_s", "rows", "index", "row_of",
     # the journal of quiet frames (`_journal`); `seq` is one cell shared by a medium's engines
     "seq", "j_frames", "j_times", "j_cand", "j_outcome", "j_links",
+    # a plan (`plan`): per BSM (device, function, frame slot) and (payload bits, duration s), per instant
+    # its first BSM and time; the message id counter cell, the ids and times given per frame slot, and
+    # the BSMs of the last instant dropped at a full queue
+    "p_bsm", "p_f", "p_first", "p_t", "msg_next", "frame_msg", "frame_t", "drops",
 )  # fmt: skip
 structref.define_proxy(EngineState, EngineType, list(FIELDS))
 
@@ -111,6 +121,8 @@ def make(ints, reals, aifs_us, cw, mac_stream, pathloss_params, fading_bounds, f
         c1, c1, c1, z1, i1, i1, i1,
         seq, np.zeros((64, 3), np.int64), np.zeros((64, 2)), np.zeros(1024, np.int64),
         np.zeros(1024, np.int8), np.zeros((3, 1024)),
+        np.zeros((0, 3), np.int64), np.zeros((0, 2)), np.zeros(1, np.int64), z1, i1, np.zeros(0, np.int64),
+        np.zeros(0), np.zeros(0, np.int64),
     )  # fmt: skip
 
 
@@ -136,6 +148,9 @@ def grow(st, n_devices, n_frames):
         frame_f, quiet, cleared = np.zeros((n, 2)), np.zeros(n, np.bool_), np.zeros(n, np.int64)
         frame_f[:k], quiet[:k], cleared[:k] = st.frame_f, st.quiet, st.cleared
         st.frame_f, st.quiet, st.cleared = frame_f, quiet, cleared
+        frame_msg, frame_t = np.zeros(n, np.int64), np.zeros(n)
+        frame_msg[:k], frame_t[:k] = st.frame_msg, st.frame_t
+        st.frame_msg, st.frame_t = frame_msg, frame_t
 
 
 @numba.njit(cache=True)
@@ -518,8 +533,15 @@ def enqueue(st, d, f, fs, payload_bits, duration_s, quiet, now, eid):
     sent at once if the function has no backoff pending and the device sensed the medium idle for AIFS;
     else queued, with a new countdown if none was pending. Returns (QUEUED / SENT / DROPPED, the next eid,
     the next event's (t, priority, eid))."""
+    code, eid = _enqueue(st, d, f, fs, payload_bits, duration_s, quiet, now, eid)
+    return code, eid, head(st)
+
+
+@numba.njit(cache=True)
+def _enqueue(st, d, f, fs, payload_bits, duration_s, quiet, now, eid):
+    """`enqueue` without the next event: (QUEUED / SENT / DROPPED, the next eid)."""
     if st.queued[d] >= st.ints[I_QUEUE_LIMIT]:
-        return DROPPED, eid, head(st)
+        return DROPPED, eid
     st.frame_f[fs, 0], st.frame_f[fs, 1], st.quiet[fs] = payload_bits, duration_s, quiet
     st.queue[d, f, (st.q_head[d, f] + st.q_len[d, f]) % st.queue.shape[2]] = fs
     st.q_len[d, f] += 1
@@ -534,15 +556,71 @@ def enqueue(st, d, f, fs, payload_bits, duration_s, quiet, now, eid):
         else:
             _draw(st, d, f)
             eid = _count_sensed(st, d, f, _us(now) - st.aifs_us[f], now, eid)
-    return code, eid, head(st)
+    return code, eid
+
+
+@numba.njit(cache=True)
+def plan(st, p_bsm, p_f, p_first, p_t, msg_next, now, eid, serve_first):
+    """Take a plan of quiet BSMs (per BSM: device, function, frame slot; payload bits, duration s; per
+    instant: its first BSM (one more: the end) and time, from now on) and schedule its first instant as
+    Kernel.at(time, SEND) at `now` would, with the next eid; with `serve_first` (it is due now) serve it
+    at once instead. `msg_next`: the run's (1,) message id counter. The World as bound now is the plan's
+    (I_WORLD_STAMP, kept by Python). Returns (the next eid, the next event's (t, priority, eid))."""
+    st.p_bsm, st.p_f, st.p_first, st.p_t, st.msg_next = p_bsm, p_f, p_first, p_t, msg_next
+    st.ints[I_PLAN_INSTANTS], st.ints[I_PLAN_STAMP] = len(p_t), st.ints[I_WORLD_STAMP]
+    if serve_first:
+        eid = _serve(st, 0, now, eid)
+    else:
+        _push(st, now, p_t[0], SEND, eid, PLANNED, 0, 0, 0)
+        eid += 1
+    return eid, head(st)
+
+
+@numba.njit(cache=True)
+def _serve(st, j, now, eid):
+    """Instant j of the plan: each of its BSMs takes the next message id and is enqueued (quiet), as the
+    BSM schedule's handler does in row order; those dropped at a full queue listed in `drops`. Then the
+    next instant is scheduled (its eid taken after this instant's, as the schedule's next wait is)."""
+    a, b = st.p_first[j], st.p_first[j + 1]
+    if len(st.drops) < b - a:
+        st.drops = np.zeros(b - a, np.int64)
+    n_drops = 0
+    for i in range(a, b):
+        d, f, fs = st.p_bsm[i, 0], st.p_bsm[i, 1], st.p_bsm[i, 2]
+        st.frame_msg[fs], st.frame_t[fs] = st.msg_next[0], now
+        st.msg_next[0] += 1
+        code, eid = _enqueue(st, d, f, fs, st.p_f[i, 0], st.p_f[i, 1], True, now, eid)
+        if code == DROPPED:
+            st.drops[n_drops] = i
+            n_drops += 1
+    st.ints[I_DROPS] = n_drops
+    if j + 1 < st.ints[I_PLAN_INSTANTS]:
+        _push(st, now, st.p_t[j + 1], SEND, eid, PLANNED, j + 1, 0, 0)
+        eid += 1
+    return eid
+
+
+@numba.njit(cache=True)
+def planned(st, fs):
+    """The message ids and enqueue times a plan's instants gave the frame slots fs."""
+    return st.frame_msg[fs], st.frame_t[fs]
+
+
+@numba.njit(cache=True)
+def drops(st):
+    """The plan's BSMs dropped at a full queue at the last instant served (then forgotten)."""
+    out = st.drops[: st.ints[I_DROPS]].copy()
+    st.ints[I_DROPS] = 0
+    return out
 
 
 @numba.njit(cache=True)
 def advance(st, until_t, until_priority, until_eid, eid):
     """Process the engine's events before (until_t, until_priority, until_eid) in order, returning after a
-    frame's end that is not quiet (a quiet one goes to the journal). Returns (its air slot, or DONE /
-    NEED_SLOTS (the air has no free slot: add some and call again), its frame slot, its time, the next eid,
-    the next event's (t, priority, eid))."""
+    frame's end that is not quiet (a quiet one goes to the journal) or a plan's instant Python must see.
+    Returns (its air slot, or DONE / NEED_SLOTS (the air has too few free slots: add some and call again)
+    / PLAN_RETURN / PLAN_STOP, its frame slot (the plan's instant), its time, the next eid, the next
+    event's (t, priority, eid))."""
     while st.ints[I_HEAP_N]:
         t, p, e = st.ht[0], st.hi[0, H_PRIORITY], st.hi[0, H_EID]
         if t > until_t or (t == until_t and (p > until_priority or (p == until_priority and e >= until_eid))):
@@ -550,10 +628,21 @@ def advance(st, until_t, until_priority, until_eid, eid):
         kind = st.hi[0, H_KIND]
         if kind == ACCESS and st.air_meta[1] == 0:
             return NEED_SLOTS, -1, t, eid, head(st)
+        if kind == PLANNED:  # each BSM of the instant may go on the air at once
+            j = st.hi[0, H_A]
+            if st.air_meta[1] < st.p_first[j + 1] - st.p_first[j]:
+                return NEED_SLOTS, -1, t, eid, head(st)
         last = _pop(st)
         a, b, gen = st.hi[last, H_A], st.hi[last, H_B], st.hi[last, H_GEN]
         if kind == ACCESS:
             eid = _expire(st, a, b, gen, t, eid)
+            continue
+        if kind == PLANNED:
+            if st.ints[I_WORLD_STAMP] != st.ints[I_PLAN_STAMP]:
+                return PLAN_STOP, a, t, eid, head(st)
+            eid = _serve(st, a, t, eid)
+            if st.ints[I_DROPS] or a + 1 == st.ints[I_PLAN_INSTANTS]:
+                return PLAN_RETURN, a, t, eid, head(st)
             continue
         eid = _end(st, a, b, t, eid)
         if st.quiet[b]:

@@ -1,12 +1,14 @@
 """BSMs encoded ahead for a whole schedule plan (BsmSender.on_plan) are the bytes the sender would encode
 at each BSM's instant: with SUMO steps shorter than the BSM period too, where SUMO moves the vehicles on
-between the plan and its later instants."""
+between the plan and its later instants (the schedule's own path: the engine's plans declined, as
+tests/integration/test_planned_bsms.py compares those with it)."""
 
 import pytest
 
 from desim.config import load_scenario
 from desim.experiment.run import run_one
 from desim.net.senders import bsm
+from desim.net.senders.planned_bsm import PlannedBsms
 
 
 def sent_bsms(tmp_path, monkeypatch, name: str, step_s: float, planned: bool) -> list[tuple[int, bytes]]:
@@ -18,6 +20,7 @@ def sent_bsms(tmp_path, monkeypatch, name: str, step_s: float, planned: bool) ->
         return real(message, *args)
 
     monkeypatch.setattr(bsm, "Outgoing", recording)
+    monkeypatch.setattr(PlannedBsms, "engine", lambda self: None)
     if not planned:
         monkeypatch.setattr(bsm.BsmSender, "_planned_payload", lambda *args: None)
     overrides = [

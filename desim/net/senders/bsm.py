@@ -84,6 +84,14 @@ class BsmSender:
         if self.simulated is not None:
             self.simulated.on_schedule(now_s, rows[w.role[rows] == int(Role.AV)])
 
+    def planned_now(self) -> bool:
+        """Whether the current plan was made at the World's current step (its positions hold)."""
+        return self.kit.world.t_s == self._planned_at_s
+
+    def planned(self, row: int) -> bytes:
+        """The payload the current plan encoded for the row."""
+        return self._planned[row][2]
+
     def _planned_payload(self, row: int, now_s: float, count: int) -> bytes | None:
         planned = self._planned.get(row)
         stale = self.kit.world.t_s != self._planned_at_s  # a SUMO step since: positions have moved on

@@ -1,7 +1,8 @@
 """What the senders share: run-wide message ids and J2735 msgCnt per sender, and their collaborators."""
 
-import itertools
 from dataclasses import dataclass
+
+import numpy as np
 
 from desim.messages.units import MSG_COUNT_MODULUS
 from desim.net.codec import Codec
@@ -13,11 +14,15 @@ class Numbering:
     """Run-wide message ids (one per generation, shared by its copies) and msgCnt per sender name."""
 
     def __init__(self):
-        self._ids = itertools.count()
+        self.next_ids = np.zeros(1, np.int64)
+        """The next message id, a (1,) cell: a channel engine serving a plan of BSMs takes ids from it too
+        (desim.net.senders.planned_bsm)."""
         self._count: dict[str, int] = {}
 
     def next_id(self) -> int:
-        return next(self._ids)
+        msg_id = int(self.next_ids[0])
+        self.next_ids[0] = msg_id + 1
+        return msg_id
 
     def peek_count(self, sender: str) -> int:
         """The DE_MsgCount `next_count(sender)` will give."""
