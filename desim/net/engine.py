@@ -205,16 +205,12 @@ class ChannelEngine:
             ]
         ).reshape(-1, 2)
         self._sync()
-        while serve_first and self._air.meta[1] < first[1] - first[0]:  # each may go on the air at once
-            self._air.more_slots()
-            self._sync()
         ids = self.kernel._eid
         ids.value, self.head = core.plan(
             self.state, p_bsm, p_f, first, times_s, msg_ids, self.kernel.now, ids.value, serve_first
         )
-        if serve_first:
-            self._served(0)
-        self._forget_cleared()
+        if serve_first:  # served now, by a call bounded before every event left at this instant
+            self.advance((self.kernel.now, -1, 0))
 
     def _served(self, j: int) -> None:
         """After instant j of the plan: its dropped BSMs recorded (as `enqueue` does), the last one heard."""

@@ -54,8 +54,8 @@ H_PRIORITY, H_EID, H_KIND, H_A, H_B, H_GEN = range(6)
 # ints: the struct's integer scalars
 I_FIRST_BOUNDARY, I_QUEUE_LIMIT, I_TX_ID, I_LINKS, I_HEAP_N, I_CLEARED, I_OUT_OF_RANGE = range(7)
 I_PATHLOSS, I_SHADOWING, I_FADING, I_JOURNAL_FRAMES, I_JOURNAL_CANDIDATES = range(7, 12)
-I_PLAN_INSTANTS, I_PLAN_STAMP, I_WORLD_STAMP, I_DROPS = range(12, 16)
-N_INTS = 16
+I_PLAN_INSTANTS, I_PLAN_STAMP, I_WORLD_STAMP, I_DROPS, I_SERVE_NOW = range(12, 17)
+N_INTS = 17
 # reals: the struct's float scalars
 R_TX_POWER, R_MAX_DURATION, R_AIR_UNTIL, R_RANGE, R_T0, R_FLOOR, R_SIGMA = range(7)
 N_REALS = 7
@@ -563,14 +563,14 @@ def _enqueue(st, d, f, fs, payload_bits, duration_s, quiet, now, eid):
 def plan(st, p_bsm, p_f, p_first, p_t, msg_next, now, eid, serve_first):
     """Take a plan of quiet BSMs (per BSM: device, function, frame slot; payload bits, duration s; per
     instant: its first BSM (one more: the end) and time, from now on) and schedule its first instant as
-    Kernel.at(time, SEND) at `now` would, with the next eid; with `serve_first` (it is due now) serve it
-    at once instead. `msg_next`: the run's (1,) message id counter. The World as bound now is the plan's
-    (I_WORLD_STAMP, kept by Python). Returns (the next eid, the next event's (t, priority, eid))."""
+    Kernel.at(time, SEND) at `now` would, with the next eid; with `serve_first` (it is due now) the next
+    `advance` serves it at once instead (the caller's, bounded by now). `msg_next`: the run's (1,) message
+    id counter. The World as bound now is the plan's (I_WORLD_STAMP, kept by Python). Returns (the next
+    eid, the next event's (t, priority, eid))."""
     st.p_bsm, st.p_f, st.p_first, st.p_t, st.msg_next = p_bsm, p_f, p_first, p_t, msg_next
     st.ints[I_PLAN_INSTANTS], st.ints[I_PLAN_STAMP] = len(p_t), st.ints[I_WORLD_STAMP]
-    if serve_first:
-        eid = _serve(st, 0, now, eid)
-    else:
+    st.ints[I_SERVE_NOW] = serve_first
+    if not serve_first:
         _push(st, now, p_t[0], SEND, eid, PLANNED, 0, 0, 0)
         eid += 1
     return eid, head(st)
@@ -621,6 +621,13 @@ def advance(st, until_t, until_priority, until_eid, eid):
     Returns (its air slot, or DONE / NEED_SLOTS (the air has too few free slots: add some and call again)
     / PLAN_RETURN / PLAN_STOP, its frame slot (the plan's instant), its time, the next eid, the next
     event's (t, priority, eid))."""
+    if st.ints[I_SERVE_NOW]:  # a plan's first instant, due at until_t (`plan`)
+        if st.air_meta[1] < st.p_first[1] - st.p_first[0]:
+            return NEED_SLOTS, -1, until_t, eid, head(st)
+        st.ints[I_SERVE_NOW] = 0
+        eid = _serve(st, 0, until_t, eid)
+        if st.ints[I_DROPS] or st.ints[I_PLAN_INSTANTS] == 1:
+            return PLAN_RETURN, 0, until_t, eid, head(st)
     while st.ints[I_HEAP_N]:
         t, p, e = st.ht[0], st.hi[0, H_PRIORITY], st.hi[0, H_EID]
         if t > until_t or (t == until_t and (p > until_priority or (p == until_priority and e >= until_eid))):
