@@ -1,9 +1,9 @@
 """A benchmark of this checkout against a baseline checkout, run alternately in the same session.
 
 Runs `command` (a benchmark script and its arguments, printing JSON objects: this checkout's script for
-both, so that only desim differs) `--rounds` times with each source tree first on PYTHONPATH,
-alternating baseline and this one, and prints per
-round and as medians the numeric keys asked for (default run_cpu_s), and this one's median over the
+both, so that only desim differs; run in each tree's folder) `--rounds` times with each source tree first
+on PYTHONPATH, alternating baseline and this one, and prints per round and as medians the numeric keys
+asked for (default run_cpu_s; of several objects with a key, the last), and this one's median over the
 baseline's. On a shared VM the same run varies by up to 10 %: alternate rounds and read medians, and
 take a difference below that as no measured change (our practice, issue 13 notes). The baseline is
 any other checkout, e.g. `git worktree add ../base <commit>` (its numba cache is its own).
@@ -27,8 +27,9 @@ def measure(tree: Path, command: list[str], keys: list[str]) -> dict[str, float]
     """The keys' values in the JSON objects `command` prints, run with `tree` first on PYTHONPATH (the
     last object holding a key wins)."""
     env = {**os.environ, "PYTHONPATH": str(tree)}
-    out = subprocess.run(
-        [sys.executable, *command], env=env, cwd=HERE, check=True, capture_output=True, text=True
+    script = str(Path(command[0]).resolve())
+    out = subprocess.run(  # in the tree: a `python -m desim...` child finds the tree's desim first too
+        [sys.executable, script, *command[1:]], env=env, cwd=tree, check=True, capture_output=True, text=True
     ).stdout
     values, decoder, at = {}, json.JSONDecoder(), 0
     while (start := out.find("{", at)) >= 0:
