@@ -81,31 +81,32 @@ def test_planned_bsms_give_the_same_run(tmp_path, monkeypatch, scenario, overrid
     assert planned == python
 
 
-def test_planned_bsms_stopped_by_sumo_steps_and_sharing_instants_give_the_same_run(tmp_path, monkeypatch):
+@pytest.mark.parametrize(
+    ("overrides", "seen", "at_least"),
+    [
+        (["simulation.step_length_s=0.05", "schedules.phase_resolution_s=0.001"], "stopped", 10),
+        (
+            [
+                "roles.connected_share=0.7",
+                "radio.cch.rate_mbps=3",
+                "radio.cch.queue_limit=1",
+                "radio.security='certificate'",
+                "radio.certificate_bytes=2000",
+            ],
+            "dropped",
+            1,
+        ),
+    ],
+    ids=["sumo_steps_and_shared_instants", "queue_drops"],
+)
+def test_planned_bsms_stopped_or_dropped_give_the_same_run(tmp_path, monkeypatch, overrides, seen, at_least):
     """SUMO stepping twice per BSM period (a plan's instants after a step are served by the schedule
-    itself) and phases on a 1 ms grid (instants of several BSMs; BSM and superframe instants at the same
-    time and priority, ordered by their eids)."""
-    overrides = [
-        "simulation.duration_s=2",
-        "simulation.step_length_s=0.05",
-        "schedules.phase_resolution_s=0.001",
-    ]
-    counts, planned, python = _planned_and_not(tmp_path, monkeypatch, DENSE, overrides)
-    assert counts["planned"] > 1000 and counts["stopped"] > 10
-    assert planned == python
-
-
-def test_planned_bsms_dropped_at_full_queues_give_the_same_run(tmp_path, monkeypatch):
-    """A channel so loaded (3 Mb/s, 2 kB certificates, every vehicle sending, a queue of one) that BSMs
-    are dropped at full queues inside the engine (recorded as the schedule's path records them)."""
-    overrides = [
-        "simulation.duration_s=2",
-        "roles.connected_share=0.7",
-        "radio.cch.rate_mbps=3",
-        "radio.cch.queue_limit=1",
-        "radio.security='certificate'",
-        "radio.certificate_bytes=2000",
-    ]
-    counts, planned, python = _planned_and_not(tmp_path, monkeypatch, DENSE, overrides)
-    assert counts["planned"] > 1000 and counts["dropped"] > 0
+    itself) with phases on a 1 ms grid (instants of several BSMs; BSM and superframe instants at the same
+    time and priority, ordered by their eids); and a channel so loaded (3 Mb/s, 2 kB certificates, every
+    vehicle sending, a queue of one) that BSMs are dropped at full queues inside the engine (recorded as
+    the schedule's path records them)."""
+    counts, planned, python = _planned_and_not(
+        tmp_path, monkeypatch, DENSE, ["simulation.duration_s=2", *overrides]
+    )
+    assert counts["planned"] > 1000 and counts[seen] >= at_least
     assert planned == python
