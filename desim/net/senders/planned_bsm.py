@@ -28,13 +28,8 @@ class PlannedBsms:
     def __init__(self, *, kernel, schedule, sender, router, dsrc):
         """`schedule`: the BSM PeriodicSchedule; `sender`: its BsmSender (whose `on_plan` encoded the plan);
         `router`, `dsrc`: the Router and the DsrcPath the sender's BSMs go through."""
-        self.kernel, self.schedule, self.sender, self.router, self.dsrc = (
-            kernel,
-            schedule,
-            sender,
-            router,
-            dsrc,
-        )
+        self.kernel, self.schedule, self.sender = kernel, schedule, sender
+        self.router, self.dsrc = router, dsrc
         self._vehicles: list[str] = []
         self._first = np.zeros(1, np.int64)
         self._counted = 0
