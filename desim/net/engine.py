@@ -158,9 +158,7 @@ class ChannelEngine:
             msg_ids, t_s = core.planned(self.state, slots[planned, 0])
             for k, msg_id, t in zip(planned, msg_ids.tolist(), t_s.tolist(), strict=True):
                 frames[k] = frames[k].frame(msg_id, t, self.kind)
-        for i in fs:
-            self.frames[i] = None
-        self._free.extend(fs)
+        self._release(fs)
         return Journal(frames, self.channel_number, slots[:, 1], slots[:, 2], times, cand, outcome, links)
 
     @property
@@ -173,16 +171,30 @@ class ChannelEngine:
         fs = self._frame_slot(frame)
         self._sync()
         now, ids = self.kernel.now, self.kernel._eid
+        bits, airtime_s = self._bits_and_airtime(frame.mpdu_bytes)
         code, ids.value, self.head = core.enqueue(
-            self.state, frame.device, self.function_of[frame.ac], fs,
-            float(8 * frame.mpdu_bytes + SERVICE_BITS + TAIL_BITS), self.airtimes.of(frame.mpdu_bytes),
+            self.state, frame.device, self.function_of[frame.ac], fs, bits, airtime_s,
             self._quiet is not None and self._quiet(frame.message.cls), now, ids.value,
         )  # fmt: skip
         if code == core.DROPPED:
-            self.frames[fs] = None
-            self._free.append(fs)
-            self.tap.put(queue_drop(frame, self.channel_number, now))
+            self._dropped(fs, frame, now)
         self._forget_cleared()
+
+    def _bits_and_airtime(self, mpdu_bytes: int) -> tuple[float, float]:
+        """A frame's bits after its SIGNAL field (SERVICE, MPDU, tail) and its airtime at the channel's
+        rate."""
+        return float(8 * mpdu_bytes + SERVICE_BITS + TAIL_BITS), self.airtimes.of(mpdu_bytes)
+
+    def _dropped(self, fs: int, frame: Frame, t_s: float) -> None:
+        """A frame dropped at a full queue: its slot freed, its Transmitted record to the tap."""
+        self._release([fs])
+        self.tap.put(queue_drop(frame, self.channel_number, t_s))
+
+    def _release(self, slots) -> None:
+        """Free frame slots (their frames ended, were dropped or given up)."""
+        for fs in slots:
+            self.frames[fs] = None
+        self._free.extend(slots)
 
     def plan(self, bsms: list[PlannedFrame], first: np.ndarray, times_s: np.ndarray, msg_ids: np.ndarray,
              serve_first: bool, returned: Callable[[int, int], None]) -> None:  # fmt: skip
@@ -198,12 +210,7 @@ class ChannelEngine:
             np.fromiter((self.function_of[b.ac] for b in bsms), np.int64, len(bsms)),
             slots,
         ))  # fmt: skip
-        p_f = np.array(
-            [
-                (float(8 * b.mpdu_bytes + SERVICE_BITS + TAIL_BITS), self.airtimes.of(b.mpdu_bytes))
-                for b in bsms
-            ]
-        ).reshape(-1, 2)
+        p_f = np.array([self._bits_and_airtime(b.mpdu_bytes) for b in bsms]).reshape(-1, 2)
         self._sync()
         ids = self.kernel._eid
         ids.value, self.head = core.plan(
@@ -219,18 +226,13 @@ class ChannelEngine:
             slots = self._plan_slots[dropped]
             msg_ids, t_s = core.planned(self.state, slots)
             for fs, msg_id, t in zip(slots.tolist(), msg_ids.tolist(), t_s.tolist(), strict=True):
-                frame = self.frames[fs].frame(msg_id, t, self.kind)
-                self.frames[fs] = None
-                self._free.append(fs)
-                self.tap.put(queue_drop(frame, self.channel_number, t))
+                self._dropped(fs, self.frames[fs].frame(msg_id, t, self.kind), t)
         if j + 1 == len(self._plan_first) - 1:
             self._returned(core.PLAN_RETURN, j)
 
     def _stopped(self, j: int) -> None:
         """Instant j came after the World changed: its frame slots and the later ones freed, heard."""
-        for fs in self._plan_slots[self._plan_first[j] :].tolist():
-            self.frames[fs] = None
-            self._free.append(fs)
+        self._release(self._plan_slots[self._plan_first[j] :].tolist())
         self._returned(core.PLAN_STOP, j)
 
     def advance(self, until: tuple) -> None:
@@ -262,8 +264,7 @@ class ChannelEngine:
         """The ended frame in `slot` as Aired (Medium._end's record), its frame slot freed."""
         air = self.channel.air
         frame = self.frames[fs]
-        self.frames[fs] = None
-        self._free.append(fs)
+        self._release([fs])
         n = air.ids[slot, 2]
         t_start_s, t_end_s = air.times[slot].tolist()
         links = air.links[slot, :, :n].copy()
@@ -288,9 +289,7 @@ class ChannelEngine:
     def _forget_cleared(self) -> None:
         """Free the frame slots of a departed device's queues (engine_core._expire)."""
         if self.ints[core.I_CLEARED]:
-            for fs in core.cleared(self.state).tolist():
-                self.frames[fs] = None
-                self._free.append(fs)
+            self._release(core.cleared(self.state).tolist())
 
     def _sync(self) -> None:
         """Give the engine room for every device and frame slot, a free slot on the air, the arrays Python
