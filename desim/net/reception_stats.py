@@ -75,6 +75,14 @@ class ReceptionCounts:
             counts = self.counts[key] = np.zeros((DISTANCE_BINS + 1) * len(OUTCOMES), dtype=np.int64)
         _bin_receptions(counts, np.asarray(distance_m, dtype=float), outcome, DISTANCE_BIN_M, DISTANCE_BINS)
 
+    def add_counts(self, key: StreamKey, counts: np.ndarray) -> None:
+        """Add counts already binned as `counts` holds them (desim.net.tap_dsrc.Tally)."""
+        held = self.counts.get(key)
+        if held is None:
+            self.counts[key] = counts.copy()
+        else:
+            held += counts
+
     def write(self, table) -> None:
         """The non-zero counts as rows of `table` (RECEPTION_COUNTS_SCHEMA)."""
         n_out = len(OUTCOMES)
@@ -124,6 +132,14 @@ class LatencyHistograms:
             counts = self.counts[(key, hop)] = np.zeros(len(LATENCY_EDGES_S), dtype=np.int64)
         counts[bisect_right(_EDGES_S, max(latency_s, 0.0)) - 1] += 1
 
+    def add_counts(self, key: StreamKey, hop: str, counts: np.ndarray) -> None:
+        """Add latencies already binned (per LATENCY_EDGES_S bin, at least one; desim.net.tap_dsrc.Tally)."""
+        held = self.counts.get((key, hop))
+        if held is None:
+            self.counts[(key, hop)] = counts.copy()
+        else:
+            held += counts
+
     def quantile_s(self, keys: list[tuple[StreamKey, str]], q: float) -> float | None:
         """The q-quantile of the pooled histograms of `keys`, linear within its bin; None if empty."""
         return histogram_quantile_s([self.counts[k] for k in keys if k in self.counts], q)
@@ -164,36 +180,49 @@ def _extend_key(table, key: StreamKey, **columns) -> None:
 
 
 @numba.njit(cache=True)
+def distance_row(d, bin_m, n_bins):
+    """The distance bin of a reception: floor(d / bin_m) of max(d, 0), the last bin open, a non-finite
+    distance in row n_bins."""
+    if np.isfinite(d):
+        return int(min(np.floor(max(d, 0.0) / bin_m), n_bins - 1))
+    return n_bins
+
+
+@numba.njit(cache=True)
 def _bin_receptions(counts, distance_m, outcome, bin_m, n_bins):
-    """Count each reception in its (distance bin, outcome) cell of the flat `counts`: bin floor(d / bin_m)
-    of max(d, 0), the last bin open, non-finite distances in row n_bins."""
+    """Count each reception in its (distance bin, outcome) cell of the flat `counts` (`distance_row`)."""
     n_out = len(counts) // (n_bins + 1)
     for i in range(len(distance_m)):
-        d = distance_m[i]
-        row = n_bins
-        if np.isfinite(d):
-            row = int(min(np.floor(max(d, 0.0) / bin_m), n_bins - 1))
-        counts[row * n_out + outcome[i]] += 1
+        counts[distance_row(distance_m[i], bin_m, n_bins) * n_out + outcome[i]] += 1
+
+
+@numba.njit(cache=True)
+def latency_bin(v, edges_s):
+    """The bin of a latency v ([edges_s[i], edges_s[i + 1]), negative ones in the first), -1 if not finite:
+    the one np.searchsorted(edges_s, v, "right") - 1 gives, found from its log-spaced guess
+    (LATENCY_EDGES_S: bin 1 + floor(BINS_PER_DECADE log10(v / MIN_LATENCY_S))) moved to the edges that hold
+    v (2.7x faster than a bisection per value)."""
+    if not np.isfinite(v):
+        return -1
+    last = len(edges_s) - 1
+    v = max(v, 0.0)
+    i = 0
+    if v >= MIN_LATENCY_S:
+        i = min(int(np.log10(v / MIN_LATENCY_S) * BINS_PER_DECADE) + 1, last)
+    while i < last and edges_s[i + 1] <= v:
+        i += 1
+    while i > 0 and edges_s[i] > v:
+        i -= 1
+    return i
 
 
 @numba.njit(cache=True)
 def _bin_latencies(counts, latency_s, edges_s):
-    """Count the finite latencies in their bins ([edges_s[i], edges_s[i + 1]), negative ones in the first);
-    returns how many were counted. The bin is the one np.searchsorted(edges_s, v, "right") - 1 gives, found
-    from its log-spaced guess (LATENCY_EDGES_S: bin 1 + floor(BINS_PER_DECADE log10(v / MIN_LATENCY_S)))
-    moved to the edges that hold v (2.7x faster than a bisection per value)."""
-    n, last = 0, len(edges_s) - 1
+    """Count the finite latencies in their bins (`latency_bin`); returns how many were counted."""
+    n = 0
     for v in latency_s:
-        if not np.isfinite(v):
-            continue
-        v = max(v, 0.0)
-        i = 0
-        if v >= MIN_LATENCY_S:
-            i = min(int(np.log10(v / MIN_LATENCY_S) * BINS_PER_DECADE) + 1, last)
-        while i < last and edges_s[i + 1] <= v:
-            i += 1
-        while i > 0 and edges_s[i] > v:
-            i -= 1
-        counts[i] += 1
-        n += 1
+        i = latency_bin(v, edges_s)
+        if i >= 0:
+            counts[i] += 1
+            n += 1
     return n

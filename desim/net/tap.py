@@ -37,7 +37,7 @@ from desim.net.reception_stats import (
     ReceptionCounts,
 )
 from desim.net.record_level import RecordLevel
-from desim.net.tap_dsrc import DsrcRun
+from desim.net.tap_dsrc import HOPS, DsrcRun
 from desim.net.tap_rows import Vocabulary, latency_rows, message_rows
 
 MESSAGES_SCHEMA = {
@@ -149,23 +149,34 @@ class RecordingTap:
         return self.level.keeps_all([f.message.msg_id for f in frames])
 
     def _dsrc_run(self, run: DsrcRun) -> None:
-        """Count and write a run of ended DSRC frames by array operations over them (desim.net.tap_dsrc)."""
+        """Count and write a run of ended DSRC frames: its counts in one compiled pass (DsrcRun.tally, per
+        stream), its rows by array operations (desim.net.tap_dsrc)."""
         for m, relay in zip(run.messages, run.relays, strict=True):
             if not relay:
                 self.tx[(kind_of(m), "dsrc")] += 1
-        for stream, hops in run.hop_values().items():
-            for hop, values in hops.items():
-                self.histograms.add(stream, hop, values)
-        counted = np.flatnonzero(run.n_candidates)
-        if len(counted):
-            self._count(
-                [run.streams[i] for i in counted.tolist()],
-                run.n_candidates[counted],
-                run.outcome,
-                run.t_gen_s[counted],
-                run.arrival_s,
-                run.distance_m,
-            )
+        streams: dict[tuple, int] = {}
+        group = np.fromiter(
+            (streams.setdefault(s, len(streams)) for s in run.streams), np.int64, len(run.streams)
+        )
+        t = run.tally(group, len(streams), self.pdr_range_m)
+        self.outcome_counts += t.outcomes
+        for stream, g in streams.items():
+            for h, hop in enumerate(HOPS):
+                if t.hops_n[g, h]:
+                    self.histograms.add_counts(stream, hop, t.hops[g, h])
+            candidates, delivered, delivered_in_range, in_range = t.receptions[g].tolist()
+            if not candidates:
+                continue
+            self.reception_counts.add_counts(stream, t.reception_counts[g])
+            cls, simulated, _, _, relay = stream
+            if relay:
+                continue
+            key = ("simulated_bsm" if simulated else cls, "dsrc")
+            self.rx_candidates[key] += candidates
+            self.rx_delivered[key] += delivered
+            self._keep_latencies(key, t.latency_s if len(streams) == 1 else t.latency_s[t.latency_group == g])
+            self.pdr_counts[key][0] += delivered_in_range
+            self.pdr_counts[key][1] += in_range
         self.messages.extend(**run.message_rows(self._vocabulary))
         self.latency.extend(**run.latency_rows(self._vocabulary))
 

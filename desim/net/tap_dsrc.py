@@ -4,32 +4,69 @@ A DsrcFrame stands for a Transmitted, a Receptions and two Hops (desim.net.batch
 are those tap_rows would build from them, in the same order (a frame's transmission row, then its
 reception rows if the record level keeps them; its access and airtime hops, then its receivers'
 propagation and host hops if kept). The run reads each frame's scalars in one pass and concatenates its
-per-candidate arrays once; every column is then one array operation over the whole run (a frame's rows
-placed by masks and offsets), not numpy calls per frame.
+per-candidate arrays once. Its counts and online aggregates are one compiled pass over every candidate
+(`DsrcRun.tally`), which also lists the kept frames' candidates; the rows are then array operations over
+those only (a frame's rows placed by masks and offsets), not numpy calls per frame.
 """
 
+from typing import NamedTuple
+
+import numba
 import numpy as np
 
 from desim.net.batches import DsrcFrame, DsrcFrames
-from desim.net.frames import DELIVERED, Frame
+from desim.net.frames import DELIVERED, OUTCOMES, Frame
+from desim.net.reception_stats import (
+    DISTANCE_BIN_M,
+    DISTANCE_BINS,
+    END_TO_END,
+    LATENCY_EDGES_S,
+    distance_row,
+    latency_bin,
+)
 from desim.net.tap_rows import Vocabulary, nullable
+from desim.numba_cache import depends_on
 from desim.recorder import Coded
 
+depends_on(__file__, __file__.replace("tap_dsrc", "reception_stats"))
+
 _FLOAT_COLUMNS = ("t_arrival_s", "distance_m", "rx_power_dbm", "sinr_db", "latency_s")
+HOPS = ("access", "airtime", "propagation", "host", END_TO_END)
+"""The latency histograms' hops of a DSRC frame, in `Tally.hops` order."""
+ACCESS, AIRTIME, PROPAGATION, HOST, E2E = range(len(HOPS))
 
 
 def _joined(parts: list[np.ndarray], dtype) -> np.ndarray:
     return np.concatenate(parts) if parts else np.zeros(0, dtype)
 
 
+class Tally(NamedTuple):
+    """A run's counts per group of frames (G groups, D delivered receptions, K kept candidates)."""
+
+    reception_counts: np.ndarray
+    """(G, (DISTANCE_BINS + 1) x len(OUTCOMES)) candidates per distance bin and outcome
+    (desim.net.reception_stats.ReceptionCounts)."""
+    hops: np.ndarray
+    """(G, len(HOPS), len(LATENCY_EDGES_S)) latencies per bin."""
+    hops_n: np.ndarray
+    """(G, len(HOPS)) finite latencies counted."""
+    receptions: np.ndarray
+    """(G, 4): candidates, delivered, delivered within the PDR range, candidates within it."""
+    outcomes: np.ndarray
+    """(len(OUTCOMES),) candidates per outcome."""
+    latency_s: np.ndarray
+    """(D,) generation to host of each delivered reception, in order."""
+    latency_group: np.ndarray
+    """(D,) its group."""
+
+
 class DsrcRun:
     """Consecutive ended DSRC frames and, per frame, whether the record level keeps its per-receiver rows
     (`of_records`: from DsrcFrame and DsrcFrames records).
 
-    Per frame (F): messages, streams, n_candidates, n_delivered, the times; per candidate (C, frames in
-    order): frame index, outcome, arrival at the host where accepted (else the frame's end there),
-    distance, and for the kept frames' candidates their device, power and SINR; per accepted
-    reception: host latency."""
+    Per frame (F): messages, streams, n_candidates, the times; per candidate (C, frames in order):
+    outcome, the frame's end there, distance, device, power and SINR; per accepted reception: host
+    latency. `tally` counts them and lists the kept frames' candidates, which the rows read."""
 
     def __init__(self, frames: list[Frame], relays: list[str], channel, times, per_candidate, keep, ids):
         """`times`: (t_start_s, t_end_s) per frame; `per_candidate`: (n_candidates, outcome, end_s,
@@ -50,25 +87,27 @@ class DsrcRun:
         n_cand, outcome, end_s, distance_m, candidates, rx_power_dbm, sinr_db, host_s = per_candidate
         self.n_candidates = np.asarray(n_cand, np.int64)
         self.access_s, self.airtime_s = self.t_start_s - t_enqueue_s, self.t_end_s - self.t_start_s
-        self.frame_of = np.repeat(np.arange(len(frames)), self.n_candidates)
-        self.kept = keep[self.frame_of]
-        """Per candidate: its frame's per-receiver rows are kept."""
         self.outcome, self.distance_m = outcome, distance_m
-        self.delivered = self.outcome == DELIVERED
-        self.n_delivered = np.bincount(self.frame_of[self.delivered], minlength=len(frames))
-        kept = self.kept
-        self.kept_candidates, self.kept_rx_power_dbm, self.kept_sinr_db = (
-            (candidates, rx_power_dbm, sinr_db)
-            if kept.all()
-            else (candidates[kept], rx_power_dbm[kept], sinr_db[kept])
-        )
-        """Of the kept candidates only (those where `kept`)."""
-        self.host_s = host_s
-        """Per accepted reception (candidates where `delivered`, in order)."""
         self.end_s = end_s
         """The frame's end at each candidate (propagation included)."""
-        self.arrival_s = self.end_s.copy()
-        self.arrival_s[self.delivered] += self.host_s
+        self.candidates, self.rx_power_dbm, self.sinr_db = candidates, rx_power_dbm, sinr_db
+        self.host_s = host_s
+        """Per accepted reception (candidates delivered, in order)."""
+        self._kept: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._n_delivered: np.ndarray | None = None
+
+    def tally(self, group: np.ndarray, n_groups: int, pdr_range_m: float) -> Tally:
+        """The run's counts with each frame in group `group` (F,) of n_groups (one compiled pass); also
+        lists the kept frames' candidates for the rows."""
+        kept_n = int(self.n_candidates[self.keep].sum())
+        out = _tally(
+            group, n_groups, self.n_candidates, self.keep, self.t_gen_s, self.t_end_s, self.access_s,
+            self.airtime_s, self.outcome, self.end_s, self.distance_m, self.host_s, pdr_range_m,
+            len(OUTCOMES), DISTANCE_BIN_M, DISTANCE_BINS, LATENCY_EDGES_S, kept_n,
+        )  # fmt: skip
+        *counts, self._n_delivered, kept_at, kept_frame, kept_host = out
+        self._kept = (kept_at, kept_frame, kept_host)
+        return Tally(*counts)
 
     @classmethod
     def of_records(cls, records: list[DsrcFrame | DsrcFrames], keep: np.ndarray) -> "DsrcRun":
@@ -123,30 +162,14 @@ class DsrcRun:
         times = (np.array(t_start_s, float), np.array(t_end_s, float))
         return cls(frames, relays, channel, times, per_candidate, keep, records[-1].ids)
 
-    def hop_values(self) -> dict[tuple, dict[str, np.ndarray]]:
-        """stream -> hop -> the run's latencies of that hop (access and airtime per frame; propagation
-        and host per accepted reception), for the latency histograms."""
-        by_stream: dict[tuple, int] = {}
-        group = np.fromiter(
-            (by_stream.setdefault(s, len(by_stream)) for s in self.streams), np.int64, len(self.streams)
-        )
-        accepted_group = group[self.frame_of[self.delivered]]
-        propagation_s = self.end_s[self.delivered] - self.t_end_s[self.frame_of[self.delivered]]
-        if len(by_stream) == 1:  # one stream: every frame and accepted reception, no masks
-            hops = {"access": self.access_s, "airtime": self.airtime_s}
-            if len(accepted_group):
-                hops |= {"propagation": propagation_s, "host": self.host_s}
-            return {self.streams[0]: hops}
-        out = {}
-        for stream, g in by_stream.items():
-            frames = group == g
-            hops = {"access": self.access_s[frames], "airtime": self.airtime_s[frames]}
-            accepted = accepted_group == g
-            if accepted.any():
-                hops["propagation"] = propagation_s[accepted]
-                hops["host"] = self.host_s[accepted]
-            out[stream] = hops
-        return out
+    def _kept_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The kept frames' candidates (K, in order): their positions among all candidates, their frames,
+        whether delivered and their arrival at the host where delivered (else the frame's end there)."""
+        at, frame, host = self._kept
+        delivered = host >= 0
+        arrival_s = self.end_s[at]
+        arrival_s[delivered] += self.host_s[host[delivered]]
+        return at, frame, delivered, arrival_s
 
     def message_rows(self, vocab: Vocabulary) -> dict[str, object]:
         """`messages` columns (tap_rows.message_rows of the frames' Transmitted and kept Receptions)."""
@@ -155,19 +178,17 @@ class DsrcRun:
         total = int(per_frame.sum())
         tx_row = np.zeros(total, bool)
         tx_row[np.cumsum(per_frame) - per_frame] = True
-        kept = self.kept
-        delivered = self.delivered[kept]
-        arrival_s = self.arrival_s[kept]
-        t_gen_s = self.t_gen_s[self.frame_of[kept]]
+        at, frame, delivered, arrival_s = self._kept_rows()
+        t_gen_s = self.t_gen_s[frame]
         floats = {
             "t_arrival_s": np.where(delivered, arrival_s, np.nan),
-            "distance_m": self.distance_m[kept],
-            "rx_power_dbm": self.kept_rx_power_dbm,
-            "sinr_db": self.kept_sinr_db,
+            "distance_m": self.distance_m[at],
+            "rx_power_dbm": self.rx_power_dbm[at],
+            "sinr_db": self.sinr_db[at],
             "latency_s": np.where(delivered, arrival_s - t_gen_s, np.nan),
         }
-        receivers = vocab.receivers(Coded(self.kept_candidates, self.ids))
-        outcomes = vocab.outcome_codes[self.outcome[kept]]
+        receivers = vocab.receivers(Coded(self.candidates[at], self.ids))
+        outcomes = vocab.outcome_codes[self.outcome[at]]
         m = self.messages
 
         def per_row(tx_value, rx_values: np.ndarray, dtype) -> np.ndarray:
@@ -202,7 +223,7 @@ class DsrcRun:
     def latency_rows(self, vocab: Vocabulary) -> dict[str, object]:
         """`latency` columns (tap_rows.latency_rows of the frames' shared hops and kept receiver hops):
         per frame its access and airtime rows, then, if kept, its propagation rows and its host rows."""
-        n_kept = np.where(self.keep, self.n_delivered, 0)
+        n_kept = np.where(self.keep, self._n_delivered, 0)
         per_frame = 2 + 2 * n_kept
         total = int(per_frame.sum())
         first = np.cumsum(per_frame) - per_frame
@@ -213,19 +234,19 @@ class DsrcRun:
         receiver = np.full(total, vocab.code(""), np.int64)
         latency_s = np.empty(total)
         latency_s[first], latency_s[first + 1] = self.access_s, self.airtime_s
-        accepted_frame = self.frame_of[self.delivered]
-        kept = self.keep[accepted_frame]
-        if kept.any():
-            frame = accepted_frame[kept]
+        at, frame, host_at = self._kept
+        delivered = host_at >= 0
+        if delivered.any():
+            at, frame, host_at = at[delivered], frame[delivered], host_at[delivered]
             k = n_kept[frame]
             rank = np.arange(len(frame)) - (np.cumsum(n_kept) - n_kept)[frame]
             at_propagation = first[frame] + 2 + rank
             at_host = at_propagation + k
             hop[at_propagation], hop[at_host] = propagation, host
-            codes = vocab.receivers(Coded(self.kept_candidates[self.delivered[self.kept]], self.ids))
+            codes = vocab.receivers(Coded(self.candidates[at], self.ids))
             receiver[at_propagation], receiver[at_host] = codes, codes
-            latency_s[at_propagation] = (self.end_s[self.delivered] - self.t_end_s[accepted_frame])[kept]
-            latency_s[at_host] = self.host_s[kept]
+            latency_s[at_propagation] = self.end_s[at] - self.t_end_s[frame]
+            latency_s[at_host] = self.host_s[host_at]
         return {
             "msg_id": np.repeat(np.array([x.msg_id for x in self.messages], np.int64), per_frame),
             "path": vocab.column(np.full(total, vocab.code("dsrc"), np.int64)),
@@ -233,3 +254,71 @@ class DsrcRun:
             "hop": vocab.column(hop),
             "latency_s": latency_s,
         }
+
+
+@numba.njit(cache=True)
+def _count_hops(hops, groups, hop, values, edges_s):
+    """Count each latency in `values` in its bin of the flat (group, hop, bin) `hops`: row groups[i]."""
+    n_hops, n_edges = len(HOPS), len(edges_s)
+    for i in range(len(values)):
+        b = latency_bin(values[i], edges_s)
+        if b >= 0:
+            hops[(groups[i] * n_hops + hop) * n_edges + b] += 1
+
+
+@numba.njit(cache=True)
+def _tally(
+    group, n_groups, n_candidates, keep, t_gen_s, t_end_s, access_s, airtime_s, outcome, end_s, distance_m,
+    host_s, pdr_range_m, n_outcomes, bin_m, n_bins, edges_s, kept_n,
+):  # fmt: skip
+    """DsrcRun.tally's pass: the Tally's arrays, then the delivered receptions per frame and the kept
+    frames' candidates (position, frame, index into host_s or -1). A reception's end-to-end latency is
+    (end + host) - t_gen, its propagation end - t_end: the float64 operations of the array code. The
+    latencies are binned after the pass over the candidates, each hop in a loop of its own (a bin costs
+    half as much there as among the candidates' branches)."""
+    reception_counts = np.zeros((n_groups, (n_bins + 1) * n_outcomes), np.int64)
+    receptions = np.zeros((n_groups, 4), np.int64)
+    outcomes = np.zeros(n_outcomes, np.int64)
+    latency_s = np.empty(len(host_s))
+    propagation_s = np.empty(len(host_s))
+    latency_group = np.empty(len(host_s), np.int64)
+    n_delivered = np.zeros(len(group), np.int64)
+    kept_at = np.empty(kept_n, np.int64)
+    kept_frame = np.empty(kept_n, np.int64)
+    kept_host = np.empty(kept_n, np.int64)
+    c = d = k = 0
+    for f in range(len(group)):
+        g = group[f]
+        for _ in range(n_candidates[f]):
+            o, distance = outcome[c], distance_m[c]
+            outcomes[o] += 1
+            reception_counts[g, distance_row(distance, bin_m, n_bins) * n_outcomes + o] += 1
+            in_range = distance <= pdr_range_m
+            receptions[g, 0] += 1
+            receptions[g, 3] += in_range
+            host_at = -1
+            if o == DELIVERED:
+                receptions[g, 1] += 1
+                receptions[g, 2] += in_range
+                propagation_s[d] = end_s[c] - t_end_s[f]
+                latency_s[d] = (end_s[c] + host_s[d]) - t_gen_s[f]
+                latency_group[d] = g
+                n_delivered[f] += 1
+                host_at = d
+                d += 1
+            if keep[f]:
+                kept_at[k], kept_frame[k], kept_host[k] = c, f, host_at
+                k += 1
+            c += 1
+    hops = np.zeros(n_groups * len(HOPS) * len(edges_s), np.int64)
+    _count_hops(hops, group, ACCESS, access_s, edges_s)
+    _count_hops(hops, group, AIRTIME, airtime_s, edges_s)
+    _count_hops(hops, latency_group, PROPAGATION, propagation_s, edges_s)
+    _count_hops(hops, latency_group, HOST, host_s, edges_s)
+    _count_hops(hops, latency_group, E2E, latency_s, edges_s)
+    hops = hops.reshape((n_groups, len(HOPS), len(edges_s)))
+    hops_n = hops.sum(axis=2)
+    return (
+        reception_counts, hops, hops_n, receptions, outcomes, latency_s, latency_group, n_delivered, kept_at,
+        kept_frame, kept_host,
+    )  # fmt: skip
