@@ -6,7 +6,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from desim.fusion.transform import predict_to
-from desim.geometry import box_distance_pairs_m
+from desim.geometry import box_distance_m, box_distance_pairs_m
 
 
 @dataclass(frozen=True, slots=True)
@@ -68,7 +68,7 @@ def received_objects(
     centre, heading, length, width, known = own_boxes_at(instants_s)
     near = known & (box_distance_pairs_m(points, centre, heading, length, width) <= self_gate_m)
     neither = ~known[:m] & ~known[m:]
-    near_now = box_distance_pairs_m(xy_m, *own_box_now) <= self_gate_m
+    near_now = box_distance_m(xy_m, *own_box_now)[:, 0] <= self_gate_m
     itself = near[:m] | near[m:] | (neither & near_now)
     sensors = np.repeat([[sf.ref_x_m, sf.ref_y_m] for _, sf in superframes], n, axis=0)
     senders = np.repeat(np.array([sender for sender, _ in superframes], dtype=object), n)

@@ -214,7 +214,7 @@ TABLE_CACHE = Path(__file__).with_name("__pycache__")
 
 @cache
 def _class_table(beam_step_rad: float) -> np.ndarray:
-    """(3, c * ranges * aspects) `_shown` (span, along and across offset) of every class at RANGE_NODES_M and
+    """(c * ranges * aspects, 3) `_shown` (span, along and across offset) of every class at RANGE_NODES_M and
     ASPECT_NODES aspects, flattened in that order: built at first use per beam step (0.5 s of CPU) and kept
     in TABLE_CACHE, keyed by this module's source, the segmentation's gates, the step and numpy's version."""
     key = hashlib.sha256(
@@ -230,7 +230,7 @@ def _class_table(beam_step_rad: float) -> np.ndarray:
     width = np.array([c.width_m for c in CLASSES])[None, :, None]
     aspect = np.linspace(0.0, np.pi / 2, ASPECT_NODES)[None, None, :]
     table = np.stack(_shown(length, width, aspect, RANGE_NODES_M, beam_step_rad))  # (3, ranges, c, aspects)
-    table = np.ascontiguousarray(table.transpose(0, 2, 1, 3)).reshape(3, -1)
+    table = np.ascontiguousarray(table.transpose(2, 1, 3, 0)).reshape(-1, 3)  # (c x ranges x aspects, 3)
     try:  # written whole, then renamed: concurrent runs never read a partial table
         TABLE_CACHE.mkdir(exist_ok=True)
         partial = path.with_name(f"{path.stem}.{os.getpid()}.partial")

@@ -13,11 +13,14 @@ import numpy as np
 @numba.njit(cache=True)
 def tabulated(theta, range_m, table, n_classes, n_r, n_a, r0_m, r1_m, x_scale, y_scale):
     """`_shown` (span, along and across offset) of every class at aspects theta (k, a) and ranges range_m
-    (k,), bilinear in the flat class table's rows (3, classes x ranges x aspects: aspect, then log range)
-    from the aspect folded onto 0-90 deg (across mirrored for negative folded aspects). x_scale: aspect
-    nodes per radian; y_scale: range nodes per unit of log(range / r0_m)."""
+    (k,), bilinear in the flat class table (classes x ranges x aspects nodes, each node's three values
+    together: aspect, then log range) from the aspect folded onto 0-90 deg (across mirrored for negative
+    folded aspects). x_scale: aspect nodes per radian; y_scale: range nodes per unit of log(range / r0_m).
+    A track's lookups go class by class along its aspects (the 11 MB table is read where it is near, not
+    across every class at each aspect)."""
     k, a = theta.shape
     out = np.empty((3, k, n_classes, a))
+    node_i, fx, sign = np.empty(a, np.int64), np.empty(a), np.empty(a)
     for t in range(k):
         y = np.log(min(max(range_m[t], r0_m), r1_m) / r0_m)
         y *= y_scale
@@ -26,18 +29,19 @@ def tabulated(theta, range_m, table, n_classes, n_r, n_a, r0_m, r1_m, x_scale, y
         for q in range(a):
             folded = theta[t, q] - np.pi * np.rint(theta[t, q] / np.pi)
             x = np.abs(folded) * x_scale
-            i = min(int(x), n_a - 2)
-            fx = x - i
-            sign = -1.0 if folded < 0 else 1.0
-            for c in range(n_classes):
-                node = (c * n_r + j) * n_a + i
+            node_i[q] = min(int(x), n_a - 2)
+            fx[q] = x - node_i[q]
+            sign[q] = -1.0 if folded < 0 else 1.0
+        for c in range(n_classes):
+            base = (c * n_r + j) * n_a
+            for q in range(a):
+                node = base + node_i[q]
                 for r in range(3):
-                    row = table[r]
-                    near, far = row[node], row[node + n_a]
-                    near += (row[node + 1] - near) * fx
-                    far += (row[node + n_a + 1] - far) * fx
+                    near, far = table[node, r], table[node + n_a, r]
+                    near += (table[node + 1, r] - near) * fx[q]
+                    far += (table[node + n_a + 1, r] - far) * fx[q]
                     near += (far - near) * fy
-                    out[r, t, c, q] = near * sign if r == 2 else near
+                    out[r, t, c, q] = near * sign[q] if r == 2 else near
     return out
 
 
@@ -59,8 +63,8 @@ def weights(span_m, span_sigma_m, shown_m, along_m, length_m, width_m, theta, pr
             half_cos[q] = np.abs(np.cos(theta[t, q])) / 2
             half_sin[q] = np.abs(np.sin(theta[t, q])) / 2
         for c in range(n_c):
+            f = shown_m[t, c]
             for q in range(n_a):
-                f = shown_m[t, c]
                 if q == 0:  # np.gradient along the aspects: one-sided at the ends, central inside
                     g = (f[1] - f[0]) / 1.0
                 elif q == n_a - 1:

@@ -158,10 +158,13 @@ class FnGrading:
         """Per vehicle (World rows): the contributors whose LIDAR hit it in their superframe's frame
         (`seen_by_avs`), and those whose reference position is within range of it (`covering_avs`)."""
         w = self.world
-        seen = [self.visibility.seen_by(c.sender_id, c.t_s) for c in ev.contributors]
+        wanted, seen_by = set(targets), dict.fromkeys(targets, 0)
+        for c in ev.contributors:  # each contributor's set holds a vehicle once
+            for t in wanted.intersection(self.visibility.seen_by(c.sender_id, c.t_s)):
+                seen_by[t] += 1
         refs = np.array([c.ref_xy_m for c in ev.contributors]).reshape(-1, 2)
         gap_m = np.hypot(w.x_m[rows][:, None] - refs[None, :, 0], w.y_m[rows][:, None] - refs[None, :, 1])
-        return [sum([t in s for s in seen]) for t in targets], (gap_m <= self.range_m).sum(axis=1)
+        return [seen_by[t] for t in targets], (gap_m <= self.range_m).sum(axis=1)
 
     def _count_ghosts(
         self, ev: Evaluation, final: Assignment, final_dist: np.ndarray, clear_m: float

@@ -46,5 +46,7 @@ class Visibility:
     def seen_by(self, vehicle_id: str, t_s: float) -> set[str]:
         """Vehicles the AV's LIDAR hit in the frame of its superframe of t_s (empty if not that one); t_s as
         received, to the secMark's millisecond."""
-        kept = self._at_superframe.get(vehicle_id, [])
-        return next((seen for t_seen, seen in kept if abs(t_seen - t_s) <= SEC_MARK_S / 2), set())
+        for t_seen, seen in self._at_superframe.get(vehicle_id, ()):
+            if abs(t_seen - t_s) <= SEC_MARK_S / 2:
+                return seen
+        return set()

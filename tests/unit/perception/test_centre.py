@@ -165,7 +165,7 @@ def _numpy_arrays(views, beam_step_rad):
     fx, fy = (x - i)[:, None, :], (y - j)[:, None, None]
     node = (((np.arange(len(centre.CLASSES)) * n_r)[None, :] + j[:, None]) * n_a)[:, :, None] + i[:, None, :]
     shown = []
-    for t in centre._class_table(beam_step_rad):
+    for t in centre._class_table(beam_step_rad).T:
         near, far = np.take(t, node), np.take(t, node + n_a)
         near += (np.take(t, node + 1) - near) * fx
         far += (np.take(t, node + n_a + 1) - far) * fx
