@@ -21,11 +21,21 @@ def heading_from_sumo_angle(angle_deg: np.ndarray) -> np.ndarray:
 
 def box_distance_m(points_xy, centers_xy, headings_rad, lengths_m, widths_m) -> np.ndarray:
     """(p, b) distance from each point (p, 2) to each of b oriented rectangles (0 inside)."""
-    points = np.asarray(points_xy, float).reshape(-1, 2)
+    return framed_distance_m(points_xy, box_frames(centers_xy, headings_rad, lengths_m, widths_m))
+
+
+def box_frames(centers_xy, headings_rad, lengths_m, widths_m) -> tuple:
+    """b oriented rectangles as the distances measure them: centres (b, 2), the cosine and sine of each
+    heading, half lengths and half widths (made once for boxes measured against several point sets)."""
     centres = np.asarray(centers_xy, float).reshape(-1, 2)
     h = np.asarray(headings_rad, float).reshape(-1)
     half_length, half_width = (np.asarray(a, float).reshape(-1) / 2 for a in (lengths_m, widths_m))
-    return geometry_core.all_pairs(points, centres, np.cos(h), np.sin(h), half_length, half_width)
+    return centres, np.cos(h), np.sin(h), half_length, half_width
+
+
+def framed_distance_m(points_xy, frames: tuple) -> np.ndarray:
+    """box_distance_m to rectangles given as `box_frames`."""
+    return geometry_core.all_pairs(np.asarray(points_xy, float).reshape(-1, 2), *frames)
 
 
 def box_distance_pairs_m(points_xy, centers_xy, headings_rad, lengths_m, widths_m) -> np.ndarray:
@@ -60,10 +70,7 @@ def inv2(m: np.ndarray) -> np.ndarray:
 
 def largest_sigma_m(cov_m2) -> np.ndarray:
     """Square root of the largest eigenvalue of each 2x2 covariance (n, 2, 2) -> (n,)."""
-    cov = np.asarray(cov_m2, float).reshape(-1, 2, 2)
-    half_trace = (cov[:, 0, 0] + cov[:, 1, 1]) / 2
-    det = cov[:, 0, 0] * cov[:, 1, 1] - cov[:, 0, 1] * cov[:, 1, 0]
-    return np.sqrt(half_trace + np.sqrt(np.maximum(half_trace**2 - det, 0.0)))
+    return geometry_core.largest_sigma(np.ascontiguousarray(cov_m2, float).reshape(-1, 2, 2))
 
 
 def as_xy(z: np.ndarray) -> np.ndarray:

@@ -17,7 +17,7 @@ import pyarrow as pa
 from desim.fusion.decisions import Decision
 from desim.fusion.records import Evaluation
 from desim.fusion.transform import to_range
-from desim.geometry import box_distance_m
+from desim.geometry import framed_distance_m
 from desim.truth.fn_events import percent
 from desim.truth.grading import TOLERANCE_M, Neighbours, boxes, every_other
 
@@ -66,10 +66,12 @@ class CaseCGrading:
             return
         local_xy, fused_xy = ev.local.xy_m[tested], ev.fused_xy_m[tested]
         others, clear_m = Neighbours.of(w, ev.row, ev.own_xy_m, np.vstack((local_xy, fused_xy)), 0.0)
-        local_d, fused_d = (box_distance_m(xy, *boxes(w, others)) for xy in (local_xy, fused_xy))
+        near = boxes(w, others)
+        local_d, fused_d = (framed_distance_m(xy, near) for xy in (local_xy, fused_xy))
         if (np.minimum(local_d, fused_d).min(axis=1, initial=np.inf) > clear_m).any():
             others = every_other(w, ev.row)  # the nearest may be one left out: all
-            local_d, fused_d = (box_distance_m(xy, *boxes(w, others)) for xy in (local_xy, fused_xy))
+            every = boxes(w, others)
+            local_d, fused_d = (framed_distance_m(xy, every) for xy in (local_xy, fused_xy))
         vehicle = np.argmin(np.minimum(local_d, fused_d), axis=1)
         k = np.arange(len(tested))
         truth = truth_class(local_d[k, vehicle] <= TOLERANCE_M, fused_d[k, vehicle] <= TOLERANCE_M)

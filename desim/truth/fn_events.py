@@ -22,7 +22,8 @@ import pyarrow as pa
 
 from desim.fusion.decisions import Decision
 from desim.fusion.records import Evaluation
-from desim.geometry import box_distance_m, largest_sigma_m
+from desim.geometry import framed_distance_m, largest_sigma_m
+from desim.truth import grading_core
 from desim.truth.grading import (
     SIGMA_TOLERANCE_M,
     TOLERANCE_M,
@@ -31,7 +32,6 @@ from desim.truth.grading import (
     assign,
     boxes,
     every_other,
-    reported,
 )
 from desim.truth.visibility import Visibility
 
@@ -108,20 +108,20 @@ class FnGrading:
         )
         others = neighbours.rows  # the others beyond are beyond every estimate's gate: they take no pair
         near_boxes = boxes(w, others)
-        local_dist = box_distance_m(ev.local.xy_m, *near_boxes)
-        final_dist = box_distance_m(ev.final_xy_m, *near_boxes)
+        local_dist = framed_distance_m(ev.local.xy_m, near_boxes)
+        final_dist = framed_distance_m(ev.final_xy_m, near_boxes)
         local_sigma, final_sigma = largest_sigma_m(ev.local.cov_m2), largest_sigma_m(ev.final_cov_m2)
         local, final = assign(local_dist, local_sigma), assign(final_dist, final_sigma)
         self._count_ghosts(ev, final, final_dist, neighbours.clear_m)
-        dist = np.hypot(w.x_m[others] - ev.own_xy_m[0], w.y_m[others] - ev.own_xy_m[1])
-        near = np.flatnonzero(dist <= self.range_m)
-        missed = local.estimate[near] < 0
-        fn = np.flatnonzero(missed | (local.sigma_m[near] > SIGMA_TOLERANCE_M))
-        passed = (final.estimate[near] >= 0) & (final.sigma_m[near] <= SIGMA_TOLERANCE_M)
-        rows = near[fn]  # columns of the local misses in `boxes`
-        _, local_err, local_sig = (a[rows] for a in reported(local, local_dist, local_sigma))
-        shown, final_err, final_sig = (a[rows] for a in reported(final, final_dist, final_sigma))
-        targets = [w.ids[i] for i in others[rows]]
+        own_x_m, own_y_m = (float(v) for v in ev.own_xy_m)
+        dist, rows, missed, passed = grading_core.local_misses(
+            w.x_m, w.y_m, others, own_x_m, own_y_m, self.range_m, SIGMA_TOLERANCE_M,
+            (local.estimate, local.sigma_m), (final.estimate, final.sigma_m),
+        )  # fmt: skip
+        # rows: columns of the local misses in `boxes`
+        _, local_err, local_sig = grading_core.reported_at(local.estimate, local_dist, local_sigma, rows)
+        shown, final_err, final_sig = grading_core.reported_at(final.estimate, final_dist, final_sigma, rows)
+        targets = [w.ids[i] for i in others[rows].tolist()]
         seen_by, covering = self._coverage(ev, targets, others[rows])
         visible, bad = self.visibility.visible(ev.av), bool(w.bad_sensor[ev.row])
         if targets:
@@ -130,7 +130,7 @@ class FnGrading:
             code[shown_ok] = ev.decisions.code[shown[shown_ok]]
             score = np.full(len(targets), np.nan)
             score[shown_ok] = ev.decisions.score[shown[shown_ok]]
-            passed_k = passed[fn].tolist()
+            passed_k = passed.tolist()
             self.detections.extend(
                 t_s=ev.t_s,
                 av=ev.av,
@@ -138,7 +138,7 @@ class FnGrading:
                 target=targets,
                 distance_m=dist[rows],
                 occluded=[target not in visible for target in targets],
-                kind=["missed" if m else "uncertain" for m in missed[fn].tolist()],
+                kind=["missed" if m else "uncertain" for m in missed.tolist()],
                 local_error_m=local_err,
                 local_sigma_m=local_sig,
                 final_error_m=final_err,
@@ -152,7 +152,7 @@ class FnGrading:
             )
             for p, seen in zip(passed_k, seen_by, strict=True):
                 self._count_event(p, seen, bad)
-        self._record_health(ev, len(fn))
+        self._record_health(ev, len(rows))
 
     def _coverage(self, ev: Evaluation, targets: list[str], rows: np.ndarray) -> tuple[list[int], np.ndarray]:
         """Per vehicle (World rows): the contributors whose LIDAR hit it in their superframe's frame
@@ -174,15 +174,16 @@ class FnGrading:
         those within the gate of a vehicle that took another estimate (a duplicate of a tracked vehicle, a
         point between two neighbours); the rest have no vehicle within the gate (the thesis's ghost, 5:
         "no existence of any obstacle within the predicted distance")."""
-        ghost = ev.accepted[~final.assigned[ev.accepted]]
+        accepted = ev.accepted
+        ghost = accepted[~final.assigned[accepted]]
         nearest_m = final_dist[ghost].min(axis=1, initial=np.inf)
         far = nearest_m > clear_m  # a vehicle left out of final_dist may be nearer: measure them all
         if far.any():
             every = boxes(self.world, every_other(self.world, ev.row))
-            nearest_m[far] = box_distance_m(ev.final_xy_m[ghost[far]], *every).min(axis=1, initial=np.inf)
+            nearest_m[far] = framed_distance_m(ev.final_xy_m[ghost[far]], every).min(axis=1, initial=np.inf)
         self.counts["ghosts"] += len(ghost)
         self.counts["ghosts_near"] += int((nearest_m <= TOLERANCE_M).sum())
-        self.counts["accepted"] += len(ev.accepted)
+        self.counts["accepted"] += len(accepted)
         if len(ghost):
             self.ghosts.extend(
                 t_s=ev.t_s,
@@ -207,17 +208,15 @@ class FnGrading:
         self.by_size[seen_by][1] += 1
 
     def _record_health(self, ev: Evaluation, fn_events: int) -> None:
-        code = ev.decisions.code
+        decided = np.bincount(np.asarray(ev.decisions.code, np.int64), minlength=len(Decision)).tolist()
         self.health.append(
             t_s=ev.t_s,
             av=ev.av,
             bad_sensor=bool(self.world.bad_sensor[ev.row]),
             local_objects=ev.association.n_local,
             received_objects=len(ev.association.group_of_other),
-            fused_only=int((code == Decision.FUSED_ONLY).sum()),
-            diverged=int(
-                ((code == Decision.DIVERGED_ACCEPT_FUSED) | (code == Decision.DIVERGED_KEEP_LOCAL)).sum()
-            ),
+            fused_only=decided[Decision.FUSED_ONLY],
+            diverged=decided[Decision.DIVERGED_ACCEPT_FUSED] + decided[Decision.DIVERGED_KEEP_LOCAL],
             fn_events=fn_events,
         )
 

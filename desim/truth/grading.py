@@ -35,6 +35,9 @@ from typing import NamedTuple
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from desim.geometry import box_frames
+from desim.truth import grading_core
+
 TOLERANCE_M = 1.5
 """Design choice: the assignment gate; an estimate more than 1.5 m from a vehicle's box is not that vehicle
 (about half a 3.2 m lane)."""
@@ -56,17 +59,13 @@ class Neighbours(NamedTuple):
         farther from a point than R - (the point's distance from the AV) - (the half diagonal of the
         largest box): a box lies within its half diagonal of its centre. A point or size not finite: every
         vehicle."""
-        points = np.asarray(points_xy_m, float).reshape(-1, 2)
-        half_diagonal_m = float(np.hypot(world.length_m, world.width_m).max(initial=0.0)) / 2
-        farthest_m = float(np.hypot(*(points - own_xy_m).T).max(initial=0.0))
-        reach_m = farthest_m + TOLERANCE_M + 1.0 + half_diagonal_m
-        if not np.isfinite(reach_m):  # a point or a size not finite
-            return cls(every_other(world, row), np.inf)
-        reach_m = max(range_m, reach_m)
-        gap_m = np.hypot(world.x_m - own_xy_m[0], world.y_m - own_xy_m[1])
-        inside = gap_m <= reach_m
-        inside[row] = False
-        return cls(np.flatnonzero(inside), reach_m - farthest_m - half_diagonal_m)
+        points = np.ascontiguousarray(points_xy_m, float).reshape(-1, 2)
+        own_x_m, own_y_m = (float(v) for v in own_xy_m)
+        rows, clear_m = grading_core.neighbour_rows(
+            world.x_m, world.y_m, world.length_m, world.width_m, row, own_x_m, own_y_m, points, range_m,
+            TOLERANCE_M,
+        )  # fmt: skip
+        return cls(rows, clear_m)
 
 
 def every_other(world, row: int) -> np.ndarray:
@@ -75,8 +74,8 @@ def every_other(world, row: int) -> np.ndarray:
 
 
 def boxes(world, rows: np.ndarray) -> tuple:
-    """Centres, headings, lengths and widths of the vehicles at World rows `rows` (box_distance_m's boxes)."""
-    return (
+    """The boxes of the vehicles at World rows `rows`, framed for distances (desim.geometry.box_frames)."""
+    return box_frames(
         np.column_stack((world.x_m[rows], world.y_m[rows])),
         *(a[rows] for a in (world.heading_rad, world.length_m, world.width_m)),
     )
@@ -104,31 +103,11 @@ def assign(distance_m: np.ndarray, sigma_m: np.ndarray, gate_m: float = TOLERANC
     linear_sum_assignment has no randomness and the rows and columns keep their order (map order, World
     row order), so the same maps give the same pairs.
     """
-    p, b = distance_m.shape
-    estimate, assigned = np.full(b, -1), np.zeros(p, bool)
-    allowed = distance_m <= gate_m
-    rows, cols = np.flatnonzero(allowed.any(axis=1)), np.flatnonzero(allowed.any(axis=0))
-    if len(rows):  # only estimates and vehicles with a pair in the gate take part
-        sub, ok = distance_m[np.ix_(rows, cols)], allowed[np.ix_(rows, cols)]
-        cost = np.where(ok, sub, sub[ok].sum() + 1.0)
-        r, c = linear_sum_assignment(cost)
-        keep = ok[r, c]
-        estimate[cols[c[keep]]] = rows[r[keep]]
-        assigned[rows[r[keep]]] = True
-    has = estimate >= 0
-    distance = np.full(b, np.inf)
-    distance[has] = distance_m[estimate[has], np.flatnonzero(has)]
-    sigma = np.full(b, np.nan)
-    sigma[has] = np.asarray(sigma_m)[estimate[has]]
-    return Assignment(estimate, distance, sigma, assigned)
+    distance_m = np.ascontiguousarray(distance_m, float)
+    rows, cols, cost, ok = grading_core.gated_cost(distance_m, gate_m)
+    r, c = linear_sum_assignment(cost) if len(rows) else (_NO_PAIRS, _NO_PAIRS)
+    sigma_m = np.ascontiguousarray(sigma_m, float)
+    return Assignment(*grading_core.assigned_pairs(distance_m, sigma_m, rows, cols, ok, r, c))
 
 
-def reported(a: Assignment, distance_m: np.ndarray, sigma_m: np.ndarray):
-    """(b,) index, distance and sigma of the estimate a `detections` row describes per vehicle: the one
-    assigned to it, else the nearest (which then went to another vehicle or lies beyond the gate); -1, inf,
-    nan in an empty map."""
-    p, b = distance_m.shape
-    if p == 0:
-        return np.full(b, -1), np.full(b, np.inf), np.full(b, np.nan)
-    index = np.where(a.estimate >= 0, a.estimate, distance_m.argmin(axis=0))
-    return index, distance_m[index, np.arange(b)], np.asarray(sigma_m)[index]
+_NO_PAIRS = np.zeros(0, np.int64)
