@@ -7,14 +7,15 @@ m = (s2^2 m1 + s1^2 m2) / (s1^2 + s2^2). The optional health weights w_i >= 0 (t
 shares an accuracy weight with its map) scale each contributor's precision; w = 1 is plain fusion,
 w = 0 leaves the contributor out.
 
-Contributors are grouped by `group` (n,) labels 0..n_groups-1, summed with np.bincount; with
+Contributors are grouped by `group` (n,) labels 0..n_groups-1 and summed per group
+(desim.fusion.gaussian_core); with
 `group=None` all contributors form one group and the result is unbatched. A group without any
 precision (no member, or all weights 0) comes out with infinite variance and a nan mean.
 """
 
 import numpy as np
 
-from desim.geometry import inv2
+from desim.fusion import gaussian_core
 
 
 def _labels(n: int, group, n_groups: int | None) -> tuple[np.ndarray, int]:
@@ -35,13 +36,6 @@ def _weights(n: int, weight) -> np.ndarray:
     return w
 
 
-def _group_sum(values: np.ndarray, labels: np.ndarray, n_groups: int) -> np.ndarray:
-    """Per-group sums of `values` (n, ...) -> (n_groups, ...), one bincount per component."""
-    flat = values.reshape(len(values), -1)
-    sums = [np.bincount(labels, weights=flat[:, j], minlength=n_groups) for j in range(flat.shape[1])]
-    return np.stack(sums, axis=-1).reshape((n_groups, *values.shape[1:]))
-
-
 def fuse_1d(mean, var, group=None, n_groups: int | None = None, weight=None):
     """Fused (mean, var) of 1-D Gaussians per group: 1/s^2 = sum w_i/s_i^2, m = s^2 sum w_i m_i/s_i^2.
 
@@ -53,12 +47,7 @@ def fuse_1d(mean, var, group=None, n_groups: int | None = None, weight=None):
     if m.shape != v.shape or not np.all(v > 0):
         raise ValueError("mean and var must have the same length and var must be > 0")
     labels, count = _labels(len(m), group, n_groups)
-    info = _weights(len(m), weight) / v
-    info_sum = np.bincount(labels, weights=info, minlength=count)
-    info_mean_sum = np.bincount(labels, weights=np.where(info > 0, info * m, 0.0), minlength=count)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        var_fused = 1.0 / info_sum
-        mean_fused = np.where(info_sum > 0, var_fused * info_mean_sum, np.nan)
+    mean_fused, var_fused = gaussian_core.fuse_1d(m, v, labels, count, _weights(len(m), weight))
     return (mean_fused[0], var_fused[0]) if group is None else (mean_fused, var_fused)
 
 
@@ -74,9 +63,5 @@ def fuse_2d(mean_xy, cov, group=None, n_groups: int | None = None, weight=None):
     if len(p) != len(m) or not np.all((p[:, 0, 0] > 0) & (det > 0)):
         raise ValueError("mean_xy (n, 2) and cov (n, 2, 2) must match and cov be positive definite")
     labels, count = _labels(len(m), group, n_groups)
-    info = _weights(len(m), weight)[:, None, None] * inv2(p)
-    info_sum = _group_sum(info, labels, count)
-    info_mean_sum = _group_sum(np.einsum("nij,nj->ni", info, m), labels, count)
-    cov_fused = inv2(info_sum)
-    mean_fused = np.einsum("gij,gj->gi", cov_fused, info_mean_sum)
+    mean_fused, cov_fused = gaussian_core.fuse_2d(m, p, labels, count, _weights(len(m), weight))
     return (mean_fused[0], cov_fused[0]) if group is None else (mean_fused, cov_fused)

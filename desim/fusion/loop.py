@@ -117,6 +117,12 @@ class CooperativeFusion:
         local = self.local_maps.local_map(vid)
         own_box = (own_xy[None, :], *(a[row : row + 1] for a in (w.heading_rad, w.length_m, w.width_m)))
         received, contributors = self._received(vid, now_s, own_box)
+        self._fuse(now_s, vid, row, own_xy, local, received, contributors)
+
+    def _fuse(
+        self, now_s: float, vid: str, row: int, own_xy, local, received: Received, contributors
+    ) -> None:
+        """The AV's evaluation of what it received (see the module docstring), to the graders."""
         # the region both agents can see (thesis 4.1), and not the receiver itself (an AV knows where it is)
         keep = (
             (np.hypot(*(received.xy_m - own_xy).T) <= self.range_m)

@@ -8,6 +8,8 @@ R(heading) p + (x_m, y_m) in the network frame; pose (0, 0, 0) is the network fr
 
 import numpy as np
 
+from desim.fusion import gaussian_core
+
 
 def _rotation(angle_rad: np.ndarray) -> np.ndarray:
     """Rotation matrices (..., 2, 2) by `angle_rad` counter-clockwise (thesis §3.2.3 rotation transform)."""
@@ -66,9 +68,10 @@ def to_range(xy, cov, sensor_xy=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
 
     At zero range the line of sight is undefined and the variance is the mean of the two axes'.
     """
-    d = np.asarray(xy, dtype=float).reshape(-1, 2) - np.asarray(sensor_xy, dtype=float)
-    p = np.asarray(cov, dtype=float).reshape(-1, 2, 2)
-    range_m = np.hypot(d[:, 0], d[:, 1])
-    u = d / np.where(range_m > 0, range_m, 1.0)[:, None]
-    var_m2 = np.einsum("ni,nij,nj->n", u, p, u)
-    return range_m, np.where(range_m > 0, var_m2, 0.5 * np.trace(p, axis1=1, axis2=2))
+    sensor_x, sensor_y = (float(v) for v in np.asarray(sensor_xy, dtype=float).reshape(2))
+    return gaussian_core.to_range(
+        np.ascontiguousarray(xy, dtype=float).reshape(-1, 2),
+        np.ascontiguousarray(cov, dtype=float).reshape(-1, 2, 2),
+        sensor_x,
+        sensor_y,
+    )

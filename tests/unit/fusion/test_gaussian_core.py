@@ -1,0 +1,60 @@
+"""The compiled Gaussians of an evaluation (desim.fusion.gaussian_core) against the numpy array code they
+replace, bit for bit, on random groups (weights, empty groups, one point)."""
+
+import numpy as np
+import pytest
+
+from desim.fusion import fuse_1d, fuse_2d, to_range
+from desim.geometry import inv2
+
+
+def _numpy_fuse_1d(m, v, labels, count, w):
+    info = w / v
+    info_sum = np.bincount(labels, weights=info, minlength=count)
+    info_mean_sum = np.bincount(labels, weights=np.where(info > 0, info * m, 0.0), minlength=count)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        var_fused = 1.0 / info_sum
+        return np.where(info_sum > 0, var_fused * info_mean_sum, np.nan), var_fused
+
+
+def _group_sum(values, labels, n_groups):
+    flat = values.reshape(len(values), -1)
+    sums = [np.bincount(labels, weights=flat[:, j], minlength=n_groups) for j in range(flat.shape[1])]
+    return np.stack(sums, axis=-1).reshape((n_groups, *values.shape[1:]))
+
+
+def _numpy_fuse_2d(m, p, labels, count, w):
+    info = w[:, None, None] * inv2(p)
+    info_sum = _group_sum(info, labels, count)
+    info_mean_sum = _group_sum(np.einsum("nij,nj->ni", info, m), labels, count)
+    cov_fused = inv2(info_sum)
+    return np.einsum("gij,gj->gi", cov_fused, info_mean_sum), cov_fused
+
+
+def _numpy_to_range(xy, p, sensor):
+    d = xy - sensor
+    r = np.hypot(d[:, 0], d[:, 1])
+    u = d / np.where(r > 0, r, 1.0)[:, None]
+    return r, np.where(r > 0, np.einsum("ni,nij,nj->n", u, p, u), 0.5 * np.trace(p, axis1=1, axis2=2))
+
+
+def _same(got, want):
+    for g, w in zip(got, want, strict=True):
+        np.testing.assert_array_equal(g, w)  # NaN == NaN here
+
+
+@pytest.mark.parametrize("seed", range(200))
+def test_fusion_and_range_are_the_array_codes(seed):
+    rng = np.random.default_rng(seed)
+    n = 1 if seed < 60 else int(rng.integers(2, 80))  # numpy's einsum sums one point in its own order
+    g = int(rng.integers(1, 30))
+    labels = rng.integers(0, g, n)
+    w = np.where(rng.random(n) < 0.7, 1.0, rng.uniform(0.0, 1.0, n))
+    mean, var = rng.normal(0, 50, n), rng.uniform(0.01, 10, n)
+    _same(fuse_1d(mean, var, labels, g, w), _numpy_fuse_1d(mean, var, labels, g, w))
+    xy = rng.normal(0, 50, (n, 2))
+    a = rng.normal(size=(n, 2, 2))
+    cov = a @ a.transpose(0, 2, 1) + 0.01 * np.eye(2)
+    _same(fuse_2d(xy, cov, labels, g, w), _numpy_fuse_2d(xy, cov, labels, g, w))
+    sensor = xy[0] if seed % 10 == 9 else rng.normal(0, 50, 2)  # zero range: the mean of the axes
+    _same(to_range(xy, cov, sensor), _numpy_to_range(xy, cov, sensor))
