@@ -77,3 +77,20 @@ def to_range(xy, cov, sensor_x, sensor_y):
         else:
             var_m2[i] = 0.5 * (cov[i, 0, 0] + cov[i, 1, 1])
     return range_m, var_m2
+
+
+@numba.njit(cache=True, error_model="numpy")
+def predicted(xy, vel, cov, vel_cov, pos_vel_cov, dt_s, dt3_s3, q_m2ps3):
+    """desim.fusion.transform.predict_to of n estimates over dt_s (n,) (dt3_s3: its cubes, from numpy):
+    xy + v dt, and cov + dt (Ppv + Ppv^T) + dt^2 Pv + (q dt^3 / 3) I, added in that order."""
+    n = len(xy)
+    xy_out, cov_out = np.empty((n, 2)), np.empty((n, 2, 2))
+    for i in range(n):
+        dt = dt_s[i]
+        noise = q_m2ps3 * dt3_s3[i] / 3.0
+        for a in range(2):
+            xy_out[i, a] = xy[i, a] + vel[i, a] * dt
+            for b in range(2):
+                p = cov[i, a, b] + dt * (pos_vel_cov[i, a, b] + pos_vel_cov[i, b, a])
+                cov_out[i, a, b] = (p + dt * dt * vel_cov[i, a, b]) + noise * (1.0 if a == b else 0.0)
+    return xy_out, cov_out

@@ -55,12 +55,13 @@ def predict_to(xy, vel, cov, vel_cov, pos_vel_cov, age_s, q_m2ps3: float) -> tup
     dt_s = np.asarray(age_s, dtype=float)
     if np.any(dt_s < 0):
         raise ValueError("age_s must be >= 0 (prediction runs forward in time)")
-    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
-    dt = np.broadcast_to(dt_s, xy.shape[:1])[:, None, None]
-    pv = np.asarray(pos_vel_cov, dtype=float).reshape(-1, 2, 2)
-    p = np.asarray(cov, dtype=float).reshape(-1, 2, 2) + dt * (pv + pv.transpose(0, 2, 1))
-    p = p + dt**2 * np.asarray(vel_cov, dtype=float).reshape(-1, 2, 2) + q_m2ps3 * dt**3 / 3.0 * np.eye(2)
-    return xy + np.asarray(vel, dtype=float).reshape(-1, 2) * dt[:, :, 0], p
+    xy = np.ascontiguousarray(xy, dtype=float).reshape(-1, 2)
+    dt = np.ascontiguousarray(np.broadcast_to(dt_s, xy.shape[:1]))
+    vel, cov, vel_cov, pos_vel_cov = (
+        np.ascontiguousarray(a, dtype=float).reshape(shape)
+        for a, shape in ((vel, (-1, 2)), (cov, (-1, 2, 2)), (vel_cov, (-1, 2, 2)), (pos_vel_cov, (-1, 2, 2)))
+    )
+    return gaussian_core.predicted(xy, vel, cov, vel_cov, pos_vel_cov, dt, dt**3, float(q_m2ps3))
 
 
 def to_range(xy, cov, sensor_xy=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
