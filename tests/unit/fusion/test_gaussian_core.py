@@ -4,7 +4,7 @@ replace, bit for bit, on random groups (weights, empty groups, one point)."""
 import numpy as np
 import pytest
 
-from desim.fusion import fuse_1d, fuse_2d, to_range
+from desim.fusion import fuse_1d, fuse_2d, predict_to, to_range
 from desim.geometry import inv2
 
 
@@ -38,6 +38,13 @@ def _numpy_to_range(xy, p, sensor):
     return r, np.where(r > 0, np.einsum("ni,nij,nj->n", u, p, u), 0.5 * np.trace(p, axis1=1, axis2=2))
 
 
+def _numpy_predict(xy, vel, cov, vel_cov, pos_vel_cov, age_s, q):
+    dt = np.broadcast_to(age_s, xy.shape[:1])[:, None, None]
+    p = cov + dt * (pos_vel_cov + pos_vel_cov.transpose(0, 2, 1))
+    p = p + dt**2 * vel_cov + q * dt**3 / 3.0 * np.eye(2)
+    return xy + vel * dt[:, :, 0], p
+
+
 def _same(got, want):
     for g, w in zip(got, want, strict=True):
         np.testing.assert_array_equal(g, w)  # NaN == NaN here
@@ -58,3 +65,21 @@ def test_fusion_and_range_are_the_array_codes(seed):
     _same(fuse_2d(xy, cov, labels, g, w), _numpy_fuse_2d(xy, cov, labels, g, w))
     sensor = xy[0] if seed % 10 == 9 else rng.normal(0, 50, 2)  # zero range: the mean of the axes
     _same(to_range(xy, cov, sensor), _numpy_to_range(xy, cov, sensor))
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_prediction_is_the_array_codes(seed):
+    rng = np.random.default_rng(500 + seed)
+    n = int(rng.integers(1, 60))
+    xy, vel = rng.normal(0, 50, (n, 2)), rng.normal(0, 10, (n, 2))
+    a = rng.normal(size=(n, 4, 4))
+    P = a @ a.transpose(0, 2, 1)
+    age = rng.uniform(0, 2, n) if seed % 2 else float(rng.uniform(0, 2))
+    cov, vel_cov, pos_vel = P[:, :2, :2].copy(), P[:, 2:, 2:].copy(), P[:, :2, 2:].copy()
+    uncorrelated = rng.random(n) < 0.3  # off-diagonal -0.0 everywhere: the noise term's +0.0 makes it +0.0
+    for m in (cov, vel_cov, pos_vel):
+        m[uncorrelated, 0, 1] = m[uncorrelated, 1, 0] = -0.0
+    got = predict_to(xy, vel, cov, vel_cov, pos_vel, age, 0.7)
+    _same(got, _numpy_predict(xy, vel, cov, vel_cov, pos_vel, age, 0.7))
+    for g, w in zip(got, _numpy_predict(xy, vel, cov, vel_cov, pos_vel, age, 0.7), strict=True):
+        assert (np.signbit(g) == np.signbit(w)).all()  # zeros keep numpy's sign
