@@ -177,8 +177,8 @@ class RecordingTap:
             self._keep_latencies(key, t.latency_s if len(streams) == 1 else t.latency_s[t.latency_group == g])
             self.pdr_counts[key][0] += delivered_in_range
             self.pdr_counts[key][1] += in_range
-        self.messages.extend(**run.message_rows(self._vocabulary))
-        self.latency.extend(**run.latency_rows(self._vocabulary))
+        self.messages.extend(**run.message_rows(self._vocabulary, t))
+        self.latency.extend(**run.latency_rows(self._vocabulary, t))
 
     def _records(self, block: list[Transmitted | Receptions | Hops]) -> None:
         """Count and write other records one by one (cellular, queue drops)."""

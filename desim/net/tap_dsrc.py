@@ -58,6 +58,11 @@ class Tally(NamedTuple):
     """(D,) generation to host of each delivered reception, in order."""
     latency_group: np.ndarray
     """(D,) its group."""
+    n_delivered: np.ndarray
+    """(F,) delivered receptions per frame."""
+    kept: tuple[np.ndarray, np.ndarray, np.ndarray]
+    """The kept frames' candidates (K, in order): their positions among all candidates, their frames and
+    their indices into host_s (-1: not delivered); the rows read them."""
 
 
 class DsrcRun:
@@ -93,21 +98,18 @@ class DsrcRun:
         self.candidates, self.rx_power_dbm, self.sinr_db = candidates, rx_power_dbm, sinr_db
         self.host_s = host_s
         """Per accepted reception (candidates delivered, in order)."""
-        self._kept: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-        self._n_delivered: np.ndarray | None = None
 
     def tally(self, group: np.ndarray, n_groups: int, pdr_range_m: float) -> Tally:
-        """The run's counts with each frame in group `group` (F,) of n_groups (one compiled pass); also
-        lists the kept frames' candidates for the rows."""
+        """The run's counts with each frame in group `group` (F,) of n_groups (one compiled pass), and the
+        kept frames' candidates the rows are built from."""
         kept_n = int(self.n_candidates[self.keep].sum())
         out = _tally(
             group, n_groups, self.n_candidates, self.keep, self.t_gen_s, self.t_end_s, self.access_s,
             self.airtime_s, self.outcome, self.end_s, self.distance_m, self.host_s, pdr_range_m,
             len(OUTCOMES), DISTANCE_BIN_M, DISTANCE_BINS, LATENCY_EDGES_S, kept_n,
         )  # fmt: skip
-        *counts, self._n_delivered, kept_at, kept_frame, kept_host = out
-        self._kept = (kept_at, kept_frame, kept_host)
-        return Tally(*counts)
+        *counts, kept_at, kept_frame, kept_host = out
+        return Tally(*counts, (kept_at, kept_frame, kept_host))
 
     @classmethod
     def of_records(cls, records: list[DsrcFrame | DsrcFrames], keep: np.ndarray) -> "DsrcRun":
@@ -162,23 +164,24 @@ class DsrcRun:
         times = (np.array(t_start_s, float), np.array(t_end_s, float))
         return cls(frames, relays, channel, times, per_candidate, keep, records[-1].ids)
 
-    def _kept_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """The kept frames' candidates (K, in order): their positions among all candidates, their frames,
+    def _kept_rows(self, kept) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The kept frames' candidates (Tally.kept): their positions among all candidates, their frames,
         whether delivered and their arrival at the host where delivered (else the frame's end there)."""
-        at, frame, host = self._kept
+        at, frame, host = kept
         delivered = host >= 0
         arrival_s = self.end_s[at]
         arrival_s[delivered] += self.host_s[host[delivered]]
         return at, frame, delivered, arrival_s
 
-    def message_rows(self, vocab: Vocabulary) -> dict[str, object]:
-        """`messages` columns (tap_rows.message_rows of the frames' Transmitted and kept Receptions)."""
+    def message_rows(self, vocab: Vocabulary, tally: Tally) -> dict[str, object]:
+        """`messages` columns (tap_rows.message_rows of the frames' Transmitted and kept Receptions), from
+        the run's tally."""
         n_rx = np.where(self.keep, self.n_candidates, 0)
         per_frame = n_rx + 1
         total = int(per_frame.sum())
         tx_row = np.zeros(total, bool)
         tx_row[np.cumsum(per_frame) - per_frame] = True
-        at, frame, delivered, arrival_s = self._kept_rows()
+        at, frame, delivered, arrival_s = self._kept_rows(tally.kept)
         t_gen_s = self.t_gen_s[frame]
         floats = {
             "t_arrival_s": np.where(delivered, arrival_s, np.nan),
@@ -220,10 +223,11 @@ class DsrcRun:
             "simulated": repeat([s[1] for s in self.streams], bool),
         } | {name: nullable(per_row(np.nan, floats[name], float), tx_row) for name in _FLOAT_COLUMNS}
 
-    def latency_rows(self, vocab: Vocabulary) -> dict[str, object]:
-        """`latency` columns (tap_rows.latency_rows of the frames' shared hops and kept receiver hops):
-        per frame its access and airtime rows, then, if kept, its propagation rows and its host rows."""
-        n_kept = np.where(self.keep, self._n_delivered, 0)
+    def latency_rows(self, vocab: Vocabulary, tally: Tally) -> dict[str, object]:
+        """`latency` columns (tap_rows.latency_rows of the frames' shared hops and kept receiver hops), from
+        the run's tally: per frame its access and airtime rows, then, if kept, its propagation rows and its
+        host rows."""
+        n_kept = np.where(self.keep, tally.n_delivered, 0)
         per_frame = 2 + 2 * n_kept
         total = int(per_frame.sum())
         first = np.cumsum(per_frame) - per_frame
@@ -234,7 +238,7 @@ class DsrcRun:
         receiver = np.full(total, vocab.code(""), np.int64)
         latency_s = np.empty(total)
         latency_s[first], latency_s[first + 1] = self.access_s, self.airtime_s
-        at, frame, host_at = self._kept
+        at, frame, host_at = tally.kept
         delivered = host_at >= 0
         if delivered.any():
             at, frame, host_at = at[delivered], frame[delivered], host_at[delivered]
