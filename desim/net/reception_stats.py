@@ -77,11 +77,7 @@ class ReceptionCounts:
 
     def add_counts(self, key: StreamKey, counts: np.ndarray) -> None:
         """Add counts already binned as `counts` holds them (desim.net.tap_dsrc.Tally)."""
-        held = self.counts.get(key)
-        if held is None:
-            self.counts[key] = counts.copy()
-        else:
-            held += counts
+        _accumulate(self.counts, key, counts)
 
     def write(self, table) -> None:
         """The non-zero counts as rows of `table` (RECEPTION_COUNTS_SCHEMA)."""
@@ -134,11 +130,7 @@ class LatencyHistograms:
 
     def add_counts(self, key: StreamKey, hop: str, counts: np.ndarray) -> None:
         """Add latencies already binned (per LATENCY_EDGES_S bin, at least one; desim.net.tap_dsrc.Tally)."""
-        held = self.counts.get((key, hop))
-        if held is None:
-            self.counts[(key, hop)] = counts.copy()
-        else:
-            held += counts
+        _accumulate(self.counts, (key, hop), counts)
 
     def quantile_s(self, keys: list[tuple[StreamKey, str]], q: float) -> float | None:
         """The q-quantile of the pooled histograms of `keys`, linear within its bin; None if empty."""
@@ -172,6 +164,14 @@ def histogram_quantile_s(histograms: list[np.ndarray], q: float) -> float | None
     before = cum[i - 1] if i else 0
     frac = (rank - before) / counts[i] if counts[i] else 0.0
     return float(lo + frac * (LATENCY_EDGES_S[i + 1] - lo))
+
+
+def _accumulate(held: dict, key, counts: np.ndarray) -> None:
+    """Add counts into held[key] (a copy of them if the key is new)."""
+    if key in held:
+        held[key] += counts
+    else:
+        held[key] = counts.copy()
 
 
 def _extend_key(table, key: StreamKey, **columns) -> None:

@@ -14,6 +14,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from desim.net import reception_stats
 from desim.net.batches import DsrcFrame, DsrcFrames
 from desim.net.frames import DELIVERED, OUTCOMES, Frame
 from desim.net.reception_stats import (
@@ -28,7 +29,7 @@ from desim.net.tap_rows import Vocabulary, nullable
 from desim.numba_cache import depends_on
 from desim.recorder import Coded
 
-depends_on(__file__, __file__.replace("tap_dsrc", "reception_stats"))
+depends_on(__file__, reception_stats.__file__)
 
 _FLOAT_COLUMNS = ("t_arrival_s", "distance_m", "rx_power_dbm", "sinr_db", "latency_s")
 HOPS = ("access", "airtime", "propagation", "host", END_TO_END)
@@ -114,8 +115,8 @@ class DsrcRun:
     @classmethod
     def of_records(cls, records: list[DsrcFrame | DsrcFrames], keep: np.ndarray) -> "DsrcRun":
         """The frames of consecutive records (a DsrcFrame is one, a DsrcFrames many; `keep` per frame):
-        each record's scalars read in one pass, the per-candidate arrays concatenated once (the kept
-        frames' receivers, powers and SINRs then taken in one gather); one DsrcFrames: its arrays as
+        each record's scalars read in one pass, the per-candidate arrays concatenated once (the rows
+        gather the kept candidates' receivers, powers and SINRs from them); one DsrcFrames: its arrays as
         they are."""
         if len(records) == 1 and type(records[0]) is DsrcFrames:
             r = records[0]
