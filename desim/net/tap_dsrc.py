@@ -91,7 +91,7 @@ class DsrcRun:
         self.t_gen_s = np.fromiter((x.t_gen_s for x in m), float, len(m))
         t_enqueue_s = np.fromiter((f.t_enqueue_s for f in frames), float, len(frames))
         n_cand, outcome, end_s, distance_m, candidates, rx_power_dbm, sinr_db, host_s = per_candidate
-        self.n_candidates = np.asarray(n_cand, np.int64)
+        self.n_candidates = np.ascontiguousarray(n_cand, np.int64)  # a journal's is a column: one signature
         self.access_s, self.airtime_s = self.t_start_s - t_enqueue_s, self.t_end_s - self.t_start_s
         self.outcome, self.distance_m = outcome, distance_m
         self.end_s = end_s
