@@ -65,13 +65,13 @@ def pairwise(points, centres, c, s, half_length, half_width):
 @numba.njit(cache=True)
 def largest_sigma(cov):
     """desim.geometry.largest_sigma_m of (n, 2, 2) covariances: sqrt(h + sqrt(max(h^2 - det, 0))), h half
-    the trace, in numpy's operations (the maximum keeps a NaN, and -0.0 as numpy's scalar loop does)."""
+    the trace, in numpy's operations (np.maximum(d, 0.0): a NaN stays, -0.0 becomes +0.0)."""
     out = np.empty(len(cov))
     for i in range(len(cov)):
         half_trace = (cov[i, 0, 0] + cov[i, 1, 1]) / 2
         det = cov[i, 0, 0] * cov[i, 1, 1] - cov[i, 0, 1] * cov[i, 1, 0]
         d = half_trace * half_trace - det
-        if not (d >= 0.0 or d != d):
+        if not (d > 0.0 or d != d):
             d = 0.0
         out[i] = np.sqrt(half_trace + np.sqrt(d))
     return out

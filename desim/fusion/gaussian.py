@@ -23,9 +23,12 @@ def _labels(n: int, group, n_groups: int | None) -> tuple[np.ndarray, int]:
     if group is None:
         return np.zeros(n, dtype=np.intp), 1
     labels = np.asarray(group, dtype=np.intp).reshape(-1)
-    if labels.shape != (n,) or (n and labels.min() < 0):
-        raise ValueError(f"group must be {n} labels >= 0")
-    return labels, int(n_groups if n_groups is not None else (labels.max() + 1 if n else 0))
+    if labels.shape != (n,):
+        raise ValueError(f"group must be {n} labels")
+    count = int(n_groups if n_groups is not None else (labels.max() + 1 if n else 0))
+    if n and (labels.min() < 0 or labels.max() >= count):
+        raise ValueError(f"group labels must be in 0..{count - 1} (n_groups {count})")
+    return labels, count
 
 
 def _weights(n: int, weight) -> np.ndarray:

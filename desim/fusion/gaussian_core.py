@@ -75,7 +75,7 @@ def to_range(xy, cov, sensor_x, sensor_y):
             # numpy's einsum adds the four in order, but for one point it sums each row first
             var_m2[i] = (t00 + t01) + (t10 + t11) if n == 1 else t00 + t01 + t10 + t11
         else:
-            var_m2[i] = 0.5 * (cov[i, 0, 0] + cov[i, 1, 1])
+            var_m2[i] = 0.5 * ((0.0 + cov[i, 0, 0]) + cov[i, 1, 1])  # np.trace sums from 0
     return range_m, var_m2
 
 

@@ -57,8 +57,9 @@ def predict_to(xy, vel, cov, vel_cov, pos_vel_cov, age_s, q_m2ps3: float) -> tup
         raise ValueError("age_s must be >= 0 (prediction runs forward in time)")
     xy = np.ascontiguousarray(xy, dtype=float).reshape(-1, 2)
     dt = np.ascontiguousarray(np.broadcast_to(dt_s, xy.shape[:1]))
-    vel, cov, vel_cov, pos_vel_cov = (
-        np.ascontiguousarray(a, dtype=float).reshape(shape)
+    n = len(xy)
+    vel, cov, vel_cov, pos_vel_cov = (  # one of each broadcast over the estimates, as numpy would
+        np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=float).reshape(shape), (n, *shape[1:])))
         for a, shape in ((vel, (-1, 2)), (cov, (-1, 2, 2)), (vel_cov, (-1, 2, 2)), (pos_vel_cov, (-1, 2, 2)))
     )
     return gaussian_core.predicted(xy, vel, cov, vel_cov, pos_vel_cov, dt, dt**3, float(q_m2ps3))

@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from desim.net import reception_stats
+from desim.net import frames, reception_stats
 from desim.net.batches import DsrcFrame, DsrcFrames
 from desim.net.frames import DELIVERED, OUTCOMES, Frame
 from desim.net.reception_stats import (
@@ -29,7 +29,7 @@ from desim.net.tap_rows import Vocabulary, nullable
 from desim.numba_cache import depends_on
 from desim.recorder import Coded
 
-depends_on(__file__, reception_stats.__file__)
+depends_on(__file__, reception_stats.__file__, frames.__file__)
 
 _FLOAT_COLUMNS = ("t_arrival_s", "distance_m", "rx_power_dbm", "sinr_db", "latency_s")
 HOPS = ("access", "airtime", "propagation", "host", END_TO_END)

@@ -59,6 +59,8 @@ class Neighbours(NamedTuple):
         farther from a point than R - (the point's distance from the AV) - (the half diagonal of the
         largest box): a box lies within its half diagonal of its centre. A point or size not finite: every
         vehicle."""
+        if not 0 <= row < world.n:
+            raise IndexError(f"Neighbours.of: row {row} is not a World row (0..{world.n - 1})")
         points = np.ascontiguousarray(points_xy_m, float).reshape(-1, 2)
         own_x_m, own_y_m = (float(v) for v in own_xy_m)
         rows, clear_m = grading_core.neighbour_rows(
@@ -104,9 +106,13 @@ def assign(distance_m: np.ndarray, sigma_m: np.ndarray, gate_m: float = TOLERANC
     row order), so the same maps give the same pairs.
     """
     distance_m = np.ascontiguousarray(distance_m, float)
+    sigma_m = np.ascontiguousarray(sigma_m, float)
+    if distance_m.ndim != 2 or sigma_m.shape != distance_m.shape[:1]:
+        raise ValueError(
+            f"assign: distances (p, b) and one sigma per estimate; got {distance_m.shape}, {sigma_m.shape}"
+        )
     rows, cols, cost, ok = grading_core.gated_cost(distance_m, gate_m)
     r, c = linear_sum_assignment(cost) if len(rows) else (_NO_PAIRS, _NO_PAIRS)
-    sigma_m = np.ascontiguousarray(sigma_m, float)
     return Assignment(*grading_core.assigned_pairs(distance_m, sigma_m, rows, cols, ok, r, c))
 
 

@@ -46,8 +46,10 @@ def _numpy_predict(xy, vel, cov, vel_cov, pos_vel_cov, age_s, q):
 
 
 def _same(got, want):
+    """Bit for bit: the values (NaN == NaN here) and the signs of zeros."""
     for g, w in zip(got, want, strict=True):
-        np.testing.assert_array_equal(g, w)  # NaN == NaN here
+        np.testing.assert_array_equal(g, w)
+        np.testing.assert_array_equal(np.signbit(g), np.signbit(w))
 
 
 @pytest.mark.parametrize("seed", range(200))
@@ -64,6 +66,8 @@ def test_fusion_and_range_are_the_array_codes(seed):
     cov = a @ a.transpose(0, 2, 1) + 0.01 * np.eye(2)
     _same(fuse_2d(xy, cov, labels, g, w), _numpy_fuse_2d(xy, cov, labels, g, w))
     sensor = xy[0] if seed % 10 == 9 else rng.normal(0, 50, 2)  # zero range: the mean of the axes
+    if seed % 20 == 19:
+        cov[0] = -0.0  # a degenerate covariance at zero range: np.trace gives +0.0
     _same(to_range(xy, cov, sensor), _numpy_to_range(xy, cov, sensor))
 
 
@@ -81,5 +85,12 @@ def test_prediction_is_the_array_codes(seed):
         m[uncorrelated, 0, 1] = m[uncorrelated, 1, 0] = -0.0
     got = predict_to(xy, vel, cov, vel_cov, pos_vel, age, 0.7)
     _same(got, _numpy_predict(xy, vel, cov, vel_cov, pos_vel, age, 0.7))
-    for g, w in zip(got, _numpy_predict(xy, vel, cov, vel_cov, pos_vel, age, 0.7), strict=True):
-        assert (np.signbit(g) == np.signbit(w)).all()  # zeros keep numpy's sign
+    one = predict_to(xy, vel, cov[:1], vel_cov[:1], pos_vel[:1], age, 0.7)  # one covariance for all
+    _same(one, _numpy_predict(xy, vel, cov[:1], vel_cov[:1], pos_vel[:1], age, 0.7))
+
+
+def test_group_labels_beyond_the_groups_are_refused():
+    with pytest.raises(ValueError, match="group labels"):
+        fuse_1d([1.0, 2.0], [1.0, 1.0], [0, 5], 2)
+    with pytest.raises(ValueError, match="group labels"):
+        fuse_2d(np.zeros((2, 2)), np.tile(np.eye(2), (2, 1, 1)), [0, 2], 2)

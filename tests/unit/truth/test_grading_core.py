@@ -42,8 +42,9 @@ def test_neighbour_rows_are_the_array_codes(seed):
         points[0, 1] = np.nan
     if seed % 11 == 5:
         length[0] = np.nan
-    want = _numpy_neighbours(x, y, length, width, row, own, points, 100.0)
-    got = grading_core.neighbour_rows(x, y, length, width, row, *own, points, 100.0, TOLERANCE_M)
+    range_m = float(rng.choice([0.0, 50.0, 100.0, 500.0]))
+    want = _numpy_neighbours(x, y, length, width, row, own, points, range_m)
+    got = grading_core.neighbour_rows(x, y, length, width, row, *own, points, range_m, TOLERANCE_M)
     assert got[0].tolist() == want[0].tolist() and got[1] == want[1]
 
 
@@ -89,6 +90,7 @@ def test_assignment_and_reported_estimates_are_the_array_codes(seed):
     got, want = assign(distance, sigma), _numpy_assign(distance, sigma)
     for g, w in zip(got, want, strict=True):
         np.testing.assert_array_equal(g, w)
+        np.testing.assert_array_equal(np.signbit(g), np.signbit(w))
     columns = np.flatnonzero(rng.random(b) < 0.5)
     for g, w in zip(
         grading_core.reported_at(got.estimate, distance, sigma, columns),
@@ -118,13 +120,21 @@ def test_local_misses_are_the_array_codes(seed):
     np.testing.assert_array_equal(passed, ((final[0][near] >= 0) & (final[1][near] <= 2.0))[fn])
 
 
+def test_assign_refuses_a_sigma_count_other_than_the_estimates():
+    with pytest.raises(ValueError, match="one sigma per estimate"):
+        assign(np.zeros((3, 2)), np.ones(2))
+
+
 def test_largest_sigma_is_the_array_codes():
     rng = np.random.default_rng(8)
     a = rng.normal(size=(500, 2, 2))
     cov = a @ a.transpose(0, 2, 1)
     cov[:50] = np.eye(2)  # equal axes: the inner root of 0
     cov[50, 0, 0] = np.nan
+    cov[51] = [[1.0, 1.0], [1.0, 1.0]]  # h^2 - det exactly 0
     half_trace = (cov[:, 0, 0] + cov[:, 1, 1]) / 2
     det = cov[:, 0, 0] * cov[:, 1, 1] - cov[:, 0, 1] * cov[:, 1, 0]
     want = np.sqrt(half_trace + np.sqrt(np.maximum(half_trace**2 - det, 0.0)))
-    np.testing.assert_array_equal(largest_sigma_m(cov), want)
+    got = largest_sigma_m(cov)
+    np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(np.signbit(got), np.signbit(want))
