@@ -66,7 +66,8 @@ def predict_to(xy, vel, cov, vel_cov, pos_vel_cov, age_s, q_m2ps3: float) -> tup
 
 
 def to_range(xy, cov, sensor_xy=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
-    """Range (n,) from the sensor and its variance u^T P u, u the unit line of sight (first order, §3.2.2).
+    """Range (n,) from the sensor (one point) and its variance u^T P u, u the unit line of sight (first
+    order, §3.2.2).
 
     At zero range the line of sight is undefined and the variance is the mean of the two axes'.
     """
