@@ -23,7 +23,7 @@ import desim.fusion.loop as loop
 import desim.truth.fn_events as fn_events
 from desim.config import load_scenario
 from desim.experiment.run import run_one
-from desim.fusion.received import received_objects
+from desim.fusion.received import poses_at, received_objects
 from desim.recorder import Recorder
 from desim.truth.case_c import CASE_C_SCHEMA, CaseCGrading
 from desim.truth.fn_events import DETECTIONS_SCHEMA, GHOSTS_SCHEMA, HEALTH_SCHEMA, FnGrading
@@ -100,22 +100,9 @@ def record(duration_s: float) -> dict:
     return {"calls": calls, "meta": meta}
 
 
-def _own_boxes(table, now_s):
-    """desim.fusion.received.OwnBoxes.at's lookup over a recorded table."""
-
-    def boxes(t_s):
-        t = table[:, 0]
-        later = np.minimum(np.searchsorted(t, t_s), len(t) - 1)
-        xy = np.column_stack((np.interp(t_s, t, table[:, 1]), np.interp(t_s, t, table[:, 2])))
-        known = (t_s >= t[0]) & (t_s <= now_s)
-        return xy, table[later, 3], table[later, 4], table[later, 5], known
-
-    return boxes
-
-
 def _replay_received(calls, digest):
     for superframes, now_s, table, table_now_s, kw in calls:
-        r = received_objects(superframes, now_s, own_boxes_at=_own_boxes(table, table_now_s), **kw)
+        r = received_objects(superframes, now_s, own_boxes_at=poses_at(table, table_now_s), **kw)
         for name in ("xy_m", "vel_mps", "cov_m2", "sensor_xy_m", "itself"):
             digest.update(np.ascontiguousarray(getattr(r, name)).tobytes())
 

@@ -106,13 +106,21 @@ class OwnBoxes:
         length, width): between its remembered frames and now, interpolated; unknown before the first."""
         (xy_now,), (heading_now,), (length_now,), (width_now,) = box_now
         past = [p for p in self._poses.get(vehicle_id, []) if p[0] < now_s]
-        table = np.array([*past, (now_s, xy_now[0], xy_now[1], heading_now, length_now, width_now)])
+        return poses_at(
+            np.array([*past, (now_s, xy_now[0], xy_now[1], heading_now, length_now, width_now)]), now_s
+        )
 
-        def boxes(t_s: np.ndarray):
-            t = table[:, 0]
-            later = np.minimum(np.searchsorted(t, t_s), len(t) - 1)
-            xy = np.column_stack((np.interp(t_s, t, table[:, 1]), np.interp(t_s, t, table[:, 2])))
-            known = (t_s >= t[0]) & (t_s <= now_s)
-            return xy, table[later, 3], table[later, 4], table[later, 5], known
 
-        return boxes
+def poses_at(table: np.ndarray, now_s: float):
+    """own_boxes_at(t_s) of received_objects over a pose table (rows t_s, x, y, heading, length, width,
+    times ascending, the last now_s): the centre interpolated, heading and size of the later row; unknown
+    before the first row or after now_s."""
+
+    def boxes(t_s: np.ndarray):
+        t = table[:, 0]
+        later = np.minimum(np.searchsorted(t, t_s), len(t) - 1)
+        xy = np.column_stack((np.interp(t_s, t, table[:, 1]), np.interp(t_s, t, table[:, 2])))
+        known = (t_s >= t[0]) & (t_s <= now_s)
+        return xy, table[later, 3], table[later, 4], table[later, 5], known
+
+    return boxes
