@@ -60,7 +60,8 @@ def record(duration_s: float) -> dict:
     """Run the dense road, keeping each part's inputs."""
     calls = {"received": [], "fuse": [], "graders": []}
     meta = {}
-    original_received, original_fuse, original_put = loop.received_objects, loop.CooperativeFusion._fuse, None
+    original_received, original_fuse = loop.received_objects, loop.CooperativeFusion._fuse
+    original_put = fn_events.FnGrading.put
 
     def received(superframes, now_s, *, own_boxes_at, **kw):
         cells = dict(zip(own_boxes_at.__code__.co_freevars, own_boxes_at.__closure__, strict=True))
@@ -72,8 +73,6 @@ def record(duration_s: float) -> dict:
         meta.update(cfg=self.cfg, range_m=self.range_m)
         calls["fuse"].append(args)
         return original_fuse(self, *args)
-
-    original_put = fn_events.FnGrading.put
 
     def put(self, ev):
         vis = self.visibility
