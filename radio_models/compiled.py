@@ -21,13 +21,19 @@ from numba.core.extending import intrinsic
 from numba.np.random.distributions import random_exponential, random_gamma, random_normal
 from numba.np.random.generator_core import next_double
 
+leaf = numba.njit(cache=True, _nrt=False)
+"""Compiles a per-element helper that allocates nothing without reference counting: numba otherwise
+counts references to its array arguments at every call (two atomic operations each; interp, the path
+loss and the latency bins at every link were ~6 % of the ns-3-like road's CPU, perf, session 21).
+`_nrt` is numba's own (private) option; a helper that allocates fails to compile."""
+
 FREE_SPACE, LOG_DISTANCE, LOG_DISTANCE_BREAK, TWO_RAY, LOG_SLOPE, WINNER_B1 = range(6)
 """Codes of the compiled path-loss forms (their params: see each model's `compiled`)."""
 MIN_DISTANCE_M = 1.0
 """Distances below 1 m are clamped to 1 m (radio_models.pathloss)."""
 
 
-@numba.njit(cache=True)
+@leaf
 def _loss_one_db(code, p, d):
     """Path loss (dB) at one horizontal distance d >= 1 m (equal antenna heights: the direct ray is d)."""
     if code == FREE_SPACE:  # p: 4 pi f / c
@@ -135,7 +141,7 @@ def fading_gains(code, bounds, shapes, distance_m, addresses):
     return gain
 
 
-@numba.njit(cache=True)
+@leaf
 def interp(x, xp, fp, left, right):
     """np.interp(x, xp, fp, left, right) for one x (xp strictly ascending, 2 points or more), as numpy
     computes it (its arr_interp: the interval holding x, an exact grid point's own value, slope
@@ -167,7 +173,7 @@ def interp(x, xp, fp, left, right):
     return value
 
 
-@numba.njit(cache=True)
+@leaf
 def table_success(sinr_db, header_bits, payload_bits, xp0, fp0, xp1, fp1, floor):
     """exp(header_bits g0(s)) x exp(payload_bits g1(s)) at one SINR s (g0: the base rate's table, g1: the
     data rate's; ErrorRateModel.frame_success of Ns3TableErrorRate)."""

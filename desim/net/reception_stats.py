@@ -17,6 +17,7 @@ import numpy as np
 import pyarrow as pa
 
 from desim.net.frames import OUTCOMES
+from radio_models import compiled
 
 DISTANCE_BIN_M = 50.0
 """PDR distance bin (our choice; the report's PDR figure uses the same bins)."""
@@ -196,7 +197,7 @@ def _bin_receptions(counts, distance_m, outcome, bin_m, n_bins):
         counts[distance_row(distance_m[i], bin_m, n_bins) * n_out + outcome[i]] += 1
 
 
-@numba.njit(cache=True)
+@compiled.leaf
 def latency_bin(v, edges_s):
     """The bin of a latency v ([edges_s[i], edges_s[i + 1]), negative ones in the first), -1 if not finite:
     the one np.searchsorted(edges_s, v, "right") - 1 gives, found from its log-spaced guess
