@@ -12,6 +12,7 @@ import numpy as np
 
 from desim.net.batches import Delivered
 from desim.net.frames import DECODE_ERROR, DELIVERED, STALE, Message
+from radio_models import compiled
 
 RESOLUTION_CODE = {"low": 1, "full": 2}
 
@@ -198,7 +199,7 @@ def _mark_stale(outcome, slots, sender_t, sender_r, t_gen_s, code):
     return out
 
 
-@numba.njit(cache=True)
+@compiled.leaf
 def _judge(out, i, s, sender_t, sender_r, t_gen_s, code):
     """Delivered reception i at the receiver of slot s: remembered if newer than the sender's last
     accepted there (or its full-resolution correction), else STALE."""
@@ -227,7 +228,7 @@ def _mark_stale_known(outcome, receivers, slot_of, sender_t, sender_r, t_gen_s, 
     return _mark_stale(outcome, slots[:k], sender_t, sender_r, t_gen_s, code), True
 
 
-@numba.njit(cache=True)
+@compiled.leaf
 def _mark_stale_run(out, receivers, bounds, k0, k1, senders, t_gen_s, codes, slot_of, t, r):
     """`_mark_stale_known` of messages k0..k1-1 in order (receptions bounds[k]:bounds[k + 1] of `out`,
     marked in place), up to the first whose sender or a delivered receiver has no slot within the

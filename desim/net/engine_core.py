@@ -204,7 +204,7 @@ def _us(t_s):
 # --- the heap: (t, priority, eid) ascending ------------------------------------------------------------
 
 
-@numba.njit(cache=True)
+@compiled.leaf
 def _less(ht, hi, i, j):
     if ht[i] != ht[j]:
         return ht[i] < ht[j]
@@ -213,7 +213,7 @@ def _less(ht, hi, i, j):
     return hi[i, H_EID] < hi[j, H_EID]
 
 
-@numba.njit(cache=True)
+@compiled.leaf
 def _swap(ht, hi, i, j):
     ht[i], ht[j] = ht[j], ht[i]
     for c in range(6):
