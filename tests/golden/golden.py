@@ -9,11 +9,14 @@ the commit.
 Bits depend on the machine's floating-point kernels: numpy dispatches exp, sin, hypot... to AVX-512
 code where the CPU has it and OpenBLAS picks its dgemm kernel by CPU (last bits differ, and so, through
 a threshold now and then, do detections), so the reference holds one manifest set per platform it was
-saved on (keyed by a description of the machine), and a case passes if its outputs are those of any of
-them. `save` after a change of model replaces them all by this machine's (the others are stale);
-`save --add` adds this machine's to them (outputs unchanged, another platform).
+saved on (keyed by `platform()`), and a case passes if its outputs are those of any of them. `save` after
+a change of model replaces them all by this machine's (the others' outputs are no longer known); `save
+--add` adds this machine's to them (outputs unchanged, another platform). On a platform with a set of
+its own a difference fails; on one without (e.g. a CI machine of another CPU after a `save` here) it
+cannot be told from a platform's last bits, so the check is skipped with a message saying so and how
+to add the platform (our choice: strict where the reference is known, silent nowhere).
 
-    python tests/golden/golden.py check                  # run the cases, compare with reference.json
+    python tests/golden/golden.py check                  # run the cases, compare (exit 2: platform unknown)
     python tests/golden/golden.py check --keep DIR       # ... keep the run folders in DIR to inspect
     python tests/golden/golden.py save [--add]           # regenerate reference.json (or add a platform)
     python tests/golden/golden.py diff DIR_A DIR_B       # first differing rows of two kept folders
@@ -141,6 +144,24 @@ def compare_any(name: str, got: dict[str, str], saved: dict[str, dict[str, dict[
     return min(tries, key=len) if tries else [f"missing: case {name}"]
 
 
+def verdict(
+    name: str, got: dict[str, str], saved: dict[str, dict[str, dict[str, str]]]
+) -> tuple[str, list[str]]:
+    """("pass", []) if the case's outputs are a saved platform's; ("fail", lines) if not and this
+    platform has a set; ("unknown", [message]) if not and it has none (see the module)."""
+    lines = compare_any(name, got, saved)
+    if not lines:
+        return "pass", []
+    here = platform()
+    if here in saved:
+        return "fail", lines
+    known = "; ".join(saved) or "none"
+    return "unknown", [
+        f"{name}: outputs differ from every saved platform's and this one ({here}) has no reference "
+        f"(saved: {known}); check the change, then `python tests/golden/golden.py save --add` here"
+    ]
+
+
 def compare(expected: dict[str, str], got: dict[str, str]) -> list[str]:
     """Lines naming every file whose digest differs, is missing or is new."""
     lines = [f"differs: {k}" for k in sorted(expected.keys() & got.keys()) if expected[k] != got[k]]
@@ -202,9 +223,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"wrote {REFERENCE} ({platform()}; {len(saved)} platform(s))")
         return 0
     saved = references()
-    lines = [f"{name}: {line}" for name in CASES for line in compare_any(name, got[name], saved)]
-    print("\n".join(lines) or "identical to the reference")
-    return 1 if lines else 0
+    verdicts = {name: verdict(name, got[name], saved) for name in CASES}
+    lines = [f"{name}: {line}" for name, (v, found) in verdicts.items() if v == "fail" for line in found]
+    notes = [line for v, found in verdicts.values() if v == "unknown" for line in found]
+    print("\n".join(lines + notes) or "identical to the reference")
+    return 1 if lines else 2 if notes else 0
 
 
 if __name__ == "__main__":

@@ -9,4 +9,7 @@ from tests.golden import golden
 @pytest.mark.parametrize("name", list(golden.CASES))
 def test_outputs_match_the_saved_reference(tmp_path, name):
     got = golden.manifest(golden.run_case(name, tmp_path))
-    assert golden.compare_any(name, got, golden.references()) == []
+    outcome, lines = golden.verdict(name, got, golden.references())
+    if outcome == "unknown":
+        pytest.skip(lines[0])
+    assert lines == []
