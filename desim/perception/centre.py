@@ -268,7 +268,7 @@ def _tabulated(theta, range_m, beam_step_rad: float) -> tuple[np.ndarray, np.nda
 def centre_offsets(views: Views, beam_step_rad: float) -> np.ndarray:
     """(k, 4) where the centre lies from each cluster's centroid: along the line of sight (away from the
     sensor), its sigma, across it (90 deg counter-clockwise), its sigma. The moments over the (class,
-    aspect) hypotheses and, for each, a full or a partial view of it (the module; centre_core.weights).
+    aspect) hypotheses and, for each, a full or a partial view of it (the module; centre_core.offsets).
     A point target (NaN span) gives zeros."""
     span_m = np.where(np.isnan(views.span_m), 1.0, views.span_m)
     span_sigma_m = np.hypot(views.range_m * beam_step_rad / np.sqrt(6.0), SPAN_FLOOR_M)
@@ -285,29 +285,10 @@ def centre_offsets(views: Views, beam_step_rad: float) -> np.ndarray:
         )
         for table, value in zip((shown_m, along, across), direct, strict=True):
             table[known] = value
-    w_full, w_part, w_all, p_along, p_along_var, p_across_var = centre_core.weights(
-        span_m, span_sigma_m, shown_m, along, length, width, theta, prior, aspect_weight, OCCLUDED_SHARE,
-        (1 - OCCLUDED_SHARE) / np.sqrt(2 * np.pi),
+    out = centre_core.offsets(
+        span_m, span_sigma_m, shown_m, along, across, length, width, theta, prior, aspect_weight,
+        OCCLUDED_SHARE, (1 - OCCLUDED_SHARE) / np.sqrt(2 * np.pi), OFFSET_FLOOR_M, ACROSS_FLOOR_M,
     )  # fmt: skip
-    total = np.maximum(np.einsum("kca->k", w_full) + np.einsum("kca->k", w_part), 1e-300)
-    along_mean = (np.einsum("kca,kca->k", w_full, along) + np.einsum("kca,kca->k", w_part, p_along)) / total
-    along_ms = np.einsum("kca,kca,kca->k", w_full, along, along) + np.einsum(
-        "kca,kca,kca->k", w_part, p_along, p_along
-    )
-    along_var = (along_ms + np.einsum("kca,kca->k", w_part, p_along_var)) / total - along_mean**2
-    across_mean = np.einsum("kca,kca->k", w_all, across) / total
-    across_ms = np.einsum("kca,kca,kca->k", w_all, across, across) + np.einsum(
-        "kca,kca->k", w_part, p_across_var
-    )
-    across_var = across_ms / total - across_mean**2
-    out = np.column_stack(
-        (
-            along_mean,
-            np.sqrt(np.maximum(along_var, 0.0) + OFFSET_FLOOR_M**2),
-            across_mean,
-            np.sqrt(np.maximum(across_var, 0.0) + ACROSS_FLOOR_M**2),
-        )
-    )
     out[np.isnan(views.span_m)] = 0.0
     return out
 

@@ -2,8 +2,9 @@
 
 The (k, c, a) arrays of desim.perception.centre (k tracks of every AV, c classes, a aspects: ~75,000
 elements at 200 vehicles) took some forty numpy calls per LIDAR frame, each a pass over memory; these
-passes do the same float64 operations element by element in the same order (no fused multiply-adds), so
-the results are identical. The moments over the hypotheses (sums) stay in numpy (desim.perception.centre).
+passes do the same float64 operations element by element (no fused multiply-adds); `tabulated`'s results
+are identical, `offsets` sums the moments over the hypotheses in loop order (last bits differ from numpy's
+reductions).
 """
 
 import numba
@@ -46,15 +47,16 @@ def tabulated(theta, range_m, table, n_classes, n_r, n_a, r0_m, r1_m, x_scale, y
 
 
 @numba.njit(cache=True)
-def weights(span_m, span_sigma_m, shown_m, along_m, length_m, width_m, theta, prior, aspect_weight,
-            occluded_share, full_scale):  # fmt: skip
-    """Per (track, class, aspect): the full and partial views' weights (likelihood of the measured span
-    times the hypothesis's prior), their sum, and the partial view's along offset and the variances of
-    its along and across offsets (desim.perception.centre: `_likelihood`, `_partial_views`). full_scale:
-    (1 - occluded_share) / sqrt(2 pi)."""
+def offsets(span_m, span_sigma_m, shown_m, along_m, across_m, length_m, width_m, theta, prior, aspect_weight,
+            occluded_share, full_scale, along_floor_m, across_floor_m):  # fmt: skip
+    """(k, 4) centre offsets (along, its sigma, across, its sigma) of k tracks: per (class, aspect)
+    hypothesis, the full and partial views' weights (likelihood of the measured span times the
+    hypothesis's prior) and the partial view's along offset and offset variances (desim.perception.centre:
+    `_likelihood`, `_partial_views`), summed into the weighted moments over the hypotheses in one pass
+    (sums in loop order: numpy's reductions sum in other orders, so the last bits differ from the array
+    form's). full_scale: (1 - occluded_share) / sqrt(2 pi)."""
     k, n_c, n_a = shown_m.shape
-    out = np.empty((6, k, n_c, n_a))
-    w_full, w_part, w_all, p_along, along_var, across_var = out[0], out[1], out[2], out[3], out[4], out[5]
+    out = np.empty((k, 4))
     half_cos, half_sin = np.empty(n_a), np.empty(n_a)
     for t in range(k):
         s = span_m[t]
@@ -62,44 +64,43 @@ def weights(span_m, span_sigma_m, shown_m, along_m, length_m, width_m, theta, pr
         for q in range(n_a):  # the aspects' box extents, once for every class
             half_cos[q] = np.abs(np.cos(theta[t, q])) / 2
             half_sin[q] = np.abs(np.sin(theta[t, q])) / 2
+        w_sum = along_sum = along_sq = across_sum = across_sq = 0.0
         for c in range(n_c):
             f = shown_m[t, c]
             for q in range(n_a):
                 if q == 0:  # np.gradient along the aspects: one-sided at the ends, central inside
-                    g = (f[1] - f[0]) / 1.0
+                    g = f[1] - f[0]
                 elif q == n_a - 1:
-                    g = (f[n_a - 1] - f[n_a - 2]) / 1.0
+                    g = f[n_a - 1] - f[n_a - 2]
                 else:
                     g = (f[q + 1] - f[q - 1]) / 2.0
-                sig = g * g
-                sig /= 12.0
-                sig += sigma2
-                sig = np.sqrt(sig)
+                sig = np.sqrt(g * g / 12.0 + sigma2)
                 shown = f[q]
-                z = s - shown
-                z /= sig
-                z *= z
-                z *= -0.5
-                full = np.exp(z)
-                full /= sig
-                full *= full_scale
+                z = (s - shown) / sig
+                full = np.exp(-0.5 * z * z) / sig * full_scale
                 partial = occluded_share / max(shown, 1e-9) if s < shown else 0.0
                 hypothesis = prior[t, c] * aspect_weight[t, q]
-                w_full[t, c, q] = full * hypothesis
-                w_part[t, c, q] = partial * hypothesis
-                w_all[t, c, q] = w_full[t, c, q] + w_part[t, c, q]
+                w_full, w_part = full * hypothesis, partial * hypothesis
+                w_all = w_full + w_part
                 ca = length_m[t, c] * half_cos[q]
                 cb = width_m[t, c] * half_sin[q]
                 middle, half_depth = min(ca, cb), max(ca, cb)
                 seen = min(max(s / max(shown, 1e-9), 0.0), 1.0)
                 hidden = 1.0 - seen
-                p = along_m[t, c, q] - middle
-                p *= seen
-                p += middle
-                p_along[t, c, q] = p
-                half_depth *= hidden
-                along_var[t, c, q] = half_depth * half_depth / 3.0
+                p_along = (along_m[t, c, q] - middle) * seen + middle
+                depth = half_depth * hidden
                 v = hidden * shown
-                v *= v
-                across_var[t, c, q] = v / 12.0
+                a, x = along_m[t, c, q], across_m[t, c, q]
+                w_sum += w_all
+                along_sum += w_full * a + w_part * p_along
+                along_sq += w_full * a * a + w_part * (p_along * p_along + depth * depth / 3.0)
+                across_sum += w_all * x
+                across_sq += w_all * x * x + w_part * (v * v / 12.0)
+        total = max(w_sum, 1e-300)
+        along_mean, across_mean = along_sum / total, across_sum / total
+        along_var, across_var = along_sq / total - along_mean**2, across_sq / total - across_mean**2
+        out[t, 0] = along_mean
+        out[t, 1] = np.sqrt(max(along_var, 0.0) + along_floor_m**2)
+        out[t, 2] = across_mean
+        out[t, 3] = np.sqrt(max(across_var, 0.0) + across_floor_m**2)
     return out

@@ -186,10 +186,30 @@ def _numpy_arrays(views, beam_step_rad):
     return shown, (w_full, w_part, w_full + w_part, p_along, along_var, across_var)
 
 
+def _numpy_moments(shown, weights) -> np.ndarray:
+    """The (k, 4) offsets as the weighted moments of the hypothesis arrays, numpy's reductions."""
+    w_full, w_part, w_all, p_along, along_var, across_var = weights
+    along, across = shown[1], shown[2]
+    total = np.maximum(np.einsum("kca->k", w_full) + np.einsum("kca->k", w_part), 1e-300)
+    along_mean = (np.einsum("kca,kca->k", w_full, along) + np.einsum("kca,kca->k", w_part, p_along)) / total
+    along_ms = np.einsum("kca,kca,kca->k", w_full, along, along)
+    along_ms += np.einsum("kca,kca,kca->k", w_part, p_along, p_along) + np.einsum(
+        "kca,kca->k", w_part, along_var
+    )
+    across_mean = np.einsum("kca,kca->k", w_all, across) / total
+    across_ms = np.einsum("kca,kca,kca->k", w_all, across, across) + np.einsum(
+        "kca,kca->k", w_part, across_var
+    )
+    along_sigma = np.sqrt(np.maximum(along_ms / total - along_mean**2, 0.0) + centre.OFFSET_FLOOR_M**2)
+    across_sigma = np.sqrt(np.maximum(across_ms / total - across_mean**2, 0.0) + centre.ACROSS_FLOOR_M**2)
+    return np.column_stack((along_mean, along_sigma, across_mean, across_sigma))
+
+
 @pytest.mark.parametrize("moving", [True, False])
-def test_the_compiled_hypothesis_arrays_equal_the_array_code(moving):
-    """centre_core's tabulated offsets and hypothesis weights are those of numpy array code, within a few
-    units in the last place (the same operations; numpy may fold some differently), on scanned views."""
+def test_the_compiled_centre_model_equals_the_array_code(moving):
+    """centre_core's tabulated offsets are those of numpy array code; its centre offsets are the
+    weighted moments of numpy's hypothesis arrays (the same element operations, sums in another order:
+    within 1e-9 m), on scanned views."""
     scans = _scans(np.random.default_rng(21 + moving), 300, moving=moving)
     views = centre.Views(*(np.concatenate(field) for field in zip(*(v for v, _ in scans), strict=True)))
     shown, weights = _numpy_arrays(views, STEP_RAD)
@@ -200,9 +220,10 @@ def test_the_compiled_hypothesis_arrays_equal_the_array_code(moving):
     length, width, prior, _ = centre._class_sizes(views)
     span_m = np.where(np.isnan(views.span_m), 1.0, views.span_m)
     sigma = np.hypot(views.range_m * STEP_RAD / np.sqrt(6.0), centre.SPAN_FLOOR_M)
-    got = centre.centre_core.weights(
-        span_m, sigma, compiled_shown[0], compiled_shown[1], length, width, theta, prior, aspect_weight,
-        centre.OCCLUDED_SHARE, (1 - centre.OCCLUDED_SHARE) / np.sqrt(2 * np.pi),
+    got = centre.centre_core.offsets(
+        span_m, sigma, *compiled_shown, length, width, theta, prior, aspect_weight, centre.OCCLUDED_SHARE,
+        (1 - centre.OCCLUDED_SHARE) / np.sqrt(2 * np.pi), centre.OFFSET_FLOOR_M, centre.ACROSS_FLOOR_M,
     )  # fmt: skip
-    for g, w in zip(got, weights, strict=True):
-        np.testing.assert_allclose(g, w, rtol=1e-13, atol=1e-300)
+    want = _numpy_moments(shown, weights)
+    assert np.isfinite(want).all() and np.ptp(want[:, 0]) > 0.5  # real spread of centres, not one value
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
