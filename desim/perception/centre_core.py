@@ -10,6 +10,10 @@ reductions).
 import numba
 import numpy as np
 
+THIRD, TWELFTH = 1.0 / 3.0, 1.0 / 12.0
+"""Variances of uniform spans (depth^2 / 3 of a half depth, w^2 / 12 of a width) as products: a division
+is several times a multiplication's cost in `offsets`' inner loop (our choice; last bits only)."""
+
 
 @numba.njit(cache=True)
 def tabulated(theta, range_m, table, n_classes, n_r, n_a, r0_m, r1_m, x_scale, y_scale):
@@ -74,18 +78,19 @@ def offsets(span_m, span_sigma_m, shown_m, along_m, across_m, length_m, width_m,
                     g = f[n_a - 1] - f[n_a - 2]
                 else:
                     g = (f[q + 1] - f[q - 1]) / 2.0
-                sig = np.sqrt(g * g / 12.0 + sigma2)
+                inv_sig = 1.0 / np.sqrt(g * g * TWELFTH + sigma2)
                 shown = f[q]
-                z = (s - shown) / sig
-                full = np.exp(-0.5 * z * z) / sig * full_scale
-                partial = occluded_share / max(shown, 1e-9) if s < shown else 0.0
+                inv_shown = 1.0 / max(shown, 1e-9)
+                z = (s - shown) * inv_sig
+                full = np.exp(-0.5 * z * z) * inv_sig * full_scale
+                partial = occluded_share * inv_shown if s < shown else 0.0
                 hypothesis = prior[t, c] * aspect_weight[t, q]
                 w_full, w_part = full * hypothesis, partial * hypothesis
                 w_all = w_full + w_part
                 ca = length_m[t, c] * half_cos[q]
                 cb = width_m[t, c] * half_sin[q]
                 middle, half_depth = min(ca, cb), max(ca, cb)
-                seen = min(max(s / max(shown, 1e-9), 0.0), 1.0)
+                seen = min(max(s * inv_shown, 0.0), 1.0)
                 hidden = 1.0 - seen
                 p_along = (along_m[t, c, q] - middle) * seen + middle
                 depth = half_depth * hidden
@@ -93,9 +98,9 @@ def offsets(span_m, span_sigma_m, shown_m, along_m, across_m, length_m, width_m,
                 a, x = along_m[t, c, q], across_m[t, c, q]
                 w_sum += w_all
                 along_sum += w_full * a + w_part * p_along
-                along_sq += w_full * a * a + w_part * (p_along * p_along + depth * depth / 3.0)
+                along_sq += w_full * a * a + w_part * (p_along * p_along + depth * depth * THIRD)
                 across_sum += w_all * x
-                across_sq += w_all * x * x + w_part * (v * v / 12.0)
+                across_sq += w_all * x * x + w_part * (v * v * TWELFTH)
         total = max(w_sum, 1e-300)
         along_mean, across_mean = along_sum / total, across_sum / total
         along_var, across_var = along_sq / total - along_mean**2, across_sq / total - across_mean**2
