@@ -13,6 +13,17 @@ from desim.truth.consistency import CHI2_2DOF_95, ConsistencyAccumulator, TrackC
 from tests.unit.tracking import array_ekf
 
 
+def test_nees_equals_the_quadratic_form_with_the_inverse_on_correlated_covariances():
+    """The closed-form 2 x 2 NEES is e^T inv(P) e (numpy's LAPACK inverse) on 500 random correlated SPD
+    covariances spanning six decades of scale."""
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=(500, 2, 2)) * 10.0 ** rng.uniform(-3, 3, (500, 1, 1))
+    cov = a @ a.transpose(0, 2, 1) + 1e-9 * np.eye(2)
+    err = rng.normal(size=(500, 2)) * np.sqrt(np.einsum("kii->k", cov))[:, None]
+    want = np.einsum("ki,kij,kj->k", err, np.linalg.inv(cov), err)
+    np.testing.assert_allclose(nees(err, cov), want, rtol=1e-8)
+
+
 def test_nees_and_coverage_of_known_errors():
     cov = np.array([np.diag([4.0, 1.0]), np.diag([1.0, 1.0]), np.diag([0.25, 0.25])])
     err = np.array([[2.0, 1.0], [0.0, 2.0], [1.0, 1.0]])  # NEES 1 + 1, 4, 4 + 4
