@@ -22,10 +22,11 @@ from numba.np.random.distributions import random_exponential, random_gamma, rand
 from numba.np.random.generator_core import next_double
 
 leaf = numba.njit(cache=True, _nrt=False)
-"""Compiles a per-element helper that allocates nothing without reference counting: numba otherwise
-counts references to its array arguments at every call (two atomic operations each; interp, the path
-loss and the latency bins at every link were ~6 % of the ns-3-like road's CPU, perf, session 21).
-`_nrt` is numba's own (private) option; a helper that allocates fails to compile."""
+"""Compiles a per-element helper without reference counting: numba otherwise counts references to its
+array arguments at every call (two atomic operations each; interp, the path loss and the latency bins at
+every link were ~6 % of the ns-3-like road's CPU, measured with perf). `_nrt` is numba's own (private)
+option. For helpers that allocate nothing and read no structref; numba refuses to compile one that
+allocates, reads a structref or returns an array other than an argument."""
 
 FREE_SPACE, LOG_DISTANCE, LOG_DISTANCE_BREAK, TWO_RAY, LOG_SLOPE, WINNER_B1 = range(6)
 """Codes of the compiled path-loss forms (their params: see each model's `compiled`)."""

@@ -27,8 +27,8 @@ def collector_for_the_event_loop() -> Iterator[None]:
     200-vehicle run's CPU (0.34 s of 10 s simulated, most of it two full collections re-scanning the
     long-lived objects), tuned ~0.015 s. Only the young generations are collected before the freeze
     (2 ms): a full collection there took 0.07-0.11 s (~2 % of a 10-s dense run) to free ~30 k objects
-    left from imports and assembly, which stay frozen until the loop ends instead (our choice; session
-    21). Process-wide (runs in threads of one process share it)."""
+    left from imports and assembly, which stay frozen until the loop ends instead (our choice).
+    Process-wide (runs in threads of one process share it)."""
     thresholds = gc.get_threshold()
     gc.collect(1)
     gc.freeze()
