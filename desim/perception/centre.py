@@ -297,10 +297,6 @@ def centre_estimates(
     xy_m: np.ndarray, cov_m2: np.ndarray, los_rad: np.ndarray, offsets: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """Centre estimates (k, 2) and covariances (k, 2, 2) of centroid estimates xy_m, cov_m2 seen along the
-    world bearings los_rad (k,), the centre placed by `offsets` (k, 4) (centre_offsets)."""
-    along, along_sigma, across, across_sigma = offsets.T
-    u = np.column_stack((np.cos(los_rad), np.sin(los_rad)))
-    n = u[:, ::-1] * (-1.0, 1.0)  # u turned 90 deg counter-clockwise
-    offset_cov = along_sigma[:, None, None] ** 2 * (u[:, :, None] * u[:, None, :])
-    offset_cov += across_sigma[:, None, None] ** 2 * (n[:, :, None] * n[:, None, :])
-    return xy_m + along[:, None] * u + across[:, None] * n, cov_m2 + offset_cov
+    world bearings los_rad (k,), the centre placed by `offsets` (k, 4) (centre_offsets; compiled:
+    centre_core.estimates)."""
+    return centre_core.estimates(xy_m, cov_m2, np.asarray(los_rad, dtype=float), offsets)

@@ -109,3 +109,24 @@ def offsets(span_m, span_sigma_m, shown_m, along_m, across_m, length_m, width_m,
         out[t, 2] = across_mean
         out[t, 3] = np.sqrt(max(across_var, 0.0) + across_floor_m**2)
     return out
+
+
+@numba.njit(cache=True)
+def estimates(xy_m, cov_m2, los_rad, offsets):
+    """Centre estimates (k, 2) and covariances (k, 2, 2): each centroid xy_m moved by offsets (along,
+    its sigma, across, its sigma) along its line of sight los_rad and across it (90 deg counter-clockwise),
+    its covariance cov_m2 plus the offsets' (sigma_along^2 u u^T + sigma_across^2 n n^T)."""
+    k = len(los_rad)
+    xy, cov = np.empty((k, 2)), np.empty((k, 2, 2))
+    for t in range(k):
+        ux, uy = np.cos(los_rad[t]), np.sin(los_rad[t])
+        nx, ny = -uy, ux
+        along, along_var = offsets[t, 0], offsets[t, 1] * offsets[t, 1]
+        across, across_var = offsets[t, 2], offsets[t, 3] * offsets[t, 3]
+        xy[t, 0] = xy_m[t, 0] + along * ux + across * nx
+        xy[t, 1] = xy_m[t, 1] + along * uy + across * ny
+        cov[t, 0, 0] = cov_m2[t, 0, 0] + (along_var * ux * ux + across_var * nx * nx)
+        cov[t, 0, 1] = cov_m2[t, 0, 1] + (along_var * ux * uy + across_var * nx * ny)
+        cov[t, 1, 0] = cov_m2[t, 1, 0] + (along_var * uy * ux + across_var * ny * nx)
+        cov[t, 1, 1] = cov_m2[t, 1, 1] + (along_var * uy * uy + across_var * ny * ny)
+    return xy, cov

@@ -227,3 +227,20 @@ def test_the_compiled_centre_model_equals_the_array_code(moving):
     want = _numpy_moments(shown, weights)
     assert np.isfinite(want).all() and np.ptp(want[:, 0]) > 0.5  # real spread of centres, not one value
     np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
+
+
+def test_centre_estimates_move_the_centroids_by_the_offsets_and_add_their_covariance():
+    """The compiled estimates against the array form (u the line of sight, n across it) on random tracks,
+    given as the strided views of a state table the track table passes."""
+    rng = np.random.default_rng(8)
+    x, P = rng.normal(size=(50, 4)) * 30.0, rng.normal(size=(50, 4, 4))
+    los, offsets = rng.uniform(-np.pi, np.pi, 50), np.abs(rng.normal(size=(50, 4)))
+    xy, cov = centre.centre_estimates(x[:, :2], P[:, :2, :2], los, offsets)
+    u = np.column_stack((np.cos(los), np.sin(los)))
+    n = np.column_stack((-u[:, 1], u[:, 0]))
+    want_cov = P[:, :2, :2] + offsets[:, 1, None, None] ** 2 * np.einsum("ki,kj->kij", u, u)
+    want_cov += offsets[:, 3, None, None] ** 2 * np.einsum("ki,kj->kij", n, n)
+    np.testing.assert_allclose(
+        xy, x[:, :2] + offsets[:, :1] * u + offsets[:, 2:3] * n, rtol=1e-12, atol=1e-12
+    )
+    np.testing.assert_allclose(cov, want_cov, rtol=1e-12, atol=1e-12)
