@@ -1,10 +1,11 @@
-"""The centre model's per-hypothesis arrays, compiled (numba): one pass over (track, class, aspect).
+"""The centre model compiled (numba): one pass over (track, class, aspect) instead of numpy calls.
 
-The (k, c, a) arrays of desim.perception.centre (k tracks of every AV, c classes, a aspects: ~75,000
-elements at 200 vehicles) took some forty numpy calls per LIDAR frame, each a pass over memory; these
-passes do the same float64 operations element by element (no fused multiply-adds); `tabulated`'s results
-are identical, `offsets` sums the moments over the hypotheses in loop order (last bits differ from numpy's
-reductions).
+The (k, c, a) arrays of desim.perception.centre (k tracks of every AV, c classes, a aspects: ~55,000-75,000
+elements at 200 vehicles) took some fifty numpy calls per LIDAR frame, each a pass over memory.
+`tabulated` does the array form's float64 operations element by element (identical results); `offsets`
+and `estimates` compute the model's quantities in their own order (reciprocals for repeated divisions,
+the moments summed in loop order), so their last bits differ from an array form's (tests compare them
+within 1e-9 / 1e-12).
 """
 
 import numba
