@@ -16,6 +16,9 @@ same reading" ends.
 import numpy as np
 from scipy.special import ndtr, ndtri
 
+from desim.fusion import mdt_core
+from desim.fusion.mdt_core import BAD_PAIRS
+
 MDT_TOLERANCE = 0.05  # thesis §3.2.4 example: "tolerance level 5 percent (deviation)"
 MDT_THRESHOLD = 95  # thesis §3.2.4 example: converge with at least 95 agreeing percentiles
 MDT_PERCENTILES = (np.arange(100) + 0.5) / 100  # mid-points of the 100 equal-mass bins
@@ -28,15 +31,24 @@ _TAIL_SIGMAS = 12.0  # beyond m +- 12 s both CDFs are within 2e-33 of 0 or 1: no
 _BISECTIONS = 52  # halvings of each monotone piece of [m - 12 s, m + 12 s]: to float resolution
 
 
-def _pairs(mean_local, sigma_local, mean_fused, sigma_fused):
-    """The four inputs broadcast to one shape, flattened, and that shape; sigmas checked > 0, finite."""
-    arrays = np.broadcast_arrays(
-        *(np.asarray(a, dtype=float) for a in (mean_local, sigma_local, mean_fused, sigma_fused))
-    )
-    m1, s1, m2, s2 = (a.reshape(-1) for a in arrays)
-    if not (np.all(np.isfinite(m1) & np.isfinite(m2)) and np.all((s1 > 0) & (s2 > 0) & np.isfinite(s1 + s2))):
-        raise ValueError("means must be finite and sigmas finite and > 0")
-    return m1, s1, m2, s2, arrays[0].shape
+def _pairs(mean_local, sigma_local, mean_fused, sigma_fused, *, check: bool = True):
+    """The four inputs broadcast to one shape, flattened, and that shape; sigmas checked > 0, finite (unless
+    `check` is False: the caller checks)."""
+    given = (mean_local, sigma_local, mean_fused, sigma_fused)
+    if all(type(a) is np.ndarray and a.ndim == 1 and a.dtype == np.float64 for a in given) and (
+        len(mean_local) == len(sigma_local) == len(mean_fused) == len(sigma_fused)
+    ):  # already pairs (fusion's decisions pass them so): nothing to broadcast
+        m1, s1, m2, s2 = given
+        shape = m1.shape
+    else:
+        arrays = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in given))
+        m1, s1, m2, s2 = (a.reshape(-1) for a in arrays)
+        shape = arrays[0].shape
+    if check and not (
+        np.all(np.isfinite(m1) & np.isfinite(m2)) and np.all((s1 > 0) & (s2 > 0) & np.isfinite(s1 + s2))
+    ):
+        raise ValueError(BAD_PAIRS)
+    return m1, s1, m2, s2, shape
 
 
 def _ordered(m1, s1, m2, s2):
@@ -158,13 +170,9 @@ def max_deviation_test(
         raise ValueError(f"tolerance is a relative deviation, 0..1; got {tolerance}")
     if not 0.0 <= tolerance_sigmas < np.inf:
         raise ValueError(f"tolerance_sigmas is a number of combined sigmas, >= 0; got {tolerance_sigmas}")
-    m1, s1, m2, s2, shape = _pairs(mean_local, sigma_local, mean_fused, sigma_fused)
-    z = _Z_PERCENTILES
-    error = np.abs((m1 - m2)[:, None] + z * (s1 - s2)[:, None])
-    allowed = tolerance * np.abs(m2[:, None] + z * s2[:, None])
-    if tolerance_sigmas:
-        allowed = np.maximum(allowed, tolerance_sigmas * np.hypot(s1, s2)[:, None])
-    score = np.count_nonzero(error <= allowed, axis=1).reshape(shape)
+    *pairs, shape = _pairs(mean_local, sigma_local, mean_fused, sigma_fused, check=False)  # checked there
+    pairs = (np.ascontiguousarray(a) for a in pairs)  # one compiled signature (broadcasts have 0 strides)
+    score = mdt_core.scores(*pairs, _Z_PERCENTILES, float(tolerance), float(tolerance_sigmas)).reshape(shape)
     return score[()], (score >= threshold)[()]
 
 
