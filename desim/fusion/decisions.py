@@ -142,7 +142,7 @@ def combinatorial_compare(
         )
     check_method(method)
     w = np.ones(cm.shape) if contrib_weight is None else np.broadcast_to(contrib_weight, cm.shape)
-    if not np.all(np.isfinite(w) & (w >= 0)):
+    if not (np.isfinite(w) & (w >= 0)).all():
         raise ValueError("health weights must be finite and >= 0")
     info = np.where(np.isfinite(cv), w / cv, 0.0)
     members = _subsets(k).astype(float)

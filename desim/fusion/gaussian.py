@@ -34,7 +34,7 @@ def _labels(n: int, group, n_groups: int | None) -> tuple[np.ndarray, int]:
 def _weights(n: int, weight) -> np.ndarray:
     """Health weights (n,), 1 when not given (thesis §7)."""
     w = np.ones(n) if weight is None else np.broadcast_to(np.asarray(weight, dtype=float), (n,))
-    if not np.all(np.isfinite(w) & (w >= 0)):
+    if not (np.isfinite(w) & (w >= 0)).all():
         raise ValueError("health weights must be finite and >= 0")
     return w
 
@@ -47,7 +47,7 @@ def fuse_1d(mean, var, group=None, n_groups: int | None = None, weight=None):
     """
     m = np.asarray(mean, dtype=float).reshape(-1)
     v = np.asarray(var, dtype=float).reshape(-1)
-    if m.shape != v.shape or not np.all(v > 0):
+    if m.shape != v.shape or not (v > 0).all():
         raise ValueError("mean and var must have the same length and var must be > 0")
     labels, count = _labels(len(m), group, n_groups)
     mean_fused, var_fused = gaussian_core.fuse_1d(m, v, labels, count, _weights(len(m), weight))
@@ -63,7 +63,7 @@ def fuse_2d(mean_xy, cov, group=None, n_groups: int | None = None, weight=None):
     m = np.asarray(mean_xy, dtype=float).reshape(-1, 2)
     p = np.asarray(cov, dtype=float).reshape(-1, 2, 2)
     det = p[:, 0, 0] * p[:, 1, 1] - p[:, 0, 1] * p[:, 1, 0]
-    if len(p) != len(m) or not np.all((p[:, 0, 0] > 0) & (det > 0)):
+    if len(p) != len(m) or not ((p[:, 0, 0] > 0) & (det > 0)).all():
         raise ValueError("mean_xy (n, 2) and cov (n, 2, 2) must match and cov be positive definite")
     labels, count = _labels(len(m), group, n_groups)
     mean_fused, cov_fused = gaussian_core.fuse_2d(m, p, labels, count, _weights(len(m), weight))

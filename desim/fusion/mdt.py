@@ -45,7 +45,7 @@ def _pairs(mean_local, sigma_local, mean_fused, sigma_fused, *, check: bool = Tr
         m1, s1, m2, s2 = (a.reshape(-1) for a in arrays)
         shape = arrays[0].shape
     if check and not (
-        np.all(np.isfinite(m1) & np.isfinite(m2)) and np.all((s1 > 0) & (s2 > 0) & np.isfinite(s1 + s2))
+        (np.isfinite(m1) & np.isfinite(m2)).all() and ((s1 > 0) & (s2 > 0) & np.isfinite(s1 + s2)).all()
     ):
         raise ValueError(BAD_PAIRS)
     return m1, s1, m2, s2, shape

@@ -53,16 +53,29 @@ def predict_to(xy, vel, cov, vel_cov, pos_vel_cov, age_s, q_m2ps3: float) -> tup
     scalar or (n,), never negative.
     """
     dt_s = np.asarray(age_s, dtype=float)
-    if np.any(dt_s < 0):
+    if (dt_s < 0).any():
         raise ValueError("age_s must be >= 0 (prediction runs forward in time)")
     xy = np.ascontiguousarray(xy, dtype=float).reshape(-1, 2)
-    dt = np.ascontiguousarray(np.broadcast_to(dt_s, xy.shape[:1]))
     n = len(xy)
-    vel, cov, vel_cov, pos_vel_cov = (  # one of each broadcast over the estimates, as numpy would
-        np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=float).reshape(shape), (n, *shape[1:])))
-        for a, shape in ((vel, (-1, 2)), (cov, (-1, 2, 2)), (vel_cov, (-1, 2, 2)), (pos_vel_cov, (-1, 2, 2)))
+    dt = (
+        dt_s
+        if dt_s.shape == (n,) and dt_s.flags.c_contiguous
+        else np.ascontiguousarray(np.broadcast_to(dt_s, (n,)))
+    )
+    vel, cov, vel_cov, pos_vel_cov = (
+        _rows(a, shape, n)
+        for a, shape in ((vel, (n, 2)), (cov, (n, 2, 2)), (vel_cov, (n, 2, 2)), (pos_vel_cov, (n, 2, 2)))
     )
     return gaussian_core.predicted(xy, vel, cov, vel_cov, pos_vel_cov, dt, dt**3, float(q_m2ps3))
+
+
+def _rows(a, shape: tuple[int, ...], n: int) -> np.ndarray:
+    """`a` as a C-contiguous float array of `shape` (n rows): as given if it is one, else one of each row
+    broadcast over the n estimates, as numpy would (the given arrays of received objects pass as they are)."""
+    if type(a) is np.ndarray and a.shape == shape and a.dtype == np.float64 and a.flags.c_contiguous:
+        return a
+    a = np.asarray(a, dtype=float).reshape(-1, *shape[1:])
+    return np.ascontiguousarray(np.broadcast_to(a, shape))
 
 
 def to_range(xy, cov, sensor_xy=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
