@@ -63,15 +63,15 @@ def predict_to(xy, vel, cov, vel_cov, pos_vel_cov, age_s, q_m2ps3: float) -> tup
         else np.ascontiguousarray(np.broadcast_to(dt_s, (n,)))
     )
     vel, cov, vel_cov, pos_vel_cov = (
-        _rows(a, shape, n)
+        _rows(a, shape)
         for a, shape in ((vel, (n, 2)), (cov, (n, 2, 2)), (vel_cov, (n, 2, 2)), (pos_vel_cov, (n, 2, 2)))
     )
     return gaussian_core.predicted(xy, vel, cov, vel_cov, pos_vel_cov, dt, dt**3, float(q_m2ps3))
 
 
-def _rows(a, shape: tuple[int, ...], n: int) -> np.ndarray:
-    """`a` as a C-contiguous float array of `shape` (n rows): as given if it is one, else one of each row
-    broadcast over the n estimates, as numpy would (the given arrays of received objects pass as they are)."""
+def _rows(a, shape: tuple[int, ...]) -> np.ndarray:
+    """`a` as a C-contiguous float array of `shape` (a row per estimate): as given if it is one, else its
+    rows broadcast over the estimates, as numpy would (received objects' arrays pass as they are)."""
     if type(a) is np.ndarray and a.shape == shape and a.dtype == np.float64 and a.flags.c_contiguous:
         return a
     a = np.asarray(a, dtype=float).reshape(-1, *shape[1:])

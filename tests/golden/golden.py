@@ -14,7 +14,7 @@ a change of model replaces them all by this machine's (the others' outputs are n
 --add` adds this machine's to them (outputs unchanged, another platform). On a platform with a set of
 its own a difference fails; on one without (e.g. a CI machine of another CPU after a `save` here) it
 cannot be told from a platform's last bits, so the check is skipped with a message saying so and how
-to add the platform (our choice: strict where the reference is known, silent nowhere).
+to add the platform (our choice: strict where the reference is known, never silent).
 
     python tests/golden/golden.py check                  # run the cases, compare (exit 2: platform unknown)
     python tests/golden/golden.py check --keep DIR       # ... keep the run folders in DIR to inspect
