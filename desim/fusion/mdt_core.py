@@ -1,5 +1,5 @@
 """The Maximum Deviation Test's scores compiled (numba): one pass over the pairs and their percentiles
-instead of (n, 100) arrays (about 100 us of numpy calls per AV evaluation on the dense road); the same
+instead of (n, 100) arrays (75-100 us of numpy calls per AV evaluation on the dense road); the same
 float64 operations as desim.fusion.mdt's array form, element by element."""
 
 import numba

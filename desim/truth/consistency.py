@@ -23,7 +23,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 from scipy.spatial import cKDTree
 
-from desim.geometry import box_distance_pairs_m
+from desim.geometry import box_distance_pairs_m, inv2
 from desim.truth.fn_events import percent
 from desim.truth.grading import TOLERANCE_M
 
@@ -35,11 +35,9 @@ RANGE_BINS_M = np.linspace(0.0, 150.0, 151)
 
 
 def nees(err_m: np.ndarray, cov_m2: np.ndarray) -> np.ndarray:
-    """e^T P^-1 e per row of err (k, 2), cov (k, 2, 2), with the 2 x 2 inverse in closed form (adjugate over
-    determinant: ~10x faster than np.linalg.inv's LAPACK call per matrix on a frame's tracks)."""
-    a, b, c, d = cov_m2[:, 0, 0], cov_m2[:, 0, 1], cov_m2[:, 1, 0], cov_m2[:, 1, 1]
-    x, y = err_m[:, 0], err_m[:, 1]
-    return (d * x * x - (b + c) * x * y + a * y * y) / (a * d - b * c)
+    """e^T P^-1 e per row of err (k, 2), cov (k, 2, 2); the inverses by the adjugate (geometry.inv2: ~10x
+    faster than np.linalg.inv's LAPACK call per matrix on a frame's tracks)."""
+    return np.einsum("ki,kij,kj->k", err_m, inv2(cov_m2), err_m)
 
 
 def one_to_one(track: np.ndarray, key: np.ndarray, cost: np.ndarray) -> np.ndarray:

@@ -14,7 +14,7 @@ from tests.unit.tracking import array_ekf
 
 
 def test_nees_equals_the_quadratic_form_with_the_inverse_on_correlated_covariances():
-    """The closed-form 2 x 2 NEES is e^T inv(P) e (numpy's LAPACK inverse) on 500 random correlated SPD
+    """The NEES (adjugate inverses) is e^T inv(P) e with numpy's LAPACK inverse on 500 random correlated SPD
     covariances spanning six decades of scale."""
     rng = np.random.default_rng(3)
     a = rng.normal(size=(500, 2, 2)) * 10.0 ** rng.uniform(-3, 3, (500, 1, 1))
