@@ -1,7 +1,6 @@
 """Areas (coverage holes, DSRC dead zones): polygons, rectangles or road intervals on an edge."""
 
 import numpy as np
-from matplotlib.path import Path as PolygonPath
 
 from desim.config import Zone
 
@@ -11,7 +10,7 @@ class Zones:
 
     def __init__(self, zones: list[Zone]):
         self.zones = list(zones)
-        self._polygons = [PolygonPath(np.asarray(z.polygon_m)) if z.polygon_m else None for z in self.zones]
+        self._polygons = [_polygon(z.polygon_m) if z.polygon_m else None for z in self.zones]
 
     def __bool__(self) -> bool:
         return bool(self.zones)
@@ -34,3 +33,11 @@ class Zones:
                     (x >= zone.x_min_m) & (x <= zone.x_max_m) & (y >= zone.y_min_m) & (y <= zone.y_max_m)
                 )
         return inside
+
+
+def _polygon(vertices_m):
+    """matplotlib's Path of a polygon zone (imported here: ~60 ms of every run's start, and most runs have no
+    polygon zone)."""
+    from matplotlib.path import Path as PolygonPath
+
+    return PolygonPath(np.asarray(vertices_m))
