@@ -23,7 +23,7 @@ import desim.fusion.loop as loop
 import desim.truth.fn_events as fn_events
 from desim.config import load_scenario
 from desim.experiment.run import run_one
-from desim.fusion.received import poses_at, received_objects
+from desim.fusion.received import received_objects
 from desim.recorder import Recorder
 from desim.truth.case_c import CASE_C_SCHEMA, CaseCGrading
 from desim.truth.fn_events import DETECTIONS_SCHEMA, GHOSTS_SCHEMA, HEALTH_SCHEMA, FnGrading
@@ -63,11 +63,9 @@ def record(duration_s: float) -> dict:
     original_received, original_fuse = loop.received_objects, loop.CooperativeFusion._fuse
     original_put = fn_events.FnGrading.put
 
-    def received(superframes, now_s, *, own_boxes_at, **kw):
-        cells = dict(zip(own_boxes_at.__code__.co_freevars, own_boxes_at.__closure__, strict=True))
-        table, table_now_s = cells["table"].cell_contents, cells["now_s"].cell_contents
-        calls["received"].append((list(superframes), now_s, table, table_now_s, kw))
-        return original_received(superframes, now_s, own_boxes_at=own_boxes_at, **kw)
+    def received(superframes, now_s, **kw):
+        calls["received"].append((list(superframes), now_s, kw))
+        return original_received(superframes, now_s, **kw)
 
     def fuse(self, *args):
         meta.update(cfg=self.cfg, range_m=self.range_m)
@@ -100,8 +98,8 @@ def record(duration_s: float) -> dict:
 
 
 def _replay_received(calls, digest):
-    for superframes, now_s, table, table_now_s, kw in calls:
-        r = received_objects(superframes, now_s, own_boxes_at=poses_at(table, table_now_s), **kw)
+    for superframes, now_s, kw in calls:
+        r = received_objects(superframes, now_s, **kw)
         for name in ("xy_m", "vel_mps", "cov_m2", "sensor_xy_m", "itself"):
             digest.update(np.ascontiguousarray(getattr(r, name)).tobytes())
 

@@ -17,7 +17,9 @@ def _positive(x):
 
 
 @numba.njit(cache=True, inline="always")
-def _one(px, py, cx, cy, c, s, half_length, half_width):
+def point_to_box(px, py, cx, cy, c, s, half_length, half_width):
+    """Distance of point (px, py) to the box centred at (cx, cy) (cos and sin of its heading, half length
+    and half width), 0 inside."""
     dx, dy = px - cx, py - cy
     along = np.abs(dx * c + dy * s) - half_length
     across = np.abs(-dx * s + dy * c) - half_width
@@ -31,7 +33,7 @@ def all_pairs(points, centres, c, s, half_length, half_width):
     out = np.empty((len(points), len(centres)))
     for i in range(len(points)):
         for j in range(len(centres)):
-            out[i, j] = _one(
+            out[i, j] = point_to_box(
                 points[i, 0],
                 points[i, 1],
                 centres[j, 0],
@@ -49,7 +51,7 @@ def pairwise(points, centres, c, s, half_length, half_width):
     """(n,) distance of point i (n, 2) to box i (arrays as all_pairs', one box per point)."""
     out = np.empty(len(points))
     for i in range(len(points)):
-        out[i] = _one(
+        out[i] = point_to_box(
             points[i, 0],
             points[i, 1],
             centres[i, 0],

@@ -104,7 +104,7 @@ class CooperativeFusion:
             fresh,
             now_s,
             q_m2ps3=self.q_m2ps3,
-            own_boxes_at=self.own_boxes.at(vehicle_id, own_box_now, now_s),
+            own_poses=self.own_boxes.table(vehicle_id, own_box_now, now_s),
             own_box_now=own_box_now,
             self_gate_m=self.cfg.self_gate_m,
         )

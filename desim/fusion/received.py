@@ -5,8 +5,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from desim.fusion.transform import predict_to
-from desim.geometry import box_distance_m, box_distance_pairs_m
+from desim.fusion import received_core
+from desim.geometry import box_frames
 
 
 @dataclass(frozen=True, slots=True)
@@ -39,40 +39,37 @@ class Received:
 
 
 def received_objects(
-    superframes: list, now_s: float, *, q_m2ps3: float, own_boxes_at, own_box_now, self_gate_m: float
+    superframes: list, now_s: float, *, q_m2ps3: float, own_poses: np.ndarray, own_box_now, self_gate_m: float
 ) -> Received:
     """The objects of received superframes, each predicted from its superframe's time t_s to now_s, and
     whether each is the receiver itself: at either of the object's two instants where the sender knew it
     best, within self_gate_m of the receiver's box then (an AV knows its past poses): its sent position
     at t_s, or that position taken back to its last measurement (t_s - age_s, at the sent velocity: what
     the sender's prediction added). A turning receiver seen with a lagging velocity is off by metres at t_s
-    but not at its measurement. `own_boxes_at(t_s (k,))` gives the receiver's boxes then (xy (k, 2),
-    heading, length, width, known (k,) bool); where neither is known, the predicted position is gated
-    against `own_box_now` (xy (1,2), heading, length, width). `superframes`: (sender id, superframe), all
-    evaluated in one set of array operations."""
+    but not at its measurement. `own_poses`: the receiver's pose table (OwnBoxes.table: rows t_s, x, y,
+    heading, length, width, times ascending, the last now): its box at an instant from the first row to
+    now has the centre interpolated and the heading and size of the first row not earlier; where neither
+    instant is known, the predicted position is gated against `own_box_now` (xy (1,2), heading, length,
+    width). `superframes`: (sender id, superframe), all evaluated in one compiled pass
+    (desim.fusion.received_core)."""
     if not superframes:
         return Received.concatenate([])
     n = np.array([len(sf.xy_m) for _, sf in superframes])
-    sent_xy = np.concatenate([sf.xy_m for _, sf in superframes]).reshape(-1, 2)
-    vel = np.concatenate([sf.vel_mps for _, sf in superframes]).reshape(-1, 2)
-    cov, vel_cov, pos_vel_cov = (
-        np.concatenate([getattr(sf, name) for _, sf in superframes]).reshape(-1, 2, 2)
-        for name in ("cov_m2", "vel_cov_m2ps2", "pos_vel_cov_m2ps")
-    )
-    t_sent_s = np.repeat([sf.t_s for _, sf in superframes], n)
-    measured_age_s = np.concatenate([sf.age_s for _, sf in superframes])
-    xy_m, cov_m2 = predict_to(sent_xy, vel, cov, vel_cov, pos_vel_cov, now_s - t_sent_s, q_m2ps3)
-    m = len(sent_xy)
-    instants_s = np.concatenate((t_sent_s, t_sent_s - measured_age_s))
-    points = np.concatenate((sent_xy, sent_xy - vel * measured_age_s[:, None]))
-    centre, heading, length, width, known = own_boxes_at(instants_s)
-    near = known & (box_distance_pairs_m(points, centre, heading, length, width) <= self_gate_m)
-    neither = ~known[:m] & ~known[m:]
-    near_now = box_distance_m(xy_m, *own_box_now)[:, 0] <= self_gate_m
-    itself = near[:m] | near[m:] | (neither & near_now)
-    sensors = np.repeat([[sf.ref_x_m, sf.ref_y_m] for _, sf in superframes], n, axis=0)
+    packed = np.concatenate([sf.packed for _, sf in superframes])
+    sent = np.repeat(np.array([(sf.t_s, sf.ref_x_m, sf.ref_y_m) for _, sf in superframes]), n, axis=0)
+    t_sent_s = np.ascontiguousarray(sent[:, 0])
+    dt_s = now_s - t_sent_s
+    if (dt_s < 0).any():
+        raise ValueError("a superframe's t_s is after now_s (prediction runs forward in time)")
+    heading = np.ascontiguousarray(own_poses[:, 3])  # cosines and sines as numpy's (contiguous) SIMD gives
+    centre, c, s, half_length, half_width = box_frames(*own_box_now)
+    own_now = np.array([centre[0, 0], centre[0, 1], c[0], s[0], half_length[0], half_width[0]])
+    xy_m, cov_m2, itself = received_core.objects(
+        packed, t_sent_s, dt_s, dt_s**3, float(q_m2ps3), own_poses, np.cos(heading), np.sin(heading),
+        own_now, float(self_gate_m),
+    )  # fmt: skip
     senders = np.repeat(np.array([sender for sender, _ in superframes], dtype=object), n)
-    return Received(xy_m, vel, cov_m2, sensors, senders, itself)
+    return Received(xy_m, packed[:, 2:4], cov_m2, sent[:, 1:], senders, itself)
 
 
 class OwnBoxes:
@@ -101,26 +98,9 @@ class OwnBoxes:
                 del self._poses[vid]
             self._pruned_s = now_s
 
-    def at(self, vehicle_id: str, box_now: tuple, now_s: float):
-        """own_boxes_at(t_s) of received_objects for an AV whose box now is `box_now` (xy (1,2), heading,
-        length, width): between its remembered frames and now, interpolated; unknown before the first."""
+    def table(self, vehicle_id: str, box_now: tuple, now_s: float) -> np.ndarray:
+        """The AV's pose table for received_objects: its remembered frames before now_s and its box now
+        (`box_now`: xy (1,2), heading, length, width)."""
         (xy_now,), (heading_now,), (length_now,), (width_now,) = box_now
         past = [p for p in self._poses.get(vehicle_id, []) if p[0] < now_s]
-        return poses_at(
-            np.array([*past, (now_s, xy_now[0], xy_now[1], heading_now, length_now, width_now)]), now_s
-        )
-
-
-def poses_at(table: np.ndarray, now_s: float):
-    """own_boxes_at(t_s) of received_objects over a pose table (rows t_s, x, y, heading, length, width,
-    times ascending, the last now_s): the centre interpolated, heading and size of the later row; unknown
-    before the first row or after now_s."""
-
-    def boxes(t_s: np.ndarray):
-        t = table[:, 0]
-        later = np.minimum(np.searchsorted(t, t_s), len(t) - 1)
-        xy = np.column_stack((np.interp(t_s, t, table[:, 1]), np.interp(t_s, t, table[:, 2])))
-        known = (t_s >= t[0]) & (t_s <= now_s)
-        return xy, table[later, 3], table[later, 4], table[later, 5], known
-
-    return boxes
+        return np.array([*past, (now_s, xy_now[0], xy_now[1], heading_now, length_now, width_now)])

@@ -3,6 +3,7 @@ low-resolution copy (thesis §6.1.3). A project-defined object list in the spiri
 
 from dataclasses import dataclass, replace
 from enum import IntEnum
+from functools import cached_property
 
 import numpy as np
 
@@ -78,6 +79,24 @@ class Superframe:
         lengths = {name: len(getattr(self, name)) for name in _PER_OBJECT}
         if len(set(lengths.values())) > 1:
             raise ValueError(f"per-object arrays differ in length: {lengths}")
+
+    @cached_property
+    def packed(self) -> np.ndarray:
+        """(k, 17) the objects as one array for their receivers (desim.fusion.received_core's columns:
+        position, velocity, the three covariances row-major, age), made once: every receiver of a
+        transmission shares its decoded superframe, which is not changed after it is made."""
+        k = len(self.xy_m)
+        return np.concatenate(
+            (
+                self.xy_m,
+                self.vel_mps,
+                self.cov_m2.reshape(k, 4),
+                self.vel_cov_m2ps2.reshape(k, 4),
+                self.pos_vel_cov_m2ps.reshape(k, 4),
+                self.age_s[:, None],
+            ),
+            axis=1,
+        )
 
 
 def encode_superframe(sf: Superframe, geo: GeoReference) -> bytes:

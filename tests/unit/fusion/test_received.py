@@ -5,7 +5,8 @@ from types import SimpleNamespace
 import numpy as np
 
 from desim.fusion.received import OwnBoxes, received_objects
-from desim.geometry import Motion
+from desim.fusion.transform import predict_to
+from desim.geometry import Motion, box_distance_m, box_distance_pairs_m
 from desim.messages import Superframe
 
 Q_M2PS3 = 0.5  # test value
@@ -36,21 +37,11 @@ def box(x_m, y_m, heading_rad=0.0):
 
 
 def boxes_at(now_s: float, now_box: tuple, then: dict[float, tuple] | None = None) -> dict:
-    """received_objects' own_boxes_at and own_box_now of a receiver whose box is known at the instants of
-    `then` (exactly) and now."""
-    table = {**(then or {}), now_s: now_box}
-
-    def at(t_s: np.ndarray):
-        rows = [table.get(round(float(t), 9)) for t in t_s]
-        known = np.array([r is not None for r in rows])
-        rows = [r if r is not None else now_box for r in rows]
-        return (
-            np.concatenate([r[0] for r in rows]),
-            *(np.concatenate([r[k] for r in rows]) for k in (1, 2, 3)),
-            known,
-        )
-
-    return {"own_boxes_at": at, "own_box_now": now_box}
+    """received_objects' own_poses and own_box_now of a receiver whose box was `then` (t_s -> box) and
+    is `now_box` now."""
+    rows = sorted({**(then or {}), now_s: now_box}.items())
+    table = np.array([(t, b[0][0, 0], b[0][0, 1], b[1][0], b[2][0], b[3][0]) for t, b in rows])
+    return {"own_poses": table, "own_box_now": now_box}
 
 
 def test_objects_are_predicted_from_the_superframe_time_whatever_their_age():
@@ -105,7 +96,7 @@ def test_several_superframes_give_the_objects_of_each_as_if_received_alone():
     b = superframe(
         [[20.0, 0.0], [80.0, -3.0], [5.0, 5.0]], [[20.0, 0.0], [-5.0, 0.0], [0.0, 0.0]], [0, 0, 0], 5.5
     )
-    at = boxes_at(6.0, box(30.0, 0.0), {5.0: box(0.0, 0.0)})
+    at = boxes_at(6.0, box(30.0, 0.0), {5.0: box(0.0, 0.0), 5.5: box(20.0, 0.0)})
     both = received_objects([("a", a), ("b", b)], 6.0, q_m2ps3=Q_M2PS3, **at, self_gate_m=2.5)
     alone = [
         received_objects([(s, sf)], 6.0, q_m2ps3=Q_M2PS3, **at, self_gate_m=2.5)
@@ -119,7 +110,7 @@ def test_several_superframes_give_the_objects_of_each_as_if_received_alone():
     assert both.sender.tolist() == ["a", "a", "b", "b", "b"]
 
 
-def test_own_boxes_interpolate_between_frames_and_now_and_forget_old_ones():
+def test_own_boxes_keep_the_frames_of_the_window_and_now():
     world = SimpleNamespace(
         ids=["av"],
         index={"av": 0},
@@ -132,14 +123,67 @@ def test_own_boxes_interpolate_between_frames_and_now_and_forget_old_ones():
         motion = Motion(t_s, np.array([10.0 * t_s + 0j]), np.array([10.0]), np.array([0.0]), np.array([0.0]))
         world.motion = lambda m=motion: m
         boxes.remember(t_s, world, np.array([0]))
-    at = boxes.at("av", box(32.0, 0.0), 3.2)
-    xy, heading, length, width, known = at(np.array([1.05, 2.0, 3.05, 3.15, 3.3]))
-    assert known.tolist() == [
-        False,
-        True,
-        True,
-        True,
-        False,
-    ]  # the frame at 1.0 s is forgotten (window + 1 s)
-    np.testing.assert_allclose(xy[1:4, 0], [20.0, 30.5, 31.5])  # between frames, and the last frame and now
-    assert (length == 4.5).all() and (width == 1.8).all()
+    table = boxes.table("av", box(32.0, 0.0), 3.2)
+    np.testing.assert_array_equal(table[:, 0], [1.1, 1.2, 3.0, 3.1, 3.2])  # the frame at 1.0 s is forgotten
+    np.testing.assert_allclose(table[:, 1], [11.0, 12.0, 30.0, 31.0, 32.0])  # the frames' centres, now's box
+    assert (table[:, 3:] == [0.0, 4.5, 1.8]).all()
+
+
+def test_the_compiled_pass_gives_the_array_forms_results():
+    """received_core against predict_to (numpy's prediction) and desim.geometry's distances, on random
+    superframes around a receiver whose poses are known for part of the window."""
+    rng = np.random.default_rng(11)
+    times = np.array([4.2, 4.3, 4.4, 4.5, 4.6, 4.7, 4.8, 4.9, 5.0])
+    sizes = np.resize([[4.5, 1.8], [12.0, 2.5]], (9, 2))  # each row its own box: the right row matters
+    poses = np.column_stack((times, 10 * times, 0.3 * times, rng.uniform(-0.5, 0.5, 9), sizes))
+    now_box = box(50.0, 1.5, 0.25)
+    sfs = []
+    for s in range(12):
+        k = int(rng.integers(0, 30))
+        xy = np.column_stack((rng.uniform(30, 60, k), rng.uniform(-3, 5, k)))
+        a = rng.normal(size=(k, 2, 2)) * 0.5
+        sfs.append(
+            (
+                f"s{s}",
+                Superframe(
+                    sender_id=s, t_s=float(rng.choice(times) if s % 3 == 0 else rng.uniform(4.0, 5.0)),
+                    ref_x_m=float(rng.uniform(0, 90)),
+                    ref_y_m=0.0, ref_heading_rad=0.0, object_ids=np.arange(k), xy_m=xy,
+                    vel_mps=rng.normal(10, 3, (k, 2)), cov_m2=a @ a.transpose(0, 2, 1) + np.eye(2) * 0.1,
+                    vel_cov_m2ps2=a @ a.transpose(0, 2, 1), pos_vel_cov_m2ps=rng.normal(size=(k, 2, 2)) * 0.1,
+                    age_s=rng.uniform(0, 0.5, k), obj_type=np.zeros(k, int),
+                ),
+            )
+        )  # fmt: skip
+    for table in (poses, poses[-1:]):  # frames over the window, or only now
+        _compare_with_array_forms(sfs, table, now_box)
+
+
+def _compare_with_array_forms(sfs, poses, now_box):
+    times = poses[:, 0]
+    r = received_objects(sfs, 5.0, q_m2ps3=Q_M2PS3, own_poses=poses, own_box_now=now_box, self_gate_m=2.5)
+    cat = {
+        name: np.concatenate([getattr(sf, name) for _, sf in sfs])
+        for name in ("xy_m", "vel_mps", "cov_m2", "vel_cov_m2ps2", "pos_vel_cov_m2ps", "age_s")
+    }
+    t_sent = np.concatenate([np.full(len(sf.xy_m), sf.t_s) for _, sf in sfs])
+    xy, cov = predict_to(cat["xy_m"], cat["vel_mps"], cat["cov_m2"], cat["vel_cov_m2ps2"],
+                         cat["pos_vel_cov_m2ps"], 5.0 - t_sent, Q_M2PS3)  # fmt: skip
+    np.testing.assert_array_equal(r.xy_m, xy)
+    np.testing.assert_array_equal(r.cov_m2, cov)
+    np.testing.assert_array_equal(r.vel_mps, cat["vel_mps"])
+    # the self gate as arrays: np.interp of the centre, heading and size of the first pose not earlier
+    gated, known_at_either = np.zeros(len(xy), bool), np.zeros(len(xy), bool)
+    taken_back = cat["xy_m"] - cat["vel_mps"] * cat["age_s"][:, None]
+    for instants, points in ((t_sent, cat["xy_m"]), (t_sent - cat["age_s"], taken_back)):
+        later = np.minimum(np.searchsorted(times, instants), len(times) - 1)
+        centre = np.column_stack(
+            (np.interp(instants, times, poses[:, 1]), np.interp(instants, times, poses[:, 2]))
+        )
+        known = (instants >= times[0]) & (instants <= times[-1])
+        d = box_distance_pairs_m(points, centre, poses[later, 3], poses[later, 4], poses[later, 5])
+        gated |= known & (d <= 2.5)
+        known_at_either |= known
+    gated |= ~known_at_either & (box_distance_m(xy, *now_box)[:, 0] <= 2.5)
+    np.testing.assert_array_equal(r.itself, gated)
+    assert r.itself.any()
