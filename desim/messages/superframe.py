@@ -25,7 +25,6 @@ from desim.messages.units import (
 MAX_OBJECTS = superframe_uper.MAX_OBJECTS  # superframe_subset.asn: SEQUENCE (SIZE(0..255)) OF DetectedObject
 VAR_SATURATED_M2 = 655.35  # varX/varY 65535 x 0.01 m^2: read as "at least this uncertain"
 _OBJECT_MEMBERS = tuple(name for name, _, _ in superframe_uper.OBJECT_LAYOUT)
-_GAIN = ("gainXX", "gainXY", "gainYX", "gainYY")
 _COLUMN = {name: i for i, name in enumerate(_OBJECT_MEMBERS)}
 _PER_OBJECT = (
     "object_ids",
@@ -157,27 +156,26 @@ def decode_superframe(data: bytes, geo: GeoReference, now_s: float | None = None
     if np.isnan(ref_lat_deg) or np.isnan(ref_lon_deg):
         raise DecodeError("malformed", "reference position unavailable")
     ref_x_m, ref_y_m = geo.to_xy(ref_lat_deg, ref_lon_deg)
-    column = {name: table[:, i] for name, i in _COLUMN.items()}
-    if np.any(column["covXY"] ** 2 > column["varX"] * column["varY"]):
+    objects, failed = superframe_core.decoded(np.ascontiguousarray(table), float(ref_x_m), float(ref_y_m))
+    if failed == superframe_core.POSITION_NOT_PSD:
         raise DecodeError("out_of_range", "covariance not positive semi-definite")
-    cov_m2 = _symmetric(column["varX"], column["varY"], column["covXY"]) * 0.01
-    if np.any(column["velCovXY"] ** 2 > column["velVarX"] * column["velVarY"]):
+    if failed == superframe_core.VELOCITY_NOT_PSD:
         raise DecodeError("out_of_range", "velocity covariance not positive semi-definite")
-    vel_cov, pos_vel_cov = _velocity_covariances(column, cov_m2)
+    k = len(objects)
     return Superframe(
         sender_id=message["id"],
         t_s=float(send_time_s(message["secMark"], now_s)),
         ref_x_m=float(ref_x_m),
         ref_y_m=float(ref_y_m),
         ref_heading_rad=float(heading_rad(message["refHeading"])),
-        object_ids=column["objectId"],
-        xy_m=np.column_stack([ref_x_m + column["offsetX"] * 0.1, ref_y_m + column["offsetY"] * 0.1]),
-        vel_mps=np.column_stack([column["velX"], column["velY"]]) * 0.02,
-        cov_m2=cov_m2,
-        vel_cov_m2ps2=vel_cov,
-        pos_vel_cov_m2ps=pos_vel_cov,
-        age_s=column["ageMs"] * 0.001,
-        obj_type=column["objType"],
+        object_ids=table[:, _COLUMN["objectId"]],
+        xy_m=objects[:, 0:2],
+        vel_mps=objects[:, 2:4],
+        cov_m2=objects[:, 4:8].reshape(k, 2, 2),
+        vel_cov_m2ps2=objects[:, 8:12].reshape(k, 2, 2),
+        pos_vel_cov_m2ps=objects[:, 12:16].reshape(k, 2, 2),
+        age_s=objects[:, 16],
+        obj_type=table[:, _COLUMN["objType"]],
         msg_count=message["msgCnt"],
     )
 
@@ -230,14 +228,6 @@ def _velocity_given_position_units(
     left = vel_cov_m2ps2 - gain_ps @ sent_pos @ gain_ps.transpose(0, 2, 1)
     left[~finite] = np.nan
     return gain_units, _covariance_units(0.5 * (left + left.transpose(0, 2, 1)))
-
-
-def _velocity_covariances(column: dict, pos_cov_m2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Pv = W + G Pp G^T and Ppv = (G Pp)^T from the decoded gain G and covariance W left (the ASN.1)."""
-    gain_ps = np.stack([column[g] for g in _GAIN], axis=1).reshape(-1, 2, 2) * 0.001
-    vel_pos = gain_ps @ pos_cov_m2
-    left = _symmetric(column["velVarX"], column["velVarY"], column["velCovXY"]) * 0.01
-    return left + vel_pos @ gain_ps.transpose(0, 2, 1), vel_pos.transpose(0, 2, 1)
 
 
 def _symmetric_inverse(m: np.ndarray) -> np.ndarray:

@@ -15,6 +15,7 @@ from desim.messages import (
     decode_superframe,
     encode_superframe,
     low_resolution,
+    superframe_uper,
     temporary_id,
 )
 from desim.messages.superframe import VAR_SATURATED_M2
@@ -222,3 +223,63 @@ def test_compiled_covariance_units_are_the_array_ones():
         else:
             declined += 1
     assert compared > 1500 and declined > 50
+
+
+def _decoded_as_arrays(table: np.ndarray, ref_x_m: float, ref_y_m: float) -> dict[str, np.ndarray]:
+    """The decoded objects in numpy's operations (stacked 2x2 matmuls): the reference of the compiled
+    decoding."""
+    col = {name: table[:, i] for i, (name, _, _) in enumerate(superframe_uper.OBJECT_LAYOUT)}
+
+    def symmetric(x, y, xy):
+        return np.stack([x, xy, xy, y], axis=1).reshape(-1, 2, 2)
+
+    cov = symmetric(col["varX"], col["varY"], col["covXY"]) * 0.01
+    gain = (
+        np.stack([col[g] for g in ("gainXX", "gainXY", "gainYX", "gainYY")], axis=1).reshape(-1, 2, 2) * 0.001
+    )
+    vel_pos = gain @ cov
+    left = symmetric(col["velVarX"], col["velVarY"], col["velCovXY"]) * 0.01
+    return {
+        "xy_m": np.column_stack([ref_x_m + col["offsetX"] * 0.1, ref_y_m + col["offsetY"] * 0.1]),
+        "vel_mps": np.column_stack([col["velX"], col["velY"]]) * 0.02,
+        "cov_m2": cov,
+        "vel_cov_m2ps2": left + vel_pos @ gain.transpose(0, 2, 1),
+        "pos_vel_cov_m2ps": vel_pos.transpose(0, 2, 1),
+        "age_s": col["ageMs"] * 0.001,
+    }
+
+
+def test_compiled_decoding_gives_the_array_values():
+    """Random object tables over every element's range (covariances positive semi-definite in units): the
+    compiled decoding (superframe_core.decoded) equals numpy's stacked-matmul form bit for bit, and
+    refuses a covariance that is not positive semi-definite."""
+    from desim.messages import superframe_core
+
+    rng = np.random.default_rng(3)
+    lo = np.array([lo for _, lo, _ in superframe_uper.OBJECT_LAYOUT])
+    hi = np.array([hi for _, _, hi in superframe_uper.OBJECT_LAYOUT])
+    col = {name: i for i, (name, _, _) in enumerate(superframe_uper.OBJECT_LAYOUT)}
+    for trial in range(300):
+        k = int(rng.integers(0, 40))
+        table = rng.integers(lo, hi, (k, len(lo)), endpoint=True)
+        for var_x, var_y, cov in (("varX", "varY", "covXY"), ("velVarX", "velVarY", "velCovXY")):
+            bound = np.floor(np.sqrt(table[:, col[var_x]] * table[:, col[var_y]]))
+            table[:, col[cov]] = np.clip(table[:, col[cov]], -bound, bound)
+        ref = rng.uniform(-5000, 5000, 2)
+        packed, failed = superframe_core.decoded(table, *ref)
+        assert failed == 0
+        expected = _decoded_as_arrays(table, *ref)
+        got = {
+            "xy_m": packed[:, 0:2], "vel_mps": packed[:, 2:4], "cov_m2": packed[:, 4:8].reshape(k, 2, 2),
+            "vel_cov_m2ps2": packed[:, 8:12].reshape(k, 2, 2),
+            "pos_vel_cov_m2ps": packed[:, 12:16].reshape(k, 2, 2), "age_s": packed[:, 16],
+        }  # fmt: skip
+        for name, value in expected.items():
+            np.testing.assert_array_equal(got[name], value, err_msg=f"{name}, trial {trial}")
+        if k:
+            bad = table.copy()
+            bad[0, col["covXY"]] = int(np.sqrt(bad[0, col["varX"]] * bad[0, col["varY"]])) + 1
+            assert superframe_core.decoded(bad, *ref)[1] == superframe_core.POSITION_NOT_PSD
+            bad = table.copy()
+            bad[-1, col["velCovXY"]] = int(np.sqrt(bad[-1, col["velVarX"]] * bad[-1, col["velVarY"]])) + 1
+            assert superframe_core.decoded(bad, *ref)[1] == superframe_core.VELOCITY_NOT_PSD
