@@ -1,7 +1,8 @@
 """The SimPy kernel: clock, same-time priorities, RNG streams and an optional event trace."""
 
 import gc
-from collections.abc import Iterator
+import heapq
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from enum import IntEnum
 
@@ -74,12 +75,43 @@ def quantize_s(t_s: float) -> float:
     return round(t_s / TIME_RESOLUTION_S) * TIME_RESOLUTION_S
 
 
+class TimedCalls:
+    """Calls due at a time, kept outside SimPy (Kernel.call_at): an engine of the kernel (`head`,
+    `advance`), so each runs where a SimPy event of the same (time, priority, id) would."""
+
+    def __init__(self, kernel: "Kernel"):
+        self.kernel = kernel
+        self.heap: list[tuple] = []
+        """(time, priority, event id, label, function, arguments), a heap."""
+        self.head = NO_EVENT
+
+    def push(self, t_s: float, priority: int, label: str, function: Callable, args: tuple) -> None:
+        kernel = self.kernel
+        item = (t_s, priority, next(kernel._eid), label, function, args)
+        heapq.heappush(self.heap, item)
+        if item[:3] < self.head:
+            self.head = item[:3]
+
+    def advance(self, until: tuple) -> None:
+        """Run the first call (the kernel has found it before `until`)."""
+        heap, kernel = self.heap, self.kernel
+        t_s, priority, _, label, function, args = heapq.heappop(heap)
+        self.head = heap[0][:3] if heap else NO_EVENT
+        kernel._now = t_s
+        if kernel.trace is not None:
+            kernel.trace.append((t_s, priority, label))
+        function(*args)
+
+
 class Kernel(simpy.Environment):
     """SimPy environment of one run.
 
     `at(t_s, priority)` is the way to wait in desim: it schedules at an absolute, quantized time
-    (never by accumulating dt) with a same-time priority. With `trace=True` every processed
-    event is kept in `trace` as (time_s, priority, label). `engines` (desim.net.engine.ChannelEngine)
+    (never by accumulating dt) with a same-time priority. `call_at(t_s, priority, label, f, *args)`
+    calls f(*args) then, where an event of `at` would run, without a SimPy event (a callback nothing
+    waits on: deliveries to applications, 9 in 10 of a dense run's events; ~1.3 us instead of ~4.4 for
+    an event scheduled and processed). With `trace=True` every processed event and call is kept in
+    `trace` as (time_s, priority, label). `engines` (desim.net.engine.ChannelEngine and the timed calls)
     keep events of their own: before each SimPy event, theirs that come first are processed.
     """
 
@@ -88,7 +120,8 @@ class Kernel(simpy.Environment):
         self._eid = EventIds()
         self.rng = RngStreams(seed)
         self.trace: list[tuple[float, int, str]] | None = [] if trace else None
-        self.engines: list = []
+        self.calls = TimedCalls(self)
+        self.engines: list = [self.calls]
 
     def at(self, t_s: float, priority: Priority = Priority.NORMAL, label: str = "") -> simpy.Event:
         """An event that fires at absolute time `t_s` (quantized) with the given priority."""
@@ -99,6 +132,12 @@ class Kernel(simpy.Environment):
         event.label = label
         self.schedule(event, int(priority), delay_s)
         return event
+
+    def call_at(self, t_s: float, priority: Priority, label: str, function: Callable, *args) -> None:
+        """function(*args) at absolute time `t_s` (quantized) with the given priority, in the order an
+        event of `at(t_s, priority, label)` made now would have run."""
+        now = self._now
+        self.calls.push(now + max(quantize_s(t_s) - now, 0.0), int(priority), label, function, args)
 
     def step(self) -> None:
         """Process the next event (the engines' before it first), recording it first when tracing."""

@@ -58,8 +58,8 @@ class CellularPath:
         for i in np.flatnonzero(fates.outcome == DELIVERED):
             receiver, t_s = receivers[i], float(fates.arrival_s[i])
             hops = {**fates.hops, "downlink": float(fates.downlink_s[i])}
-            self.kernel.at(t_s, Priority.DELIVER, "cell.deliver").callbacks.append(
-                lambda _e, r=receiver, t=t_s, h=hops: self._arrive(message, r, t, h)
+            self.kernel.call_at(
+                t_s, Priority.DELIVER, "cell.deliver", self._arrive, message, receiver, t_s, hops
             )
         failed = np.flatnonzero(fates.outcome != DELIVERED)
         if failed.size:

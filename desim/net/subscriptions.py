@@ -34,15 +34,14 @@ class Subscriptions:
         return bool(self.handlers[cls])
 
     def put(self, item: Delivered) -> None:
-        handlers, receiver_id, message, t_s = (
-            self.handlers[item.message.cls],
-            item.receiver_id,
-            item.message,
-            item.t_s,
+        message, t_s = item.message, item.t_s
+        handlers = self.handlers[message.cls]
+        self.kernel.call_at(
+            t_s, Priority.DELIVER, "app.deliver", _hand_over, handlers, item.receiver_id, message, t_s
         )
 
-        def call(_event):
-            for handler in handlers:
-                handler(receiver_id, message, t_s)
 
-        self.kernel.at(t_s, Priority.DELIVER, "app.deliver").callbacks.append(call)
+def _hand_over(handlers: list[Handler], receiver_id: str, message, t_s: float) -> None:
+    """A delivery at the host: every handler of its class, in subscription order."""
+    for handler in handlers:
+        handler(receiver_id, message, t_s)

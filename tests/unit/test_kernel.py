@@ -47,6 +47,53 @@ def test_trace_records_processed_events_with_labels():
     assert (0.5, int(Priority.SEND), "bsm") in k.trace
 
 
+def _timed_scenario(k: Kernel, schedule) -> list[tuple[str, float]]:
+    """Calls made by calls and by a process, at one instant and later, through `schedule(t, priority,
+    label, f, *args)`; the order they ran in."""
+    order = []
+
+    def note(name):
+        order.append((name, k.now))
+
+    def chain():
+        schedule(1.0, Priority.SEND, "c.inner", note, "made by a call")
+        schedule(0.5, Priority.NORMAL, "c.past", note, "made for the past: runs now")
+
+    def process():
+        yield k.at(1.0, Priority.SENSE, "p.sense")
+        note("process, SENSE")
+        schedule(1.0, Priority.DELIVER, "c.from_process", note, "made by a process")
+        yield k.at(1.0, Priority.DELIVER, "p.deliver")
+        note("process, DELIVER")
+
+    schedule(1.0, Priority.DELIVER, "c.first", note, "first DELIVER")
+    k.process(process())
+    schedule(1.0, Priority.SUMO_STEP, "c.step", chain)
+    schedule(2.0, Priority.NORMAL, "c.last", note, "after every event")
+    schedule(1.0, Priority.DELIVER, "c.second", note, "second DELIVER")
+    k.run()
+    return order
+
+
+def test_timed_calls_run_where_events_made_at_the_same_moment_would():
+    """call_at against a SimPy event of at() made at the same moment: the same order (same-time
+    priorities, creation order among equals, calls made by calls and by processes, a time in the past,
+    after the last event) and the same trace."""
+
+    def with_events(k):
+        def schedule(t_s, priority, label, function, *args):
+            k.at(t_s, priority, label).callbacks.append(lambda _event: function(*args))
+
+        return schedule
+
+    for trace in (False, True):
+        by_calls, by_events = Kernel(seed=1, trace=trace), Kernel(seed=1, trace=trace)
+        order = _timed_scenario(by_calls, by_calls.call_at)
+        assert order == _timed_scenario(by_events, with_events(by_events))
+        assert len(order) == 8 and order[-1] == ("after every event", 2.0)
+        assert by_calls.trace == by_events.trace
+
+
 def test_no_trace_by_default():
     assert Kernel(seed=1).trace is None
 
