@@ -9,6 +9,7 @@ j2735_subset.asn stays the source of truth: tests/unit/messages/test_bsm_uper.py
 with asn1tools' (desim.messages.bsm.encode_bsm) on thousands of random messages.
 """
 
+import numba
 import numpy as np
 
 CORE_LAYOUT: tuple[tuple[str, int, int], ...] = (
@@ -58,15 +59,40 @@ FRAME_OCTETS = (1 + MESSAGE_ID_BITS + 8) // 8 + VALUE_OCTETS
 """Octets of the MessageFrame of a core-only BSM (every one has this size)."""
 
 
+_LO = np.array([lo for _, lo, _ in _FIELDS], np.int64)
+_WIDTHS = np.array([bits for _, _, bits in _FIELDS], np.int64)
+_HEADER_OCTETS = np.frombuffer(_HEADER.to_bytes(FRAME_OCTETS, "big")[: FRAME_OCTETS - VALUE_OCTETS], np.uint8)
+"""The MessageFrame's octets before the value (the same for every core-only BSM)."""
+
+
 def encode_bsms(fields: dict[str, np.ndarray]) -> list[bytes]:
     """MessageFrame bytes of every sender of `fields` (bsm_fields: int64 arrays in J2735 units, each
-    within its element's range), the same bytes as encode_bsm(fields, i) for each i. Each message is one
-    Python integer built field by field (a BSM instant has few senders: no array set-up per field)."""
-    columns = [(fields[name].tolist(), lo, bits) for name, lo, bits in _FIELDS]
-    frames = []
-    for i in range(len(columns[0][0])):
-        value = 0  # the extension and presence bits are 0
-        for column, lo, bits in columns:
-            value = (value << bits) | (column[i] - lo)
-        frames.append((_HEADER | (value << _PAD_BITS)).to_bytes(FRAME_OCTETS, "big"))
-    return frames
+    within its element's range), the same bytes as encode_bsm(fields, i) for each i, packed for all
+    senders in one compiled pass (`_pack`; a BSM plan has every sender: ~0.4 us a message, Python's
+    integers ~2.2)."""
+    values = np.column_stack([np.asarray(fields[name], np.int64) for name, _, _ in _FIELDS])
+    data = _pack(values, _LO, _WIDTHS, _HEADER_OCTETS, FRAME_OCTETS).tobytes()
+    return [data[i : i + FRAME_OCTETS] for i in range(0, len(data), FRAME_OCTETS)]
+
+
+@numba.njit(cache=True)
+def _pack(values, lo, widths, header, n_octets):
+    """(n, n_octets) frames: the header octets, then the value: its extension and two presence bits (0),
+    each field's `value - lo` in its width (at most 32 bits), most significant bit first, and the padding
+    (0). The bits go through an accumulator a whole field at a time, out an octet at a time."""
+    n, n_fields = values.shape
+    out = np.zeros((n, n_octets), np.uint8)
+    for i in range(n):
+        out[i, : len(header)] = header
+        at, acc, held = len(header), 0, 3  # held: bits in acc not yet out (the three leading 0 bits)
+        for f in range(n_fields):
+            acc = (acc << widths[f]) | (values[i, f] - lo[f])
+            held += widths[f]
+            while held >= 8:
+                held -= 8
+                out[i, at] = (acc >> held) & 0xFF
+                at += 1
+            acc &= (1 << held) - 1
+        if held:
+            out[i, at] = (acc << (8 - held)) & 0xFF
+    return out
