@@ -18,12 +18,12 @@ from radio_models import compiled
 
 depends_on(__file__, compiled.__file__, geometry_core.__file__)
 
-XY, VEL, COV, VEL_COV, POS_VEL_COV, AGE, PACKED = 0, 2, 4, 8, 12, 16, 17
-"""Columns of a packed object row (desim.messages.Superframe.packed): position (2), velocity (2), the
+XY, VEL, COV, VEL_COV, POS_VEL_COV, AGE = 0, 2, 4, 8, 12, 16
+"""Columns of a packed object row (17: desim.messages.Superframe.packed): position (2), velocity (2), the
 three covariances (4 each, row-major) and the age."""
 
 
-@compiled.leaf  # no reference counting of its seven arrays at each of ~800 calls (3x the whole pass)
+@compiled.leaf  # its seven arrays reference-counted at each of ~800 calls took the pass from 33 to 77 us
 def _box_at(t, x, y, cos_h, sin_h, half_length, half_width, s):
     """The receiver's box at instant s from its pose table's columns (times t ascending, the last now):
     centre x, y (np.interp), cos and sin of the heading and half length and width of the first row not
@@ -43,7 +43,7 @@ def _box_at(t, x, y, cos_h, sin_h, half_length, half_width, s):
 
 @numba.njit(cache=True)
 def objects(packed, t_sent_s, dt_s, dt3_s3, q_m2ps3, table, cos_h, sin_h, own_now, self_gate_m):
-    """Objects (m, PACKED) sent at t_sent_s (m,), predicted over dt_s (m,; dt3_s3 its cubes): positions
+    """Objects (m, 17) sent at t_sent_s (m,), predicted over dt_s (m,; dt3_s3 its cubes): positions
     (m, 2), covariances (m, 2, 2) and whether each is the receiver itself (desim.fusion.received_objects):
     within self_gate_m of its box (`_box_at` in its pose `table`; cos_h, sin_h: of its headings) at
     the sent instant or the measurement (t_s - age, the sent position taken back at the sent velocity),

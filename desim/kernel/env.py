@@ -141,8 +141,7 @@ class Kernel(simpy.Environment):
 
     def step(self) -> None:
         """Process the next event (the engines' before it first), recording it first when tracing."""
-        if self.engines:
-            self._engines_before()
+        self._engines_before()
         if self.trace is not None and self._queue:
             t_s, priority, _, event = self._queue[0]
             self.trace.append((t_s, priority, getattr(event, "label", "") or type(event).__name__))

@@ -1,6 +1,6 @@
 """Applications' subscriptions: each gets the accepted deliveries of its message classes, at the host.
 
-handler(receiver_id, message, t_s) runs at the delivery's host arrival time (a DELIVER event);
+handler(receiver_id, message, t_s) runs at the delivery's host arrival time (a DELIVER call: Kernel.call_at);
 message.decoded holds the decoded payload. Only what the radio delivered and accepted is handed over.
 """
 
