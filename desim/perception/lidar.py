@@ -15,13 +15,12 @@ import numpy as np
 
 from desim.config import PerceptionSection
 from desim.geometry import wrap_rad
+from desim.perception import lidar_core
 
 BEAMS = PerceptionSection().beams
 """Beams per revolution for direct callers: the scenario default (thesis 4.1: 360 deg at 0.5 deg)."""
 MAX_RANGE_M = PerceptionSection().max_range_m
 """Maximum range for direct callers: the scenario default (thesis 4.1: 120 m)."""
-CHUNK_TRIPLES = 1 << 20
-"""(sensor, box, beam) triples evaluated at once: bounds temporary memory to ~0.2 GB (tuning choice)."""
 _CORNER_X, _CORNER_Y = np.array([1.0, 1.0, -1.0, -1.0]), np.array([1.0, -1.0, 1.0, -1.0])  # times half L, W
 
 
@@ -66,20 +65,6 @@ def _beam_intervals(ox_m, oy_m, half_l_m, half_w_m, rel_heading_rad, beams):
     count = np.minimum(last - first + 1, beams)
     inside = (np.abs(ox_m) <= half_l_m * (1 + 1e-9)) & (np.abs(oy_m) <= half_w_m * (1 + 1e-9))
     return np.where(inside, 0, first % beams), np.where(inside, beams, count)
-
-
-def _slab_range_m(x_lo_m, x_hi_m, y_lo_m, y_hi_m, dx, dy):
-    """Distance along unit rays (dx, dy) to the first boundary crossing at t >= 0; inf on a miss.
-
-    Box frame; x_lo_m... are the offsets of the box's faces from the ray's origin along each axis.
-    """
-    with np.errstate(divide="ignore", invalid="ignore"):
-        tx1, tx2 = x_lo_m / dx, x_hi_m / dx
-        ty1, ty2 = y_lo_m / dy, y_hi_m / dy
-        t_near = np.maximum(np.minimum(tx1, tx2), np.minimum(ty1, ty2))
-        t_far = np.minimum(np.maximum(tx1, tx2), np.maximum(ty1, ty2))
-    hit = (t_near <= t_far) & (t_far >= 0)
-    return np.where(hit, np.where(t_near >= 0, t_near, t_far), np.inf)
 
 
 def scan(
@@ -132,8 +117,9 @@ def scan(
 
 
 def _trace(origins_xy, headings_rad, boxes, pairs, *, beams: int, max_range_m: float, out) -> None:
-    """Trace every beam of every candidate (sensor, box) pair, in chunks, into `out` = (ranges_m,
-    hit_index), flat (n * beams,): the nearest hit of each beam, and the box it hit."""
+    """Trace every beam of every candidate (sensor, box) pair into `out` = (ranges_m, hit_index), flat
+    (n * beams,): the nearest hit of each beam, and the box it hit (the sensor in each box's frame and the
+    beams' intervals here, the beams in desim.perception.lidar_core)."""
     centers_xy, box_h_rad, half_l_m, half_w_m = boxes
     (sensor, box), (ranges_m, hit_index) = pairs, out
     cos_b, sin_b = np.cos(box_h_rad[box]), np.sin(box_h_rad[box])
@@ -142,22 +128,9 @@ def _trace(origins_xy, headings_rad, boxes, pairs, *, beams: int, max_range_m: f
     beam0_rad = headings_rad[sensor] - box_h_rad[box]  # beam 0 in the box frame
     hl_m, hw_m = half_l_m[box], half_w_m[box]
     first, count = _beam_intervals(ox_m, oy_m, hl_m, hw_m, beam0_rad, beams)
-    faces_m = (-hl_m - ox_m, hl_m - ox_m, -hw_m - oy_m, hw_m - oy_m)
     cos0, sin0 = np.cos(beam0_rad), np.sin(beam0_rad)
     cos_k, sin_k = _beam_directions(beams)  # beam k: beam 0 rotated by these
-    ends = count.cumsum()
-    cuts = ends.searchsorted(np.arange(CHUNK_TRIPLES, ends[-1], CHUNK_TRIPLES))
-    bounds = (0, *cuts, len(count))
-    for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
-        c = count[lo:hi]
-        pair = np.arange(lo, hi).repeat(c)
-        beam = (np.arange(len(pair)) + (first[lo:hi] - (c.cumsum() - c)).repeat(c)) % beams
-        c0, s0, ck, sk = cos0[lo:hi].repeat(c), sin0[lo:hi].repeat(c), cos_k[beam], sin_k[beam]
-        faces = (f[lo:hi].repeat(c) for f in faces_m)  # repeat: faster than gathering by pair
-        t_m = _slab_range_m(*faces, c0 * ck - s0 * sk, s0 * ck + c0 * sk)
-        keep = (t_m <= max_range_m).nonzero()[0]
-        pair, t_m = pair[keep], t_m[keep]
-        cell = sensor[pair] * beams + beam[keep]
-        np.minimum.at(ranges_m, cell, t_m)  # occlusion: the nearest hit of each beam so far
-        nearest = t_m == ranges_m[cell]  # a later chunk's nearer hit overwrites the box
-        hit_index[cell[nearest]] = box[pair[nearest]]
+    lidar_core.trace(
+        sensor, box, first, count, -hl_m - ox_m, hl_m - ox_m, -hw_m - oy_m, hw_m - oy_m, cos0, sin0, cos_k,
+        sin_k, beams, float(max_range_m), ranges_m, hit_index,
+    )  # fmt: skip

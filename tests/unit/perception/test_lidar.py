@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-from desim.perception import lidar
 from desim.perception.lidar import scan
 
 
@@ -82,15 +81,6 @@ def test_without_self_exclusion_a_sensor_sees_its_own_box_from_inside():
     want, _ = brute_force(origins, headings, centers, box_h, lengths, widths, 720, 120.0, None)
     assert np.isfinite(got[:3]).all()
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
-
-
-def test_many_chunks_give_the_same_result(monkeypatch):
-    origins, headings, centers, box_h, lengths, widths, own = random_scene(3)
-    whole = scan(origins, headings, centers, box_h, lengths, widths, self_index=own, return_index=True)
-    monkeypatch.setattr(lidar, "CHUNK_TRIPLES", 500)
-    chunked = scan(origins, headings, centers, box_h, lengths, widths, self_index=own, return_index=True)
-    np.testing.assert_array_equal(whole[0], chunked[0])
-    np.testing.assert_array_equal(whole[1], chunked[1])
 
 
 @pytest.mark.parametrize("heading_rad", [0.0, 1.0, -2.5, np.pi])
