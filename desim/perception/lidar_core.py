@@ -9,17 +9,11 @@ equal ranges the later triple's box), so the results are identical.
 
 import numba
 
+from desim import fused
+from desim.fused import maximum, minimum
+from desim.numba_cache import depends_on
 
-@numba.njit(cache=True, inline="always")
-def _min(a, b):
-    """np.minimum(a, b): NaN if either is; b when equal."""
-    return a if (a < b or a != a) else b
-
-
-@numba.njit(cache=True, inline="always")
-def _max(a, b):
-    """np.maximum(a, b): NaN if either is; b when equal."""
-    return a if (a > b or a != a) else b
+depends_on(__file__, fused.__file__)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -38,8 +32,8 @@ def trace(sensor, box, first, count, x_lo_m, x_hi_m, y_lo_m, y_hi_m, cos0, sin0,
             dy = s0 * cos_k[beam] + c0 * sin_k[beam]
             tx1, tx2 = x_lo_m[p] / dx, x_hi_m[p] / dx
             ty1, ty2 = y_lo_m[p] / dy, y_hi_m[p] / dy
-            t_near = _max(_min(tx1, tx2), _min(ty1, ty2))
-            t_far = _min(_max(tx1, tx2), _max(ty1, ty2))
+            t_near = maximum(minimum(tx1, tx2), minimum(ty1, ty2))
+            t_far = minimum(maximum(tx1, tx2), maximum(ty1, ty2))
             if not (t_near <= t_far and t_far >= 0):
                 continue
             t_m = t_near if t_near >= 0 else t_far

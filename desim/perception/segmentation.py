@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from desim.geometry import wrap_rad
+from desim.perception import segmentation_core
 from desim.perception.noise import LidarNoise
 
 DEFAULT_SIGMAS = (LidarNoise().sigma_m, LidarNoise().angle_sigma_rad)
@@ -89,20 +90,26 @@ def segment(
     ranges_m = np.asarray(ranges_m, dtype=float)
     n, beams = ranges_m.shape
     cell = np.isfinite(ranges_m).ravel().nonzero()[0]  # row-major: by sensor, then angular order
-    if not len(cell):  # no hit: skips the fifty-odd array calls below
+    if not len(cell):  # no hit: no cluster
         none = np.zeros(0, dtype=np.int64)
         return Clusters(none, np.zeros(0), np.zeros(0), np.zeros((0, 2, 2)), none, none, np.zeros(0))
     pts = _Points(ranges_m, angle_offsets_rad, cell)
-    cid = _cluster_ids(pts, gates)
-    k = int(cid.max()) + 1
-    n_points = np.bincount(cid, minlength=k)
-    cx_m, cy_m = np.bincount(cid, pts.x_m, k) / n_points, np.bincount(cid, pts.y_m, k) / n_points
+    cid, n_points, x_sum_m, y_sum_m = segmentation_core.clusters(
+        pts.x_m, pts.y_m, pts.r_m, pts.beam, pts.sensor, pts.beams, pts.step_rad, float(gates.gap_m),
+        float(gates.gap_factor), int(gates.max_missing_beams),
+    )  # fmt: skip
+    k = len(n_points)
+    cx_m, cy_m = x_sum_m / n_points, y_sum_m / n_points
     bearing_rad = np.arctan2(cy_m, cx_m)
     c_sensor = np.zeros(k, dtype=np.int64)
     c_sensor[cid] = pts.sensor
     range_sigma_m, angle_sigma_rad = (_per_sensor(sigma, n)[c_sensor] for sigma in sigmas)
-    extent_rad = _angular_extents(pts, cid, bearing_rad)
-    cov = _covariances(pts, cid, extent_rad, range_sigma_m, angle_sigma_rad)
+    rel_rad = wrap_rad(pts.theta_rad - bearing_rad[cid])  # angle of each point from its cluster's bearing
+    rel_lo, rel_hi, r_lo_m, r_hi_m = segmentation_core.extents(cid, k, rel_rad, pts.r_m)
+    extent_rad = rel_hi - rel_lo + pts.step_rad  # first to last point, plus one beam (the width it covers)
+    cov = np.zeros((k, 2, 2))  # the sensor's noise plus the points' spread (uniform: extent^2 / 12)
+    cov[:, 0, 0] = range_sigma_m**2 + (r_hi_m - r_lo_m) ** 2 / 12
+    cov[:, 1, 1] = extent_rad**2 / 12 + angle_sigma_rad**2
     label = np.full(k, -1, dtype=np.int64) if hit_labels is None else _labels(hit_labels, cell, cid, k)
     range_m = np.hypot(cx_m, cy_m)
     return Clusters(c_sensor, range_m, bearing_rad, cov, n_points, label, range_m * extent_rad)
@@ -122,60 +129,6 @@ class _Points:
             theta_rad = theta_rad + np.asarray(angle_offsets_rad).ravel()[cell]
         self.theta_rad = theta_rad
         self.x_m, self.y_m = self.r_m * np.cos(theta_rad), self.r_m * np.sin(theta_rad)
-
-
-def _cluster_ids(pts: _Points, gates: Gates) -> np.ndarray:
-    """Cluster id of each point: a point joins its predecessor's cluster if compatible (thesis 3.2.1);
-    the last cluster of a scan merges into its first across the 0/360 deg seam if compatible."""
-    x_m, y_m, r_m, beam, sensor, step_rad = pts.x_m, pts.y_m, pts.r_m, pts.beam, pts.sensor, pts.step_rad
-    gap_m, gap_factor, max_missing_beams = gates.gap_m, gates.gap_factor, gates.max_missing_beams
-
-    def compatible(a, b, beams_apart):
-        """Whether point b may join the cluster whose last point is a (indices or slices)."""
-        close = np.hypot(x_m[b] - x_m[a], y_m[b] - y_m[a]) <= np.maximum(
-            gap_m, gap_factor * r_m[a] * step_rad
-        )
-        return close & (beams_apart <= max_missing_beams + 1)
-
-    starts_sensor = np.ones(len(r_m), dtype=bool)
-    starts_sensor[1:] = sensor[1:] != sensor[:-1]
-    new = starts_sensor.copy()
-    new[1:] |= ~compatible(slice(None, -1), slice(1, None), beam[1:] - beam[:-1])
-    cid = new.cumsum() - 1
-    first = starts_sensor.nonzero()[0]
-    last = np.concatenate((first[1:], [len(r_m)])) - 1
-    wrap = (cid[first] != cid[last]) & compatible(last, first, beam[first] + pts.beams - beam[last])
-    merged = cid[last[wrap]]  # each into the first cluster of its sensor; the other ids close up
-    gone = np.zeros(len(r_m), dtype=np.int64)
-    gone[merged] = 1
-    remap = np.arange(len(r_m)) - gone.cumsum()
-    remap[merged] = remap[cid[first[wrap]]]
-    return remap[cid]
-
-
-def _angular_extents(pts: _Points, cid: np.ndarray, bearing_rad: np.ndarray) -> np.ndarray:
-    """(k,) angle from each cluster's first to last point, plus one beam (the width a beam covers)."""
-    k = len(bearing_rad)
-    rel_rad = wrap_rad(pts.theta_rad - bearing_rad[cid])  # angle of each point from its cluster's bearing
-    lo_rad, hi_rad = np.full(k, np.inf), np.full(k, -np.inf)
-    np.minimum.at(lo_rad, cid, rel_rad)
-    np.maximum.at(hi_rad, cid, rel_rad)
-    return hi_rad - lo_rad + pts.step_rad
-
-
-def _covariances(
-    pts: _Points, cid: np.ndarray, extent_rad: np.ndarray, range_sigma_m, angle_sigma_rad
-) -> np.ndarray:
-    """(k, 2, 2) covariance of [range, bearing] per cluster: the sensor's noise plus the spread of its
-    points (uniform over the range and angle extents: extent^2 / 12)."""
-    k = len(extent_rad)
-    cov = np.zeros((k, 2, 2))
-    r_lo_m, r_hi_m = np.full(k, np.inf), np.full(k, -np.inf)
-    np.minimum.at(r_lo_m, cid, pts.r_m)
-    np.maximum.at(r_hi_m, cid, pts.r_m)
-    cov[:, 0, 0] = range_sigma_m**2 + (r_hi_m - r_lo_m) ** 2 / 12
-    cov[:, 1, 1] = extent_rad**2 / 12 + angle_sigma_rad**2
-    return cov
 
 
 def _labels(hit_labels, cell: np.ndarray, cid: np.ndarray, k: int) -> np.ndarray:
