@@ -19,7 +19,8 @@ MAX_CONTRIBUTORS = 4  # project default: 2^4 - 1 = 15 subsets per object
 
 
 class Decision(IntEnum):
-    """Outcome per object (thesis §3.2)."""
+    """Outcome per object (thesis §3.2). Array code compares codes with a member's `.value`: numpy takes
+    an IntEnum member through a slow conversion (2.25 us a comparison of 25 codes, 0.46 with the int)."""
 
     FUSED_ONLY = 0  # case a: only the fused map has it, a local false negative: accept fused
     LOCAL_ONLY = 1  # case b: only the local map has it: keep local (cautious overestimate)
@@ -82,12 +83,12 @@ def decide(
         score[tested], converged[tested] = statistic, ok
     mean = np.concatenate((local_mean, fused_mean[assoc.n_local :]))
     var = np.concatenate((local_var, fused_var[assoc.n_local :]))
-    code = np.where(is_local, Decision.LOCAL_ONLY, Decision.FUSED_ONLY)
+    code = np.where(is_local, Decision.LOCAL_ONLY.value, Decision.FUSED_ONLY.value)
     fused_better = fused_var[tested] < var[tested]
     code[tested] = np.where(
         converged[tested],
-        Decision.CONVERGED,
-        np.where(fused_better, Decision.DIVERGED_ACCEPT_FUSED, Decision.DIVERGED_KEEP_LOCAL),
+        Decision.CONVERGED.value,
+        np.where(fused_better, Decision.DIVERGED_ACCEPT_FUSED.value, Decision.DIVERGED_KEEP_LOCAL.value),
     )
     accept = tested[~converged[tested] & fused_better]
     mean[accept], var[accept] = fused_mean[accept], fused_var[accept]
@@ -238,8 +239,8 @@ def _with_combination(base: Decisions, objects: np.ndarray, comb: Combination, l
     mean[objects], var[objects] = lm[objects], lv[objects]
     code[objects] = np.where(
         comb.converged,
-        Decision.CONVERGED,
-        np.where(better, Decision.DIVERGED_ACCEPT_FUSED, Decision.DIVERGED_KEEP_LOCAL),
+        Decision.CONVERGED.value,
+        np.where(better, Decision.DIVERGED_ACCEPT_FUSED.value, Decision.DIVERGED_KEEP_LOCAL.value),
     )
     accept = objects[~comb.converged & better]
     mean[accept], var[accept] = comb.mean[~comb.converged & better], comb.var[~comb.converged & better]

@@ -187,7 +187,10 @@ class CooperativeFusion:
         """Tests run and diverged in this AV's own evaluations (its sensor-health record, thesis 7)."""
         tested = int(np.isfinite(d.score).sum())
         diverged = int(
-            ((d.code == Decision.DIVERGED_ACCEPT_FUSED) | (d.code == Decision.DIVERGED_KEEP_LOCAL)).sum()
+            (
+                (d.code == Decision.DIVERGED_ACCEPT_FUSED.value)
+                | (d.code == Decision.DIVERGED_KEEP_LOCAL.value)
+            ).sum()
         )
         record = self.self_health.setdefault(vid, [0, 0])
         record[0] += tested
@@ -213,13 +216,15 @@ class CooperativeFusion:
         f_xy, f_cov = fused
         xy = np.concatenate((local.xy_m, f_xy[n_local:]))
         cov = np.concatenate((local.cov_m2, f_cov[n_local:]))
-        accept = np.flatnonzero(d.code == Decision.DIVERGED_ACCEPT_FUSED)
+        accept = np.flatnonzero(d.code == Decision.DIVERGED_ACCEPT_FUSED.value)
         xy[accept], cov[accept] = f_xy[accept], f_cov[accept]
         return xy, cov
 
     def _keep_corrections(self, now_s, vid, assoc, d, final_xy, r_vel) -> None:
         """The objects accepted from the fused map, with the mean velocity their senders reported."""
-        took = np.flatnonzero((d.code == Decision.FUSED_ONLY) | (d.code == Decision.DIVERGED_ACCEPT_FUSED))
+        took = np.flatnonzero(
+            (d.code == Decision.FUSED_ONLY.value) | (d.code == Decision.DIVERGED_ACCEPT_FUSED.value)
+        )
         counts = np.bincount(assoc.group_of_other, minlength=assoc.n_groups)[took]
         vel = (
             np.column_stack(

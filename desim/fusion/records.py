@@ -57,4 +57,6 @@ class Evaluation:
     def accepted(self) -> np.ndarray:
         """Indices of the objects taken from the fused map (case a, and case c when the fused one won)."""
         code = self.decisions.code
-        return np.flatnonzero((code == Decision.FUSED_ONLY) | (code == Decision.DIVERGED_ACCEPT_FUSED))
+        return np.flatnonzero(
+            (code == Decision.FUSED_ONLY.value) | (code == Decision.DIVERGED_ACCEPT_FUSED.value)
+        )
