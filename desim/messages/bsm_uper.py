@@ -9,8 +9,9 @@ j2735_subset.asn stays the source of truth: tests/unit/messages/test_bsm_uper.py
 with asn1tools' (desim.messages.bsm.encode_bsm) on thousands of random messages.
 """
 
-import numba
 import numpy as np
+
+from desim.messages import uper_bits
 
 CORE_LAYOUT: tuple[tuple[str, int, int], ...] = (
     ("msgCnt", 0, 127),  # MsgCount
@@ -52,46 +53,24 @@ _FIELDS = tuple((name, lo, _bits(lo, hi)) for name, lo, hi in CORE_LAYOUT)
 CORE_BITS = 3 + sum(bits for _, _, bits in _FIELDS)
 """Bits of a core-only BasicSafetyMessage before padding (extension bit, two presence bits, core)."""
 VALUE_OCTETS = -(-CORE_BITS // 8)
-_HEADER = ((BASIC_SAFETY_MESSAGE_ID << 8) | VALUE_OCTETS) << (8 * VALUE_OCTETS)
-"""Extension bit 0, messageId, the value's length determinant (< 128: one octet), before the value."""
 FRAME_OCTETS = (1 + MESSAGE_ID_BITS + 8) // 8 + VALUE_OCTETS
 """Octets of the MessageFrame of a core-only BSM (every one has this size)."""
 
 
-_LO = np.array([lo for _, lo, _ in _FIELDS], np.int64)
-_WIDTHS = np.array([bits for _, _, bits in _FIELDS], np.int64)
-_HEADER_OCTETS = np.frombuffer(_HEADER.to_bytes(FRAME_OCTETS, "big")[: FRAME_OCTETS - VALUE_OCTETS], np.uint8)
-"""The MessageFrame's octets before the value (the same for every core-only BSM)."""
+_LAYOUT_LO = np.array([0, 0, 0] + [lo for _, lo, _ in _FIELDS], np.int64)
+_WIDTHS = np.array([MESSAGE_ID_BITS, 8, 3] + [bits for _, _, bits in _FIELDS], np.int64)
+_WIDTHS.flags.writeable = False  # read-only as superframe_uper's: one compiled signature of uper_bits.pack
+"""After the MessageFrame's extension bit (0): messageId, the value's length determinant (< 128: one
+octet), the value's extension and two presence bits (0), the core elements."""
 
 
 def encode_bsms(fields: dict[str, np.ndarray]) -> list[bytes]:
     """MessageFrame bytes of every sender of `fields` (bsm_fields: int64 arrays in J2735 units, each
     within its element's range), the same bytes as encode_bsm(fields, i) for each i, packed for all
-    senders in one compiled pass (`_pack`; a BSM plan has every sender: ~0.2 us a message, Python's
-    integers ~2.2)."""
-    values = np.column_stack([np.asarray(fields[name], np.int64) for name, _, _ in _FIELDS])
-    data = _pack(values, _LO, _WIDTHS, _HEADER_OCTETS, FRAME_OCTETS).tobytes()
+    senders in one compiled pass (uper_bits.pack; a BSM plan has every sender: ~0.2 us a message,
+    Python's integers ~2.2)."""
+    n = len(fields["msgCnt"])
+    frame = [np.full(n, BASIC_SAFETY_MESSAGE_ID), np.full(n, VALUE_OCTETS), np.zeros(n, np.int64)]
+    values = np.column_stack([*frame, *(np.asarray(fields[name], np.int64) for name, _, _ in _FIELDS)])
+    data = uper_bits.pack(values - _LAYOUT_LO, _WIDTHS, 1, FRAME_OCTETS).tobytes()
     return [data[i : i + FRAME_OCTETS] for i in range(0, len(data), FRAME_OCTETS)]
-
-
-@numba.njit(cache=True)
-def _pack(values, lo, widths, header, n_octets):
-    """(n, n_octets) frames: the header octets, then the value: its extension and two presence bits (0),
-    each field's `value - lo` in its width (at most 32 bits), most significant bit first, and the padding
-    (0). The bits go through an accumulator a whole field at a time, out an octet at a time."""
-    n, n_fields = values.shape
-    out = np.zeros((n, n_octets), np.uint8)
-    for i in range(n):
-        out[i, : len(header)] = header
-        at, acc, held = len(header), 0, 3  # held: bits in acc not yet out (the three leading 0 bits)
-        for f in range(n_fields):
-            acc = (acc << widths[f]) | (values[i, f] - lo[f])
-            held += widths[f]
-            while held >= 8:
-                held -= 8
-                out[i, at] = (acc >> held) & 0xFF
-                at += 1
-            acc &= (1 << held) - 1
-        if held:
-            out[i, at] = (acc << (8 - held)) & 0xFF
-    return out

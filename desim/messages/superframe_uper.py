@@ -10,7 +10,11 @@ superframes, and `unpack` gives up (None) on anything but a plain in-range messa
 length, which the caller then decodes with asn1tools (its errors, its reading of extensions).
 """
 
+from functools import cache
+
 import numpy as np
+
+from desim.messages import uper_bits
 
 HEADER_LAYOUT: tuple[tuple[str, int, int], ...] = (
     ("id", 0, 2**32 - 1),  # TemporaryID: OCTET STRING (SIZE(4)), big-endian
@@ -69,17 +73,27 @@ def octets(n_objects: int) -> int:
     return -(-(HEADER_BITS + n_objects * OBJECT_BITS) // 8)
 
 
+_HEADER_LO = np.array([lo for _, lo, _ in _HEADER] + [0], np.int64)
+
+
+@cache
+def _widths(n_objects: int) -> np.ndarray:
+    """Widths of the header elements, the count and n_objects objects' elements (read-only, per count)."""
+    widths = np.array(
+        [bits for _, _, bits in _HEADER] + [COUNT_BITS] + [bits for _, bits in _OBJECT] * n_objects
+    )
+    widths.flags.writeable = False
+    return widths
+
+
 def pack(header: dict[str, int], objects: np.ndarray) -> bytes:
     """The UPER bytes of a Superframe: `header` its elements before `objects` (the id as an int), `objects`
-    (k, 17) int64 in OBJECT_LAYOUT order, each within its element's range (asn1tools' bytes)."""
-    value = 0  # the extension bit is 0
-    for name, lo, bits in _HEADER:
-        value = (value << bits) | (header[name] - lo)
-    value = (value << COUNT_BITS) | len(objects)
-    head = np.unpackbits(np.frombuffer(value.to_bytes(_HEADER_OCTETS, "big"), np.uint8))[-HEADER_BITS:]
-    raw = (objects - _OBJECT_LO)[:, :, None] >> _SHIFTS
-    body = (raw & 1).astype(np.uint8).reshape(len(objects), len(OBJECT_LAYOUT) * _WIDE)[:, _USED]
-    return np.packbits(np.concatenate((head, body.ravel()))).tobytes()
+    (k, 17) int64 in OBJECT_LAYOUT order, each within its element's range (asn1tools' bytes), packed in
+    one compiled pass (uper_bits.pack) after the extension bit."""
+    k = len(objects)
+    head = np.array([header[name] for name, _, _ in _HEADER] + [k], np.int64) - _HEADER_LO
+    values = np.concatenate((head, (objects - _OBJECT_LO).ravel()))[None, :]
+    return uper_bits.pack(values, _widths(k), 1, octets(k)).tobytes()
 
 
 def unpack(data: bytes) -> tuple[dict[str, int], np.ndarray] | None:
