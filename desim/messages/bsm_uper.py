@@ -59,9 +59,9 @@ FRAME_OCTETS = (1 + MESSAGE_ID_BITS + 8) // 8 + VALUE_OCTETS
 
 _LAYOUT_LO = np.array([0, 0, 0] + [lo for _, lo, _ in _FIELDS], np.int64)
 _WIDTHS = np.array([MESSAGE_ID_BITS, 8, 3] + [bits for _, _, bits in _FIELDS], np.int64)
-_WIDTHS.flags.writeable = False  # read-only as superframe_uper's: one compiled signature of uper_bits.pack
 """After the MessageFrame's extension bit (0): messageId, the value's length determinant (< 128: one
 octet), the value's extension and two presence bits (0), the core elements."""
+_WIDTHS.flags.writeable = False  # read-only as superframe_uper's: one compiled signature of uper_bits.pack
 
 
 def encode_bsms(fields: dict[str, np.ndarray]) -> list[bytes]:
