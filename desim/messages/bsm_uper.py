@@ -67,7 +67,7 @@ _WIDTHS.flags.writeable = False  # read-only as superframe_uper's: one compiled 
 def encode_bsms(fields: dict[str, np.ndarray]) -> list[bytes]:
     """MessageFrame bytes of every sender of `fields` (bsm_fields: int64 arrays in J2735 units, each
     within its element's range), the same bytes as encode_bsm(fields, i) for each i, packed for all
-    senders in one compiled pass (uper_bits.pack; a BSM plan has every sender: ~0.2 us a message,
+    senders in one compiled pass (uper_bits.pack; a BSM plan has every sender: ~0.3 us a message,
     Python's integers ~2.2)."""
     n = len(fields["msgCnt"])
     frame = [np.full(n, BASIC_SAFETY_MESSAGE_ID), np.full(n, VALUE_OCTETS), np.zeros(n, np.int64)]

@@ -162,7 +162,7 @@ def decode_superframe(data: bytes, geo: GeoReference, now_s: float | None = None
     if failed == superframe_core.VELOCITY_NOT_PSD:
         raise DecodeError("out_of_range", "velocity covariance not positive semi-definite")
     k = len(objects)
-    return Superframe(
+    sf = Superframe(
         sender_id=message["id"],
         t_s=float(send_time_s(message["secMark"], now_s)),
         ref_x_m=float(ref_x_m),
@@ -178,6 +178,8 @@ def decode_superframe(data: bytes, geo: GeoReference, now_s: float | None = None
         obj_type=table[:, _COLUMN["objType"]],
         msg_count=message["msgCnt"],
     )
+    sf.__dict__["packed"] = objects  # `packed`'s value already (its fields are views of it): not made twice
+    return sf
 
 
 def low_resolution(sf: Superframe, max_objects: int) -> Superframe:

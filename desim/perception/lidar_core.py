@@ -1,6 +1,6 @@
 """The LIDAR's beams traced compiled (numba): desim.perception.lidar's slab test per (sensor, box, beam).
 
-The array form made some fifteen temporaries per triple (~40,000 triples a frame on the dense road) in
+The array form made some fifteen temporaries per triple (~10,700 triples a frame on the dense road) in
 chunks; this loop does the same float64 operations per triple in the same order (the beam's direction
 as beam 0's rotated by beam k's, no fused multiply-adds; numpy's minimum and maximum, NaN propagating;
 IEEE division by zero) and keeps the nearest hit per beam as the array form's occlusion pass does (of

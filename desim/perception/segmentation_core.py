@@ -42,7 +42,6 @@ def clusters(x_m, y_m, r_m, beam, sensor, beams, step_rad, gap_m, gap_factor, ma
                              max_missing_beams):  # fmt: skip
             c += 1
         cid[i] = c
-    gone = np.zeros(n, np.int64)
     into = np.full(n, -1, np.int64)  # a merged cluster: the first cluster of its sensor
     for s in range(n_sensors):
         f = first[s]
@@ -50,12 +49,11 @@ def clusters(x_m, y_m, r_m, beam, sensor, beams, step_rad, gap_m, gap_factor, ma
         seam = beam[f] + beams - beam[last]
         if cid[f] != cid[last] and _compatible(x_m, y_m, r_m, last, f, seam, step_rad, gap_m, gap_factor,
                                                max_missing_beams):  # fmt: skip
-            gone[cid[last]] = 1
             into[cid[last]] = cid[f]
     remap = np.empty(n, np.int64)  # ids closed up over the merged ones; a merged one takes its target's
     closed = 0
     for j in range(n):
-        closed += gone[j]
+        closed += into[j] >= 0
         remap[j] = j - closed
     targets = remap.copy()
     for j in range(n):

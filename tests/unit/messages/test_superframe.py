@@ -283,3 +283,12 @@ def test_compiled_decoding_gives_the_array_values():
             bad = table.copy()
             bad[-1, col["velCovXY"]] = int(np.sqrt(bad[-1, col["velVarX"]] * bad[-1, col["velVarY"]])) + 1
             assert superframe_core.decoded(bad, *ref)[1] == superframe_core.VELOCITY_NOT_PSD
+
+
+def test_a_decoded_superframe_packs_its_objects_as_the_fields_read():
+    """decode_superframe hands over the packed objects it decoded; they are the fields' values in
+    Superframe.packed's columns (what a superframe made otherwise packs on first use)."""
+    got = decode_superframe(encode_superframe(superframe(9, seed=4), GEO), GEO)
+    fields = Superframe(**{f: getattr(got, f) for f in got.__dataclass_fields__})  # packs on first use
+    np.testing.assert_array_equal(got.packed, fields.packed)
+    assert got.packed.shape == (9, 17)
